@@ -6,8 +6,19 @@ every problem as one line naming the file and the field path.
 
 from __future__ import annotations
 
+import difflib
+import math
+import os
+import re
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
+
+import shapely
+import shapely.validation
+import yaml
+
+from create_vc.errors import InputError
 
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
@@ -56,3 +67,268 @@ class Mission:
     goal: Pose
     name: str = "mission"
     source: str = "<memory>"
+
+
+# ---------------------------------------------------------------------------------------------------
+# Loader: YAML -> validated Mission. Every error is one line "<file>: <field.path>: <problem>".
+# ---------------------------------------------------------------------------------------------------
+
+MAX_FIRMWARE_SPEED_MPS = 0.5  # OI Drive limit (±500 mm/s) on both models, see reference/oi_facts.md
+
+# Mission-file key -> (dataclass field, required). Order is the order mission_to_dict writes.
+_ROBOT_KEYS: dict[str, tuple[str, bool]] = {
+    "model": ("model", False),
+    "radius": ("radius_m", True),
+    "max_speed": ("max_speed_mps", True),
+    "accel": ("accel_mps2", True),
+    "decel": ("decel_mps2", True),
+    "reaction_time": ("reaction_time_s", False),
+    "min_turn_radius": ("min_turn_radius_m", True),
+    "max_lateral_accel": ("max_lateral_accel_mps2", False),
+    "safety_margin": ("safety_margin_m", False),
+}
+_TOP_KEYS = {"name": False, "robot": True, "world": True, "start": True, "goal": True}
+_WORLD_KEYS = {"boundary": True, "obstacles": False}
+_POSE_KEYS = {"x": True, "y": True, "heading": False}
+# Two poses closer than this are "the same place": there is nothing to plan.
+_SAME_PLACE_M = 1e-3
+
+
+class _Checker:
+    """Builds the one-line error messages for one source file."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, problem: str) -> InputError:
+        where = f"{self.source}: {path}: " if path else f"{self.source}: "
+        return InputError(where + problem)
+
+    def mapping(self, value: object, path: str, keys: dict[str, bool]) -> dict[str, object]:
+        """Check ``value`` is a mapping with only ``keys`` and all the required ones."""
+        if not isinstance(value, dict):
+            raise self.fail(path, f"expected a mapping with keys {', '.join(keys)}, got {_kind(value)}")
+        for key in value:
+            if not isinstance(key, str) or key not in keys:
+                hint = difflib.get_close_matches(str(key), list(keys), n=1)
+                expected = f" (expected one of: {', '.join(keys)})"
+                suggestion = f"; did you mean '{hint[0]}'?" if hint else expected
+                raise self.fail(_join(path, str(key)), f"unknown key{suggestion}")
+        for key, required in keys.items():
+            if required and key not in value:
+                raise self.fail(_join(path, key), "missing required field")
+        return value
+
+    def number(self, value: object, path: str) -> float:
+        """A finite real number (ints allowed, booleans not)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(path, f"expected a number, got {_kind(value)}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise self.fail(path, f"expected a finite number, got {value}")
+        return number
+
+    def point(self, value: object, path: str) -> Point:
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise self.fail(path, f"expected a point [x, y], got {_kind(value)}")
+        return (self.number(value[0], f"{path}[0]"), self.number(value[1], f"{path}[1]"))
+
+    def polygon(self, value: object, path: str) -> Polygon:
+        """A simple polygon: at least 3 distinct vertices, no self-intersection, non-zero area."""
+        if not isinstance(value, (list, tuple)):
+            raise self.fail(path, f"expected a list of [x, y] points, got {_kind(value)}")
+        points = [self.point(p, f"{path}[{i}]") for i, p in enumerate(value)]
+        # A repeated closing vertex and repeated consecutive vertices carry no information: drop them.
+        ring: list[Point] = []
+        for p in points:
+            if not ring or p != ring[-1]:
+                ring.append(p)
+        if len(ring) > 1 and ring[0] == ring[-1]:
+            ring.pop()
+        if len(ring) < 3:
+            raise self.fail(path, f"a polygon needs at least 3 distinct vertices, got {len(ring)}")
+        shape = shapely.Polygon(ring)
+        if not shape.is_valid:
+            reason = shapely.validation.explain_validity(shape)
+            raise self.fail(path, f"not a simple polygon ({_describe_invalid(reason)})")
+        if shape.area <= 1e-12:
+            raise self.fail(path, "polygon has zero area")
+        return tuple(ring)
+
+    def positive(self, value: object, path: str, allow_zero: bool = False) -> float:
+        number = self.number(value, path)
+        if number < 0 or (number == 0 and not allow_zero):
+            raise self.fail(path, f"must be {'>= 0' if allow_zero else '> 0'}, got {number:g}")
+        return number
+
+
+def _kind(value: object) -> str:
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return f"a boolean ({value})"
+    if isinstance(value, str):
+        return f"a string ({value!r})" if len(value) < 40 else "a string"
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, (list, tuple)):
+        return f"a list of {len(value)} items"
+    return type(value).__name__
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _describe_invalid(reason: str) -> str:
+    """Turn GEOS's 'Self-intersection[1 2]' into 'self-intersection at (1, 2)'."""
+    match = re.match(r"\s*([A-Za-z -]+)\[([-+0-9.eE]+) ([-+0-9.eE]+)\]", reason)
+    if match:
+        return f"{match.group(1).strip().lower()} at ({float(match.group(2)):g}, {float(match.group(3)):g})"
+    return reason.lower()
+
+
+def _check_robot(check: _Checker, data: object) -> Robot:
+    raw = check.mapping(data, "robot", {key: req for key, (_, req) in _ROBOT_KEYS.items()})
+    fields: dict[str, object] = {}
+    model = raw.get("model", "create2")
+    if model not in ("create1", "create2"):
+        raise check.fail("robot.model", f"expected create1 or create2, got {_kind(model)}")
+    fields["model"] = model
+    for key in ("radius", "accel", "decel"):
+        fields[_ROBOT_KEYS[key][0]] = check.positive(raw[key], f"robot.{key}")
+    speed = check.positive(raw["max_speed"], "robot.max_speed")
+    if speed > MAX_FIRMWARE_SPEED_MPS:
+        raise check.fail(
+            "robot.max_speed", f"{speed:g} m/s exceeds the firmware limit of {MAX_FIRMWARE_SPEED_MPS:g} m/s"
+        )
+    fields["max_speed_mps"] = speed
+    fields["min_turn_radius_m"] = check.positive(raw["min_turn_radius"], "robot.min_turn_radius", True)
+    for key in ("reaction_time", "safety_margin"):
+        if raw.get(key) is not None:
+            fields[_ROBOT_KEYS[key][0]] = check.positive(raw[key], f"robot.{key}", True)
+    if raw.get("max_lateral_accel") is not None:
+        fields["max_lateral_accel_mps2"] = check.positive(raw["max_lateral_accel"], "robot.max_lateral_accel")
+    return Robot(**fields)  # type: ignore[arg-type]
+
+
+def _check_world(check: _Checker, data: object) -> World:
+    raw = check.mapping(data, "world", _WORLD_KEYS)
+    boundary = check.polygon(raw["boundary"], "world.boundary")
+    obstacles_raw = raw.get("obstacles")
+    if obstacles_raw is None:
+        obstacles_raw = []
+    if not isinstance(obstacles_raw, list):
+        raise check.fail("world.obstacles", f"expected a list of polygons, got {_kind(obstacles_raw)}")
+    obstacles = tuple(check.polygon(o, f"world.obstacles[{i}]") for i, o in enumerate(obstacles_raw))
+    outer = shapely.Polygon(boundary)
+    for i, obstacle in enumerate(obstacles):
+        shape = shapely.Polygon(obstacle)
+        if not outer.intersects(shape) or outer.intersection(shape).area <= 1e-12:
+            raise check.fail(f"world.obstacles[{i}]", "lies outside world.boundary")
+        grown = outer.buffer(1e-9)
+        if not grown.covers(shape):
+            outside = next((j for j, p in enumerate(obstacle) if not grown.covers(shapely.Point(p))), None)
+            detail = f" (vertex [{outside}] is outside)" if outside is not None else ""
+            raise check.fail(f"world.obstacles[{i}]", f"extends outside world.boundary{detail}")
+    return World(boundary=boundary, obstacles=obstacles)
+
+
+def _check_pose(check: _Checker, data: object, path: str) -> Pose:
+    raw = check.mapping(data, path, _POSE_KEYS)
+    x = check.number(raw["x"], f"{path}.x")
+    y = check.number(raw["y"], f"{path}.y")
+    heading = raw.get("heading")
+    heading_rad = None if heading is None else math.radians(check.number(heading, f"{path}.heading"))
+    return Pose(x_m=x, y_m=y, heading_rad=heading_rad)
+
+
+def _check_pose_room(check: _Checker, pose: Pose, path: str, world: World, robot: Robot) -> None:
+    """The robot's disc at ``pose`` must lie in the free space, clear of every wall and obstacle."""
+    point = shapely.Point(pose.x_m, pose.y_m)
+    where = f"({pose.x_m:g}, {pose.y_m:g})"
+    outer = shapely.Polygon(world.boundary)
+    if not outer.contains(point):
+        raise check.fail(path, f"{where} is outside world.boundary")
+    need = robot.radius_m + robot.safety_margin_m
+    margin = f"robot radius {robot.radius_m:g} m" + (
+        f" + safety margin {robot.safety_margin_m:g} m" if robot.safety_margin_m else ""
+    )
+    for i, obstacle in enumerate(world.obstacles):
+        shape = shapely.Polygon(obstacle)
+        if shape.covers(point):
+            raise check.fail(path, f"{where} is inside world.obstacles[{i}]")
+    gaps = [("world.boundary", outer.exterior.distance(point))]
+    for i, obstacle in enumerate(world.obstacles):
+        gaps.append((f"world.obstacles[{i}]", shapely.Polygon(obstacle).distance(point)))
+    name, gap = min(gaps, key=lambda item: item[1])
+    if gap < need:
+        raise check.fail(path, f"{where} is {gap:.3f} m from {name}, closer than the {margin}")
+
+
+def mission_from_dict(data: object, source: str) -> Mission:
+    """Validate a parsed mission (as from yaml.safe_load) and build the Mission; ``source`` names it."""
+    check = _Checker(source)
+    if data is None:
+        raise check.fail("", "empty mission file")
+    raw = check.mapping(data, "", _TOP_KEYS)
+    name_raw = raw.get("name")
+    if name_raw is None:
+        name = Path(source).stem if source and not source.startswith("<") else "mission"
+    elif isinstance(name_raw, (str, int, float)) and not isinstance(name_raw, bool):
+        name = str(name_raw)
+    else:
+        raise check.fail("name", f"expected a string, got {_kind(name_raw)}")
+    robot = _check_robot(check, raw["robot"])
+    world = _check_world(check, raw["world"])
+    start = _check_pose(check, raw["start"], "start")
+    goal = _check_pose(check, raw["goal"], "goal")
+    _check_pose_room(check, start, "start", world, robot)
+    _check_pose_room(check, goal, "goal", world, robot)
+    if math.hypot(goal.x_m - start.x_m, goal.y_m - start.y_m) < _SAME_PLACE_M:
+        raise check.fail("goal", "is at the start: there is nothing to plan")
+    return Mission(robot=robot, world=world, start=start, goal=goal, name=name, source=source)
+
+
+def load_mission(path: str | os.PathLike[str]) -> Mission:
+    """Read and validate a mission YAML file; raises InputError with a one-line message on any problem."""
+    source = os.fspath(path)
+    try:
+        with open(source, encoding="utf-8") as stream:
+            text = stream.read()
+    except OSError as error:
+        raise InputError(f"{source}: cannot read the mission file ({error.strerror or error})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{source}: not a text (UTF-8) file") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        raise InputError(f"{source}: {where}YAML syntax error: {problem}") from None
+    return mission_from_dict(data, source)
+
+
+def _pose_to_dict(pose: Pose) -> dict[str, float]:
+    out = {"x": pose.x_m, "y": pose.y_m}
+    if pose.heading_rad is not None:
+        out["heading"] = math.degrees(pose.heading_rad)
+    return out
+
+
+def mission_to_dict(mission: Mission) -> dict[str, object]:
+    """The mission as plain data in the file schema (degrees for headings); mission_from_dict inverts it."""
+    robot: dict[str, object] = {}
+    for key, (field, _) in _ROBOT_KEYS.items():
+        robot[key] = getattr(mission.robot, field)
+    return {
+        "name": mission.name,
+        "robot": robot,
+        "world": {
+            "boundary": [list(p) for p in mission.world.boundary],
+            "obstacles": [[list(p) for p in o] for o in mission.world.obstacles],
+        },
+        "start": _pose_to_dict(mission.start),
+        "goal": _pose_to_dict(mission.goal),
+    }

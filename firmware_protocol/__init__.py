@@ -1,1 +1,126 @@
-"""The iRobot Open Interface (Create 1 OI v2, Create 2 / Roomba 600 OI) as data and a pure codec."""
+"""The iRobot Open Interface (Create 1 OI v2, Create 2 / Roomba 600 OI) as data and a pure codec.
+
+No I/O and no clocks: tables of opcodes and sensor packets per model, command encoders, packet
+decoders, a command splitter (for the simulated firmware) and a resynchronising stream-frame parser.
+"""
+
+from firmware_protocol import commands
+from firmware_protocol.annotate import annotate, describe
+from firmware_protocol.command_parser import Command, CommandParser, UnknownOpcode
+from firmware_protocol.commands import (
+    RADIUS_SPIN_CCW,
+    RADIUS_SPIN_CW,
+    RADIUS_STRAIGHT,
+    RADIUS_STRAIGHT_ALT,
+    WaitEvent,
+)
+from firmware_protocol.models import (
+    BAUD_CODES,
+    DEFAULT_BAUD,
+    Mode,
+    Model,
+    ModelGeometry,
+    as_model,
+    baud_code,
+    geometry,
+)
+from firmware_protocol.opcodes import Opcode, OpcodeSpec, command_data_length, opcode_spec, opcode_table
+from firmware_protocol.packets import (
+    PacketId,
+    PacketSpec,
+    expand,
+    group_table,
+    is_valid_id,
+    packet_spec,
+    packet_table,
+    reply_size,
+)
+from firmware_protocol.sensors import (
+    BumpsWheelDrops,
+    ChargingSources,
+    ChargingState,
+    Create1Buttons,
+    Create2Buttons,
+    LightBumper,
+    Overcurrents,
+    buttons_from_raw,
+    decode_packet,
+    decode_query,
+    decode_reply,
+    encode_packet,
+    encode_query,
+    encode_reply,
+    encoder_delta,
+    format_value,
+    to_signed16,
+)
+from firmware_protocol.stream import (
+    HEADER,
+    ParserStats,
+    StreamFrame,
+    StreamParser,
+    checksum,
+    encode_frame,
+    encode_frame_from,
+    frame_size,
+)
+
+__all__ = [
+    "BAUD_CODES",
+    "DEFAULT_BAUD",
+    "HEADER",
+    "RADIUS_SPIN_CCW",
+    "RADIUS_SPIN_CW",
+    "RADIUS_STRAIGHT",
+    "RADIUS_STRAIGHT_ALT",
+    "BumpsWheelDrops",
+    "ChargingSources",
+    "ChargingState",
+    "Command",
+    "CommandParser",
+    "Create1Buttons",
+    "Create2Buttons",
+    "LightBumper",
+    "Mode",
+    "Model",
+    "ModelGeometry",
+    "Opcode",
+    "OpcodeSpec",
+    "Overcurrents",
+    "PacketId",
+    "PacketSpec",
+    "ParserStats",
+    "StreamFrame",
+    "StreamParser",
+    "UnknownOpcode",
+    "WaitEvent",
+    "annotate",
+    "as_model",
+    "baud_code",
+    "buttons_from_raw",
+    "checksum",
+    "command_data_length",
+    "commands",
+    "decode_packet",
+    "decode_query",
+    "decode_reply",
+    "describe",
+    "encode_frame",
+    "encode_frame_from",
+    "encode_packet",
+    "encode_query",
+    "encode_reply",
+    "encoder_delta",
+    "expand",
+    "format_value",
+    "frame_size",
+    "geometry",
+    "group_table",
+    "is_valid_id",
+    "opcode_spec",
+    "opcode_table",
+    "packet_spec",
+    "packet_table",
+    "reply_size",
+    "to_signed16",
+]

@@ -1,0 +1,67 @@
+"""`create-vc plan MISSION [--out plan.json] [--plot plan.png] [--cost exact|paper]`."""
+
+from __future__ import annotations
+
+import typer
+
+from create_vc.cli.app import app
+from create_vc.errors import InputError
+
+
+def summary_lines(plan) -> list[str]:  # type: ignore[no-untyped-def]
+    """The short human summary of a plan (what `create-vc plan` prints)."""
+    tr = plan.trajectory
+    cert = plan.certificate
+    nx_, ny_ = plan.narrowest_point
+    lines = [
+        f"{plan.mission.name}: {plan.cost} cost, {plan.routes_realized} of {plan.routes_considered} "
+        "candidate routes realized",
+        f"  planned route : {tr.travel_time_s:7.2f} s  {tr.length_m:6.2f} m  mean {tr.mean_speed_mps:.3f} m/s"
+        f"  max {tr.max_speed_mps:.3f} m/s",
+        f"  narrowest     : clearance {plan.narrowest_clearance_m:.3f} m at ({nx_:.2f}, {ny_:.2f})",
+    ]
+    if plan.shortest is not None:
+        sh = plan.shortest
+        ratio = tr.travel_time_s / sh.travel_time_s if sh.travel_time_s > 0 else float("nan")
+        lines.append(
+            f"  shortest route: {sh.travel_time_s:7.2f} s  {sh.length_m:6.2f} m  "
+            f"mean {sh.mean_speed_mps:.3f} m/s  max {sh.max_speed_mps:.3f} m/s  "
+            f"(planned/shortest time {ratio:.3f})"
+        )
+    lines.append(
+        f"  certificate   : {'ok' if cert.ok else 'FAILED'}, "
+        f"min braking margin {cert.min_braking_margin:.4f} m, "
+        f"max accel {cert.max_accel:.3f}/{cert.max_decel:.3f} m/s², {cert.samples_checked} samples"
+    )
+    return lines
+
+
+@app.command()
+def plan(
+    mission: str = typer.Argument(..., metavar="MISSION", help="Mission file (YAML)."),
+    out: str | None = typer.Option(
+        None, "--out", metavar="PLAN.json", help="Write the plan file (JSON) here."
+    ),
+    plot: str | None = typer.Option(
+        None, "--plot", metavar="PLAN.png", help="Write the plan figure (PNG) here."
+    ),
+    cost: str = typer.Option("exact", "--cost", help="Route cost: exact (true travel time) or paper."),
+) -> None:
+    """Plan a fast, certified path for a mission and print its summary."""
+    from create_vc.mission import load_mission
+    from create_vc.plan_file import write_plan
+    from create_vc.planner import COSTS, plan_mission
+
+    if cost not in COSTS:
+        raise InputError(f"--cost: expected one of {', '.join(COSTS)}, got {cost!r}")
+    planned = plan_mission(load_mission(mission), cost)
+    for line in summary_lines(planned):
+        typer.echo(line)
+    if out is not None:
+        write_plan(planned, out)
+        typer.echo(f"  plan written to {out}")
+    if plot is not None:
+        from create_vc.plot import plot_plan
+
+        plot_plan(planned, plot)
+        typer.echo(f"  figure written to {plot}")

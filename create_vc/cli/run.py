@@ -1,0 +1,223 @@
+"""`create-vc run`: drive a mission (planned first) or a plan file on a robot or on the simulator."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+from create_vc.cli.app import app
+from create_vc.errors import DeviceError, InputError, SafetyStop
+
+_MODELS = ("create1", "create2")
+
+
+def _parse_scale(text: str | None) -> tuple[float, float]:
+    if text is None:
+        return 1.0, 1.0
+    try:
+        left, right = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--wheel-scale: expected LEFT,RIGHT (e.g. 1.03,1.0), got {text!r}") from None
+    if not (0.5 < left < 2.0 and 0.5 < right < 2.0):
+        raise InputError(f"--wheel-scale: each factor must be between 0.5 and 2, got {text!r}")
+    return left, right
+
+
+def load_run_input(path: Path, cost: str = "exact") -> tuple[Any, dict[str, Any], str]:
+    """(mission, plan dict, how it was obtained) for a mission YAML (planned now) or a plan file (as is)."""
+    from create_vc.plan_file import is_plan_file, load_plan, plan_to_dict
+
+    if not path.exists():
+        raise InputError(f"{path}: no such file; give a mission (.yaml) or a plan (.json)")
+    if is_plan_file(path):
+        plan_file = load_plan(path)
+        certificate = plan_file.certificate or {}
+        if not certificate.get("ok", False):
+            raise InputError(f"{path}: certificate: the plan is not certified safe (ok is false); re-plan it")
+        return plan_file.mission, plan_file.raw, "plan file"
+    from create_vc.mission import load_mission
+    from create_vc.planner import plan_mission
+
+    mission = load_mission(path)
+    plan = plan_mission(mission, cost=cost)
+    return mission, plan_to_dict(plan), "planned now"
+
+
+def sim_url(mission: Any, mission_path: str, model: str, start_heading_rad: float, realtime: bool,
+            sim_opts: str) -> str:
+    """The createsim:// URL of a dry run: the mission's world, the start pose the executive assumes."""
+    from create_vc.sim.config import SimConfig
+
+    start = mission.start
+    parts = [f"model={model}", f"mission={mission_path}",
+             f"start={start.x_m!r},{start.y_m!r},{math.degrees(start_heading_rad)!r}"]
+    if realtime:
+        parts.append("clock=realtime")
+    extra = sim_opts.strip().lstrip("?&")
+    if extra:
+        try:
+            SimConfig.from_query(extra)
+        except ValueError as error:
+            raise InputError(f"--sim-opts: {error}") from None
+        keys = {kv.split("=", 1)[0] for kv in extra.split("&")}
+        for fixed in ("model", "mission", "clock"):
+            if fixed in keys:
+                raise InputError(f"--sim-opts: {fixed!r} is set by create-vc run itself; use --model/--realtime")
+        if "start" in keys:
+            parts = [p for p in parts if not p.startswith("start=")]
+        parts.append(extra)
+    return "createsim://?" + "&".join(parts)
+
+
+class _Progress:
+    """The live progress line: rich on a terminal (a few updates per second), plain lines otherwise."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self.tty = sys.stderr.isatty()
+        self._last_wall = 0.0
+        self._last_plain_s = -math.inf
+        self._console: Any = None
+        self._status: Any = None
+        if not quiet and self.tty:
+            from rich.console import Console
+
+            self._console = Console(stderr=True)
+            self._status = self._console.status("connecting")
+            self._status.start()
+
+    def __call__(self, p: dict[str, Any]) -> None:
+        if self.quiet:
+            return
+        text = (f"{p['phase']:>5}  {p['s']:.2f}/{p['length']:.2f} m  {p['speed']:.2f} m/s "
+                f"(measured {p['v_meas']:.2f})  ETA {p['eta']:.1f} s")
+        if self._status is not None:
+            now = time.monotonic()
+            if now - self._last_wall >= 0.1:
+                self._status.update(text)
+                self._last_wall = now
+        elif p["s"] - self._last_plain_s >= 0.5 or (p["phase"] == "done"):
+            print(text, file=sys.stderr, flush=True)
+            self._last_plain_s = p["s"]
+
+    def warn(self, message: str) -> None:
+        if self._console is not None:
+            self._console.print(f"[yellow]warning:[/] {message}")
+        else:
+            print(f"create-vc: warning: {message}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self._status is not None:
+            self._status.stop()
+            self._status = None
+
+
+@app.command()
+def run(
+    mission_or_plan: Path = typer.Argument(..., help="Mission (.yaml, planned first) or plan file (.json)."),
+    port: Optional[str] = typer.Option(None, "--port", help="Serial device of the robot, e.g. /dev/ttyUSB0."),  # noqa: UP007
+    sim: bool = typer.Option(False, "--sim", help="Dry run on the simulated robot (createsim://)."),
+    model: Optional[str] = typer.Option(None, "--model", help="create1 | create2 (default: the mission's)."),  # noqa: UP007
+    log: Optional[Path] = typer.Option(None, "--log", help="Write a JSONL log, one line per step."),  # noqa: UP007
+    realtime: bool = typer.Option(False, "--realtime", help="Simulator at wall-clock speed (default lockstep)."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress line."),
+    full: bool = typer.Option(False, "--full", help="Full mode instead of Safe: firmware safety stops OFF."),
+    sim_opts: str = typer.Option("", "--sim-opts", help='Simulator switches, e.g. "gain_left=1.03&slip=0.01".'),
+    wheel_scale: Optional[str] = typer.Option(  # noqa: UP007
+        None, "--wheel-scale", help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel."),
+    no_correction: bool = typer.Option(False, "--no-correction", help="Open loop (no tracking feedback)."),
+) -> None:
+    """Drive a plan on the robot: Safe mode, align, track with the braking monitor, stop at the goal."""
+    if (port is None) == (not sim):
+        raise InputError("give exactly one of --port DEVICE or --sim")
+    if model is not None and model not in _MODELS:
+        raise InputError(f"--model: expected create1 or create2, got {model!r}")
+    if not sim and (realtime or sim_opts):
+        raise InputError("--realtime and --sim-opts apply to --sim only")
+    left_scale, right_scale = _parse_scale(wheel_scale)
+
+    from create_vc.executive import ReferencePath, RunOptions, TrackingGains, execute
+    from create_vc.executive.executive import start_pose
+    from create_vc.executive.telemetry import RunLog
+    from create_vc.workspace import Workspace
+
+    mission, plan, how = load_run_input(mission_or_plan)
+    ref = ReferencePath.from_plan_dict(plan, source=str(mission_or_plan))
+    robot_model = model or mission.robot.model
+    if robot_model != mission.robot.model:
+        print(f"create-vc: warning: driving a {robot_model} with a plan for a {mission.robot.model}",
+              file=sys.stderr)
+    clearance_at = Workspace.from_mission(mission).clearance_at
+    options = RunOptions(full=full, gains=TrackingGains(enabled=not no_correction))
+
+    from create_vc.driver import Create
+
+    serial_port: Any = None
+    device = port
+    if sim:
+        serial_port = _open_sim(mission, robot_model, start_pose(mission, ref).heading_rad, realtime, sim_opts)
+        device = "createsim"
+    if log is not None and log.parent and not log.parent.exists():
+        raise InputError(f"--log {log}: the folder {log.parent} does not exist")
+    create = Create(serial_port if serial_port is not None else device, robot_model,
+                    left_scale=left_scale, right_scale=right_scale)
+    progress = _Progress(quiet)
+    try:
+        with RunLog(log) as run_log:
+            run_log.write("header", format="create-vc/run@1", mission=mission.name, source=str(mission_or_plan),
+                          plan=how, model=robot_model, device=device, full=full, correction=not no_correction,
+                          length=ref.length_m, plan_time=ref.travel_time_s,
+                          goal=[mission.goal.x_m, mission.goal.y_m],
+                          samples=[[round(float(v), 5) for v in row] for row in plan["samples"]])
+            result = execute(create, ref, mission, clearance_at=clearance_at, options=options, log=run_log,
+                             progress=progress, warn=progress.warn)
+            truth_line = None
+            if serial_port is not None:
+                truth_line = _write_truth(run_log, serial_port.sim, mission)
+    finally:
+        progress.close()
+    if result.exit_code == 0:
+        print(f"create-vc: {result.message()}")
+        if truth_line:
+            print(f"create-vc: {truth_line}")
+        return
+    if result.exit_code == 3:
+        raise DeviceError(result.message())
+    raise SafetyStop(result.message())
+
+
+def _open_sim(mission: Any, model: str, heading_rad: float, realtime: bool, sim_opts: str) -> Any:
+    """The simulated port, built from the mission written to a temporary file (removed once loaded)."""
+    import serial
+    import yaml
+
+    from create_vc.mission import mission_to_dict
+
+    fd, path = tempfile.mkstemp(prefix="create-vc-sim-", suffix=".yaml")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            yaml.safe_dump(mission_to_dict(mission), stream)
+        url = sim_url(mission, path, model, heading_rad, realtime, sim_opts)
+        try:
+            return serial.serial_for_url(url, baudrate=115200 if model == "create2" else 57600, timeout=0.1)
+        except (serial.SerialException, ValueError) as error:
+            raise InputError(f"--sim: {error}") from None
+    finally:
+        os.unlink(path)
+
+
+def _write_truth(run_log: Any, simulator: Any, mission: Any) -> str:
+    """Log the simulator's ground truth (every 4th tick) and describe the true final error."""
+    trace = simulator.trace
+    rows = [[t.time_s, t.x_m, t.y_m, t.heading_rad, (t.left_mps + t.right_mps) / 2.0] for t in trace[::4]]
+    truth = simulator.truth
+    error = math.hypot(truth.x_m - mission.goal.x_m, truth.y_m - mission.goal.y_m)
+    run_log.write("truth", trace=rows, final=[truth.x_m, truth.y_m, truth.heading_rad], final_position_error=error)
+    return f"simulator ground truth: final position error {error * 1000:.1f} mm"

@@ -1,0 +1,611 @@
+"""The Open Interface client: one `Create` owns one serial port and speaks SI units to its callers.
+
+Only this layer knows millimetres and opcodes. It never sends motion on its own (refreshing a drive is
+the executive's job), but every way out of a `with Create(...)` block, exceptions and Ctrl-C included,
+stops the wheels and leaves the robot in Passive.
+
+One-shot reads while a stream runs: the stream is paused (150 0), the bytes still in flight are fed to
+the stream parser (so no frame is lost), the input is flushed, the Query List is sent and its reply read,
+and the stream is resumed (150 1). The stall clock restarts at the resume, so the pause itself never
+counts as a stall. Each such read costs about one stream period plus the reply.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+from typing import Any
+
+import serial
+
+from create_vc.driver.clock import Clock, clock_for
+from create_vc.driver.errors import ConnectionLost, ModeError, NoAnswer, StreamStalled, no_answer_message
+from create_vc.driver.frames import SensorFrame, StreamStats
+from create_vc.driver.modes import ModeReader
+from create_vc.driver.motion import (
+    MAX_SPEED_MPS,
+    STOP,
+    DriveCommand,
+    drive_command,
+    drive_direct_command,
+    spin_command,
+)
+from create_vc.driver.odometry import Odometry, Pose2D, Truncation
+from create_vc.errors import DeviceError, InputError
+from firmware_protocol import commands
+from firmware_protocol.models import DEFAULT_BAUD, Mode, Model, as_model, baud_code
+from firmware_protocol.packets import is_valid_id, reply_size
+from firmware_protocol.sensors import decode_query, decode_reply
+from firmware_protocol.stream import ParserStats, StreamFrame, StreamParser, frame_size
+
+#: The OI's stream period (both specs: the robot updates its data every 15 ms).
+STREAM_PERIOD_S = 0.015
+#: A stream is stalled after this many periods without a valid frame (DESIGN.md safety rules).
+STALL_PERIODS = 3
+#: Wait after Start before the first query: the Arduino report in oi_facts §1 used 100 ms; the OI acts
+#: within one 15 ms cycle, so 50 ms leaves margin without slowing connects.
+START_SETTLE_S = 0.05
+#: Wait after a mode command before reading packet 35 back (about one OI cycle plus margin).
+MODE_SETTLE_S = 0.03
+#: Handshake attempts (each waits ``timeout_s`` for the one-byte reply).
+CONNECT_ATTEMPTS = 3
+
+#: Default stream sets: bumps/drops, cliffs, battery, OI mode, requested velocities, and each model's
+#: odometry source (distance/angle on Create 1, encoders on Create 2). 47 bytes per frame on both.
+DEFAULT_STREAM_IDS: dict[Model, tuple[int, ...]] = {
+    Model.CREATE1: (7, 9, 10, 11, 12, 19, 20, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42),
+    Model.CREATE2: (7, 9, 10, 11, 12, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42, 43, 44),
+}
+#: The group holding every packet of a model: 6 (ids 7..42) on Create 1, 100 (ids 7..58) on Create 2.
+ALL_SENSORS_GROUP: dict[Model, int] = {Model.CREATE1: 6, Model.CREATE2: 100}
+#: Song slot beep() overwrites: the last Create 1 slot; 3 on Create 2, valid on every firmware reading.
+BEEP_SONG: dict[Model, int] = {Model.CREATE1: 15, Model.CREATE2: 3}
+#: LED bits by name, per model (oi_facts.md §2.2).
+LED_BITS: dict[Model, dict[str, int]] = {
+    Model.CREATE1: {"play": 0b0010, "advance": 0b1000},
+    Model.CREATE2: {"debris": 0b0001, "spot": 0b0010, "dock": 0b0100, "check_robot": 0b1000},
+}
+
+_PORT_ERRORS = (serial.SerialException, OSError)
+
+
+def stream_budget_bytes(baud: int) -> int:
+    """Whole bytes a serial line moves in one 15 ms stream period (10 bits per byte with 8N1)."""
+    return int(baud * STREAM_PERIOD_S / 10.0)
+
+
+class Create:
+    """An iRobot Create 1 or Create 2 over its Open Interface; see the module docstring.
+
+    ``port`` is a device path or pyserial URL (opened with ``serial.serial_for_url`` at ``baud``, default
+    the model's: 57600 on Create 1, 115200 on Create 2) or an open pyserial port, which the Create then
+    owns, sets to that baud, and closes. ``clock`` defaults to the port's ``clock`` attribute (the
+    simulated port's time), else the monotonic wall clock; every wait goes through it. ``remainder`` says whether the Create 1
+    firmware drops ("drop", the default) or keeps the fractions of packets 19/20 between reads.
+    """
+
+    def __init__(
+        self,
+        port: str | serial.SerialBase,
+        model: str | Model = "create2",
+        baud: int | None = None,
+        *,
+        clock: Clock | None = None,
+        timeout_s: float = 0.1,
+        wheel_base_m: float | None = None,
+        left_scale: float = 1.0,
+        right_scale: float = 1.0,
+        mode_report_workaround: bool | None = None,
+        remainder: Truncation = "drop",
+    ) -> None:
+        try:
+            self.model = as_model(model)
+            if baud is not None:
+                baud_code(baud)
+            self.odometry = Odometry(self.model, wheel_base_m, left_scale, right_scale, truncation=remainder)
+        except ValueError as error:
+            raise InputError(str(error)) from None
+        if not timeout_s > 0:
+            raise InputError(f"timeout_s must be positive, got {timeout_s!r}")
+        self.timeout_s = float(timeout_s)
+        self.baud = baud if baud is not None else DEFAULT_BAUD[self.model]
+        if isinstance(port, str):
+            self.port_name = port
+            try:
+                self._port: Any = serial.serial_for_url(port, baudrate=self.baud, timeout=self.timeout_s)
+            except (*_PORT_ERRORS, ValueError) as error:
+                raise DeviceError(f"cannot open {port}: {_open_failure(error)}") from None
+        else:
+            self._port = port
+            self.port_name = str(getattr(port, "name", None) or getattr(port, "port", None) or port)
+            try:
+                port.baudrate = self.baud
+                port.timeout = self.timeout_s
+            except (*_PORT_ERRORS, ValueError) as error:
+                raise DeviceError(f"cannot configure {self.port_name}: {_one_line(error)}") from None
+        self.clock: Clock = clock if clock is not None else clock_for(self._port)
+        self._modes = ModeReader(mode_report_workaround)
+        self._read_timeout: float | None = self.timeout_s
+        self._connected = False
+        self._closed = False
+        self.last_command: DriveCommand | None = None
+        # Stream state.
+        self._parser: StreamParser | None = None
+        self._stream_ids: tuple[int, ...] = ()
+        self._frame_bytes = 0
+        self._streaming = False
+        self._pending: deque[tuple[float, StreamFrame]] = deque()
+        self._last_frame_s = 0.0
+        self._old_stats = ParserStats()
+        # Odometry bookkeeping: clock time of the last reading fed to it.
+        self._odometry_time_s: float | None = None
+
+    # --- lifecycle ---------------------------------------------------------------------------------
+
+    def __enter__(self) -> Create:
+        try:
+            self.connect()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def connect(self) -> None:
+        """Start the OI and check that the robot answers with its mode (packet 35); NoAnswer if it does not.
+
+        Also pauses any stream an earlier session left running, so the handshake reply is not buried in
+        frames. Afterwards the robot is verified to be in Passive.
+        """
+        self._check_open()
+        raw = None
+        for _ in range(CONNECT_ATTEMPTS):
+            self._write(commands.start())
+            self._write(commands.pause_resume(False))
+            self.clock.sleep(START_SETTLE_S)
+            self._flush_input()
+            self._write(commands.query_list(self.model, [35]))
+            data = self._read_exact(1)
+            if len(data) == 1 and self._modes.decode(data[0]) is not None:
+                raw = data[0]
+                break
+        if raw is None:
+            raise NoAnswer(no_answer_message(self.port_name, self.model.value, self.baud))
+        self._connected = True
+        self._set_mode(Mode.PASSIVE, commands.start(), "Start", first_raw=raw)
+
+    def close(self) -> None:
+        """Stop the wheels, stop the stream and go to Passive, then close the port; never raises.
+
+        Sends Drive Direct 0 (145 0 0 0 0), Pause Stream (150 0) and Start (128, -> Passive). It does not
+        send Create 2's Stop (173): that turns the OI off, and the next session would then need Start
+        at the default baud again; Passive is the documented resting state. Closing twice does nothing.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        self._streaming = False
+        port = self._port
+        for data in (STOP.encode(), commands.pause_resume(False), commands.start()):
+            try:
+                port.write(data)
+            except Exception:  # noqa: BLE001 - a dead port must not stop the remaining steps
+                pass
+        try:
+            port.flush()
+            # Give the robot (or the simulator's lockstep time) a moment to act before the port goes away.
+            self.clock.sleep(MODE_SETTLE_S)
+        except Exception:  # noqa: BLE001
+            pass
+        try:
+            port.close()
+        except Exception:  # noqa: BLE001
+            pass
+
+    # --- modes -------------------------------------------------------------------------------------
+
+    def mode(self) -> Mode:
+        """The robot's OI mode from packet 35, corrected for the +1 report of some 6xx firmware."""
+        raw = self._mode_raw()
+        mode = self._modes.decode(raw)
+        if mode is None:
+            raise ModeError(f"robot on {self.port_name} reported OI mode value {raw}, which is no mode")
+        return mode
+
+    def passive(self) -> None:
+        """Start (128): Passive; sensors only, no actuators."""
+        self._set_mode(Mode.PASSIVE, commands.start(), "Start")
+
+    def safe(self) -> None:
+        """Safe (131): full control; on a cliff, wheel drop or charger the firmware stops, goes Passive."""
+        self._set_mode(Mode.SAFE, commands.safe(), "Safe")
+
+    def full(self) -> None:
+        """Full (132): full control with the firmware's safety checks off."""
+        self._set_mode(Mode.FULL, commands.full(), "Full")
+
+    @property
+    def mode_offset(self) -> int:
+        """The correction applied to packet 35 reports (1 once +1 firmware was detected)."""
+        return self._modes.offset
+
+    def _set_mode(self, expected: Mode, command: bytes, name: str, first_raw: int | None = None) -> None:
+        if first_raw is None:
+            self._write(command)
+            self.clock.sleep(MODE_SETTLE_S)
+            raw = self._mode_raw()
+        else:
+            raw = first_raw
+        if self._modes.decode(raw) == expected:
+            return
+        suspect = self._modes.suspects_offset(raw, expected)
+        # Re-send once: a lost byte or a slow mode change looks like a mismatch on the first read.
+        self._write(command)
+        self.clock.sleep(MODE_SETTLE_S)
+        second = self._mode_raw()
+        if suspect and second == raw:
+            self._modes.confirm_offset()  # two consistent expected+1 reports: +1 firmware (modes.py)
+        seen = self._modes.decode(second)
+        if seen == expected:
+            return
+        seen_text = seen.name.capitalize() if seen is not None else f"invalid value {second}"
+        hint = ""
+        if expected is not Mode.PASSIVE:
+            hint = "; the robot refuses or leaves Safe on a dropped wheel, a cliff or a charger"
+        raise ModeError(
+            f"robot on {self.port_name} reports mode {seen_text} after {name} was sent "
+            f"(expected {expected.name.capitalize()}){hint}"
+        )
+
+    def _mode_raw(self) -> int:
+        data = self._exchange(commands.query_list(self.model, [35]), 1, "Query List [35]")
+        return data[0]
+
+    # --- motion ------------------------------------------------------------------------------------
+
+    def drive(self, speed_mps: float, radius_m: float) -> DriveCommand:
+        """Drive (137) at mean speed ``speed_mps`` around a centre ``radius_m`` to the left (negative: right).
+
+        Speed is rounded to mm/s and clamped to +-0.5 m/s. ``radius_m = +-math.inf`` is straight; beyond
+        +-2 m the radius is sent as +-2000 mm (the firmware's largest arc, sign kept, so nothing jumps to
+        straight); below 1 mm it is refused with ValueError (use spin()). Returns the values sent.
+        """
+        return self._send_motion(drive_command(speed_mps, radius_m))
+
+    def spin(self, speed_mps: float) -> DriveCommand:
+        """Turn in place, each wheel at ``|speed_mps|`` (clamped to 0.5 m/s); positive = counter-clockwise."""
+        return self._send_motion(spin_command(speed_mps))
+
+    def drive_direct(self, left_mps: float, right_mps: float) -> DriveCommand:
+        """Drive Direct (145): each wheel's speed, rounded to mm/s and clamped to +-0.5 m/s."""
+        return self._send_motion(drive_direct_command(left_mps, right_mps))
+
+    def stop(self) -> DriveCommand:
+        """Stop both wheels (Drive Direct 0, 0)."""
+        return self._send_motion(STOP)
+
+    def _send_motion(self, command: DriveCommand) -> DriveCommand:
+        self._check_open()
+        self._write(command.encode())
+        self.last_command = command
+        left, right = command.wheel_speeds_mps(self.odometry.wheel_base_m)
+        self.odometry.command(*_reachable(left, right))
+        return command
+
+    # --- LEDs and songs ----------------------------------------------------------------------------
+
+    def leds(self, *, power_color: int = 0, power_intensity: int = 0, **named: bool) -> None:
+        """LEDs (139): power LED colour (0 green..255 red) and intensity, plus the model's named LEDs.
+
+        Names: Create 1 ``play``, ``advance``; Create 2 ``debris``, ``spot``, ``dock``, ``check_robot``.
+        Acts in Safe and Full only (the firmware ignores it in Passive).
+        """
+        names = LED_BITS[self.model]
+        bits = 0
+        for name, on in named.items():
+            if name not in names:
+                raise ValueError(f"{self.model.value} has no LED {name!r}; it has {', '.join(names)}")
+            bits |= names[name] if on else 0
+        self._check_open()
+        self._write(commands.leds(self.model, bits, power_color, power_intensity))
+
+    def define_song(self, number: int, notes: Sequence[tuple[int, float]]) -> None:
+        """Song (140): store 1..16 (MIDI note, duration in s) pairs; durations round to 1/64 s (max ~4 s)."""
+        converted: list[tuple[int, int]] = []
+        for i, (note, duration_s) in enumerate(notes):
+            ticks = round(float(duration_s) * 64.0)
+            if not 1 <= ticks <= 255:
+                raise ValueError(f"notes[{i}] duration must be 1/64 s..255/64 s, got {duration_s!r}")
+            converted.append((note, ticks))
+        data = commands.song(number, converted, self.model)
+        self._check_open()
+        self._write(data)
+
+    def play_song(self, number: int) -> None:
+        """Play (141) a defined song; acts in Safe and Full only."""
+        self._check_open()
+        self._write(commands.play(number, self.model))
+
+    def beep(self) -> None:
+        """A short beep (an eighth-second C5) in the beep song slot (Create 1: 15, Create 2: 3)."""
+        self.define_song(BEEP_SONG[self.model], [(72, 0.125)])
+        self.play_song(BEEP_SONG[self.model])
+
+    # --- one-shot sensing --------------------------------------------------------------------------
+
+    def query(self, ids: Sequence[int]) -> dict[int, int]:
+        """Query List (149) of packets or groups: member id -> value. DeviceError on a short reply."""
+        ids = self._checked_ids(ids)
+        size = sum(reply_size(self.model, pid) for pid in ids)
+        data = self._exchange(commands.query_list(self.model, ids), size, f"Query List {ids}")
+        return self._absorb(decode_query(self.model, ids, data))
+
+    def read_sensors(self, packet_id: int) -> dict[int, int]:
+        """Sensors (142) for one packet or group: member id -> value."""
+        (packet_id,) = self._checked_ids([packet_id])
+        data = self._exchange(
+            commands.sensors(self.model, packet_id), reply_size(self.model, packet_id), f"Sensors {packet_id}"
+        )
+        return self._absorb(decode_reply(self.model, packet_id, data))
+
+    def read_all(self) -> dict[int, int]:
+        """Every packet of the model in one read (group 6 on Create 1, group 100 on Create 2)."""
+        return self.read_sensors(ALL_SENSORS_GROUP[self.model])
+
+    def _checked_ids(self, ids: Sequence[int]) -> list[int]:
+        checked = list(ids)
+        if not checked:
+            raise ValueError("ids must name at least one sensor packet")
+        for pid in checked:
+            if isinstance(pid, bool) or not isinstance(pid, int) or not is_valid_id(self.model, pid):
+                raise ValueError(f"{pid!r} is not a sensor packet or group on {self.model.value}")
+        return checked
+
+    def _exchange(self, request: bytes, size: int, what: str) -> bytes:
+        """Send a request and read exactly ``size`` reply bytes, pausing a running stream around it."""
+        self._check_open()
+        paused = self._streaming
+        if paused:
+            self._pause_for_query()
+        else:
+            self._flush_input()
+        try:
+            self._write(request)
+            data = self._read_exact(size)
+        finally:
+            if paused:
+                self._write(commands.pause_resume(True))
+                self._last_frame_s = self.clock.now()
+        if len(data) < size:
+            raise DeviceError(
+                f"short reply from the robot on {self.port_name} to {what}: {len(data)} of {size} bytes "
+                f"within {self.timeout_s:g} s"
+            )
+        return data
+
+    def _pause_for_query(self) -> None:
+        """Pause the stream and hand the frames still in flight to the parser before flushing."""
+        self._write(commands.pause_resume(False))
+        # The OI acts on the pause within one cycle; a frame already started still has to arrive.
+        self.clock.sleep(STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud + 0.005)
+        waiting = self._in_waiting()
+        if waiting:
+            self._parse(self._read(waiting, 0.0))
+        self._flush_input()
+
+    # --- streaming ---------------------------------------------------------------------------------
+
+    def start_stream(self, ids: Sequence[int] | None = None) -> None:
+        """Stream (148) ``ids`` every 15 ms (default: DEFAULT_STREAM_IDS); InputError if a frame won't fit.
+
+        A frame must fit one period at the port's baud (172 bytes at 115200, 86 at 57600, 28 at 19200),
+        or the robot's output falls behind and frames corrupt.
+        """
+        chosen = self._checked_ids(ids if ids is not None else DEFAULT_STREAM_IDS[self.model])
+        size = frame_size(self.model, chosen)
+        budget = stream_budget_bytes(self.baud)
+        if size > budget:
+            raise InputError(
+                f"a stream of packets {chosen} needs {size} bytes per 15 ms frame but {self.baud} baud "
+                f"carries {budget}; stream fewer packets or use a higher baud"
+            )
+        data = commands.stream(self.model, chosen)
+        self._check_open()
+        self._flush_input()
+        self._write(data)
+        self._retire_parser()
+        self._parser = StreamParser(self.model, expected_ids=chosen)
+        self._stream_ids = tuple(chosen)
+        self._frame_bytes = size
+        self._streaming = True
+        self._pending.clear()
+        self._last_frame_s = self.clock.now()
+
+    def stop_stream(self) -> None:
+        """Pause the stream (150 0); frames not yet read are discarded."""
+        self._check_open()
+        self._write(commands.pause_resume(False))
+        self._streaming = False
+        self._pending.clear()
+
+    @property
+    def streaming(self) -> bool:
+        return self._streaming
+
+    @property
+    def stream_ids(self) -> tuple[int, ...]:
+        """The packets of the current (or last) stream, in frame order."""
+        return self._stream_ids
+
+    @property
+    def stream_stats(self) -> StreamStats:
+        """Frames, corrupt frames (well-formed, bad checksum: libcreate's count) and garbage bytes skipped."""
+        total = ParserStats(**self._old_stats.as_dict())
+        if self._parser is not None:
+            for key, value in self._parser.stats.as_dict().items():
+                setattr(total, key, getattr(total, key) + value)
+        return StreamStats(
+            frames=total.frames, corrupt_frames=total.bad_checksums, bytes_skipped=total.bytes_skipped
+        )
+
+    @property
+    def parser_stats(self) -> ParserStats:
+        """The current stream parser's full statistics (rejected candidates by reason)."""
+        return self._parser.stats if self._parser is not None else ParserStats()
+
+    def read_frame(self) -> SensorFrame:
+        """The next valid stream frame; StreamStalled after 3 periods (45 ms) without one, ConnectionLost on
+        a port failure. Updates ``odometry`` when the frame carries its packets.
+
+        After a StreamStalled the stall clock restarts, so a caller that keeps waiting gets 3 more periods.
+        """
+        if not self._streaming or self._parser is None:
+            raise RuntimeError("read_frame() needs a running stream: call start_stream() first")
+        deadline = self._last_frame_s + STALL_PERIODS * STREAM_PERIOD_S
+        while not self._pending:
+            remaining = deadline - self.clock.now()
+            # Always look at what is already buffered, even past the deadline: a late caller is no stall.
+            data = self._read(self._wanted_bytes(), max(remaining, 0.0))
+            if data:
+                self._parse(data)
+            if not self._pending and self.clock.now() >= deadline:
+                self._last_frame_s = self.clock.now()
+                raise StreamStalled(
+                    f"no valid sensor frame from the robot on {self.port_name} for "
+                    f"{STALL_PERIODS * STREAM_PERIOD_S * 1000:.0f} ms ({STALL_PERIODS} stream periods)"
+                )
+        time_s, frame = self._pending.popleft()
+        values = frame.values
+        if 35 in values:
+            self._modes.decode(values[35])  # a raw 4 latches the +1 correction
+        sensor_frame = SensorFrame(time_s=time_s, values=values, mode_offset=self._modes.offset)
+        self._absorb(values, time_s)
+        return sensor_frame
+
+    def _wanted_bytes(self) -> int:
+        waiting = self._in_waiting()
+        if waiting:
+            return waiting
+        assert self._parser is not None
+        missing = self._frame_bytes - self._parser.buffered
+        return missing if missing > 0 else 1
+
+    def _parse(self, data: bytes) -> None:
+        if self._parser is None:
+            return
+        frames = self._parser.feed(data)
+        if frames:
+            now = self.clock.now()
+            self._pending.extend((now, frame) for frame in frames)
+            self._last_frame_s = now
+
+    def _retire_parser(self) -> None:
+        if self._parser is not None:
+            for key, value in self._parser.stats.as_dict().items():
+                setattr(self._old_stats, key, getattr(self._old_stats, key) + value)
+            self._parser = None
+
+    # --- odometry ----------------------------------------------------------------------------------
+
+    @property
+    def pose(self) -> Pose2D:
+        """The odometry pose (``odometry.pose``)."""
+        return self.odometry.pose
+
+    def _absorb(self, values: dict[int, int], time_s: float | None = None) -> dict[int, int]:
+        """Feed a reading to the odometry (every read of 19/20 resets them on the robot, so none is lost)."""
+        now = self.clock.now() if time_s is None else time_s
+        if 35 in values:
+            mode = self._modes.decode(values[35])
+            if mode in (Mode.OFF, Mode.PASSIVE):
+                self.odometry.command(0.0, 0.0)  # the firmware stops the wheels in Passive
+        if Odometry.uses(values):
+            dt = 0.0 if self._odometry_time_s is None else now - self._odometry_time_s
+            self.odometry.update(values, dt)
+            self._odometry_time_s = now
+        return values
+
+    # --- port I/O ----------------------------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise DeviceError(f"the connection to {self.port_name} is closed")
+
+    def _lost(self, action: str, error: BaseException) -> ConnectionLost:
+        return ConnectionLost(
+            f"lost the connection to the robot on {self.port_name} while {action}: {_one_line(error)}"
+        )
+
+    def _write(self, data: bytes) -> None:
+        try:
+            self._port.write(data)
+        except _PORT_ERRORS as error:
+            raise self._lost("writing", error) from None
+
+    def _read(self, size: int, timeout_s: float) -> bytes:
+        try:
+            if self._read_timeout != timeout_s:
+                self._port.timeout = timeout_s
+                self._read_timeout = timeout_s
+            return bytes(self._port.read(size))
+        except _PORT_ERRORS as error:
+            raise self._lost("reading", error) from None
+
+    def _read_exact(self, size: int) -> bytes:
+        """Up to ``size`` bytes, waiting at most ``timeout_s`` of clock time in total."""
+        deadline = self.clock.now() + self.timeout_s
+        data = b""
+        while len(data) < size:
+            remaining = deadline - self.clock.now()
+            if remaining <= 0:
+                break
+            data += self._read(size - len(data), remaining)
+        return data
+
+    def _in_waiting(self) -> int:
+        try:
+            return int(self._port.in_waiting)
+        except _PORT_ERRORS as error:
+            raise self._lost("reading", error) from None
+
+    def _flush_input(self) -> None:
+        try:
+            self._port.reset_input_buffer()
+        except _PORT_ERRORS as error:
+            raise self._lost("flushing input", error) from None
+
+
+def _reachable(left_mps: float, right_mps: float) -> tuple[float, float]:
+    """Wheel speeds scaled down together (keeping the arc) to the 0.5 m/s a wheel can reach.
+
+    An assumption about the firmware for tight Drive arcs, used only by the odometry's prediction.
+    """
+    fastest = max(abs(left_mps), abs(right_mps))
+    if not math.isfinite(fastest):
+        return 0.0, 0.0
+    scale = MAX_SPEED_MPS / fastest if fastest > MAX_SPEED_MPS else 1.0
+    return left_mps * scale, right_mps * scale
+
+
+def _open_failure(error: BaseException) -> str:
+    """Why a port would not open, in words a user can act on."""
+    errno = getattr(error, "errno", None)
+    if errno == 2:
+        return "no such device; check the path (ls /dev/ttyUSB* /dev/ttyACM*) and the USB cable"
+    if errno == 13:
+        return "permission denied; join the group owning the device (often dialout) and log in again"
+    if errno == 16:
+        return "the device is busy; another program has it open"
+    return _one_line(error)
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return text or type(error).__name__

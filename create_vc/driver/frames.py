@@ -1,0 +1,58 @@
+"""What the driver hands out from the sensor stream: timestamped decoded frames and stream statistics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from firmware_protocol.models import Mode
+from firmware_protocol.sensors import BumpsWheelDrops
+
+_CLIFF_IDS = (9, 10, 11, 12)
+
+
+@dataclass(frozen=True)
+class SensorFrame:
+    """One valid stream frame: packet id -> value, stamped with the clock time it was parsed.
+
+    ``mode_offset`` is the driver's correction for firmware that reports packet 35 one too high
+    (see create_vc.driver.modes); ``mode`` applies it.
+    """
+
+    time_s: float
+    values: dict[int, int]
+    mode_offset: int = field(default=0, repr=False)
+
+    @property
+    def bumps(self) -> BumpsWheelDrops:
+        """Packet 7 as flags (all False if the stream does not carry it)."""
+        return BumpsWheelDrops.from_raw(self.values.get(7, 0))
+
+    @property
+    def cliff(self) -> bool:
+        """True if any of the cliff sensors 9..12 in the frame sees a cliff."""
+        return any(self.values.get(pid, 0) for pid in _CLIFF_IDS)
+
+    @property
+    def wheel_drop(self) -> bool:
+        """True if packet 7 reports any wheel (or, on Create 1, the caster) dropped."""
+        return self.bumps.any_drop
+
+    @property
+    def mode(self) -> Mode | None:
+        """The OI mode (packet 35) corrected for the +1 firmware quirk; None if absent or invalid."""
+        raw = self.values.get(35)
+        if raw is None:
+            return None
+        if raw == 0:
+            return Mode.OFF
+        corrected = raw - self.mode_offset
+        return Mode(corrected) if 0 <= corrected <= 3 else None
+
+
+@dataclass(frozen=True)
+class StreamStats:
+    """Stream health since the Create connected: valid frames, rejected (corrupt) frames, garbage bytes."""
+
+    frames: int = 0
+    corrupt_frames: int = 0
+    bytes_skipped: int = 0

@@ -1,0 +1,146 @@
+"""One loop step as a pure state machine: (state, odometry pose, dt) -> (next state, command, record).
+
+Phases: ``align`` (turn in place to the path's start heading), ``track`` (follow the path to the next
+stop), ``turn`` (a turn in place inside the plan), ``done``. No I/O and no clock here: the executive feeds
+one step per sensor frame and sends the command; tests feed synthetic poses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+from create_vc.executive.governor import SpeedLimits, govern_speed, spin_speed
+from create_vc.executive.monitor import StopReason
+from create_vc.executive.reference import ReferencePath, wrap_angle
+from create_vc.executive.tracking import TrackingGains, curvature_command
+
+#: No progress for this long while tracking (or turning) means the robot cannot go on safely.
+STALL_TIMEOUT_S = 5.0
+
+
+@dataclass(frozen=True)
+class Command:
+    """What to send: ``drive`` (forward speed on a curvature), ``spin`` (wheel speed, + CCW) or ``stop``."""
+
+    kind: str
+    speed_mps: float = 0.0
+    curvature_per_m: float = 0.0
+    wheel_mps: float = 0.0
+
+    @property
+    def moving(self) -> bool:
+        return (self.kind == "drive" and self.speed_mps != 0.0) or (self.kind == "spin" and self.wheel_mps != 0.0)
+
+
+STOP = Command("stop")
+
+
+@dataclass(frozen=True)
+class LoopState:
+    """Everything the loop remembers between steps."""
+
+    phase: str = "align"
+    leg: int = 0  # index into ReferencePath.stops(): the stop the robot is heading for
+    s_m: float = 0.0
+    speed_mps: float = 0.0  # last commanded forward speed
+    wheel_mps: float = 0.0  # last commanded spin wheel speed
+    target_heading_rad: float = 0.0
+    progress_time_s: float = 0.0  # last time progress was made (stall detection)
+    progress_mark: float = 0.0  # s or |heading error| at that time
+    brake_overrides: int = 0
+
+
+@dataclass(frozen=True)
+class StepResult:
+    state: LoopState
+    command: Command
+    record: dict[str, Any]
+    events: tuple[str, ...] = ()
+    fault: StopReason | None = None
+
+
+class LoopContext:
+    """The fixed inputs of every step: the reference, the limits, the gains, the clearance query."""
+
+    def __init__(self, ref: ReferencePath, limits: SpeedLimits, gains: TrackingGains,
+                 clearance_at: Callable[[float, float], float]) -> None:
+        self.ref = ref
+        self.limits = limits
+        self.gains = gains
+        self.clearance_at = clearance_at
+        self.stops = ref.stops()
+
+    def initial_state(self, time_s: float) -> LoopState:
+        return LoopState(phase="align", target_heading_rad=self.ref.start_heading(), progress_time_s=time_s,
+                         progress_mark=math.inf)
+
+
+def _stalled(state: LoopState, time_s: float, mark: float, improving: bool) -> tuple[LoopState, bool]:
+    if improving:
+        return replace(state, progress_time_s=time_s, progress_mark=mark), False
+    return state, time_s - state.progress_time_s > STALL_TIMEOUT_S
+
+
+def step(state: LoopState, time_s: float, pose: tuple[float, float, float], dt_s: float,
+         ctx: LoopContext) -> StepResult:
+    """Advance the loop by one sensor frame. ``pose`` is the odometry (x, y, heading)."""
+    x, y, heading = pose
+    limits = ctx.limits
+    record: dict[str, Any] = {"t": time_s, "phase": state.phase, "pose": [x, y, heading]}
+    if state.phase == "done":
+        return StepResult(state, STOP, record)
+
+    if state.phase in ("align", "turn"):
+        error = wrap_angle(state.target_heading_rad - heading)
+        w = spin_speed(state.wheel_mps, error, dt_s, limits)
+        record.update(heading_error=-error, w_cmd=w, s=state.s_m)
+        mark = abs(error)
+        state, stalled = _stalled(state, time_s, min(mark, state.progress_mark), mark < state.progress_mark - 1e-3)
+        if abs(error) <= limits.spin_tolerance_rad and abs(state.wheel_mps) <= limits.decel_mps2 * dt_s + 1e-12:
+            nxt = replace(state, phase="track", wheel_mps=0.0, speed_mps=0.0, progress_time_s=time_s,
+                          progress_mark=state.s_m)
+            return StepResult(nxt, STOP, record, (f"{state.phase} done, heading error {math.degrees(error):.2f}°",))
+        if stalled:
+            return StepResult(replace(state, wheel_mps=0.0), STOP, record,
+                              fault=StopReason("stalled", "turn in place made no progress for 5 s"))
+        return StepResult(replace(state, wheel_mps=w), Command("spin", wheel_mps=w), record)
+
+    # phase == "track"
+    ref = ctx.ref
+    s_stop = ctx.stops[state.leg]
+    s_start = ctx.stops[state.leg - 1] if state.leg > 0 else 0.0
+    ahead = max(0.1, 4.0 * state.speed_mps * dt_s + 0.05)
+    proj = ref.project(x, y, heading, state.s_m, back_m=0.05, ahead_m=ahead, s_min_m=s_start, s_max_m=s_stop)
+    clearance = ctx.clearance_at(x, y)
+    kappa = curvature_command(proj.curvature_per_m, proj.lateral_error_m, proj.heading_error_rad, ctx.gains)
+    remaining = s_stop - proj.s_m
+    v_plan = ref.speed_at(proj.s_m)
+    decision = govern_speed(state.speed_mps, v_plan, remaining, clearance, kappa, dt_s, limits)
+    v = decision.speed_mps
+    record.update(s=proj.s_m, ref=[proj.x_m, proj.y_m, proj.heading_rad, proj.curvature_per_m],
+                  lateral_error=proj.lateral_error_m, heading_error=proj.heading_error_rad,
+                  clearance=clearance, v_plan=v_plan, v_safe=decision.safe_speed_mps, v_cmd=v,
+                  kappa_cmd=kappa, limit=decision.limit)
+    events: tuple[str, ...] = ()
+    overrides = state.brake_overrides
+    previous_speed = state.speed_mps
+    if decision.brake_override:
+        overrides += 1
+        events = (f"braking monitor cut the speed to {v:.3f} m/s (clearance {clearance:.3f} m)",)
+    state = replace(state, s_m=proj.s_m, speed_mps=v, brake_overrides=overrides)
+    if remaining <= limits.stop_tolerance_m and previous_speed <= limits.decel_mps2 * dt_s + 1e-12:
+        # Arrived at the stop: the last step down to 0 is within decel·dt.
+        record["v_cmd"] = 0.0
+        if state.leg + 1 >= len(ctx.stops):
+            return StepResult(replace(state, phase="done", speed_mps=0.0), STOP, record, (*events, "goal reached"))
+        nxt = replace(state, phase="turn", leg=state.leg + 1, speed_mps=0.0, wheel_mps=0.0,
+                      target_heading_rad=ref.heading_after(s_stop), progress_time_s=time_s, progress_mark=math.inf)
+        return StepResult(nxt, STOP, record, (*events, f"stop at s = {s_stop:.3f} m for a turn in place"))
+    state, stalled = _stalled(state, time_s, proj.s_m, proj.s_m > state.progress_mark + 1e-3)
+    if stalled:
+        return StepResult(replace(state, speed_mps=0.0), STOP, record, events,
+                          StopReason("stalled", f"no progress for 5 s (safe speed {decision.safe_speed_mps:.3f} m/s)"))
+    return StepResult(state, Command("drive", speed_mps=v, curvature_per_m=kappa), record, events)

@@ -1,0 +1,377 @@
+"""The mission run: connect, check the battery, Safe mode, align, track, stop at the goal, song, Passive.
+
+The loop is clocked by the robot's sensor stream: one step per 15 ms frame (``Create.read_frame``), never
+by sleeping. Every step checks the frame for faults, projects the odometry pose on the reference path,
+runs the pure controller step and sends a Drive command when it changed, or every ``refresh_s``
+otherwise. Every way out — the goal, a fault, Ctrl-C, an exception — stops the wheels first.
+
+If the host dies mid-run nothing can stop the robot: the OI keeps executing the last Drive command
+(oi_facts §7.5). The loop therefore never sends a moving command that it does not replace within one
+frame, and at the goal the last command is a stop.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from create_vc.driver.create import Create
+from create_vc.driver.errors import ConnectionLost, StreamStalled
+from create_vc.driver.frames import SensorFrame
+from create_vc.driver.motion import DriveCommand, drive_command, drive_direct_command, spin_command
+from create_vc.driver.motion import STOP as STOP_COMMAND
+from create_vc.driver.odometry import Pose2D
+from create_vc.braking import braking_distance
+from create_vc.errors import CreateVcError, DeviceError
+from create_vc.executive.controller import Command, LoopContext, LoopState, StepResult, step
+from create_vc.executive.governor import SpeedLimits
+from create_vc.executive.monitor import StopReason, frame_fault, odometry_jump
+from create_vc.executive.reference import ReferencePath, wrap_angle
+from create_vc.executive.telemetry import FORMAT, RunLog
+from create_vc.executive.tracking import TrackingGains
+from create_vc.mission import Mission
+from firmware_protocol.models import Mode, geometry
+
+#: Resend an unchanged command this often (s). Motion commands change nearly every frame anyway; the
+#: refresh covers a command byte lost on the wire.
+REFRESH_S = 0.2
+#: Below this battery fraction the run is refused; below WARN_BATTERY it warns.
+MIN_BATTERY = 0.05
+WARN_BATTERY = 0.2
+#: The goal song (MIDI note, seconds): a rising C-major arpeggio, short enough not to delay the exit.
+GOAL_SONG = ((72, 0.125), (76, 0.125), (79, 0.25))
+GOAL_SONG_SLOT = 1
+#: |radius| above this cannot be sent as a Drive radius (firmware limit ±2000 mm): those gentle curves
+#: go out as Drive Direct wheel speeds instead, which express any curvature to 1 mm/s.
+MAX_DRIVE_RADIUS_M = 2.0
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run: Full instead of Safe mode, tracking gains, the goal song, the refresh interval."""
+
+    full: bool = False
+    gains: TrackingGains = field(default_factory=TrackingGains)
+    song: bool = True
+    refresh_s: float = REFRESH_S
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What happened: exit code (0 goal, 1 safety stop, 3 device), the reason, where, and the figures."""
+
+    exit_code: int
+    reason: str
+    stop_code: str | None
+    final_pose: tuple[float, float, float]
+    final_s_m: float
+    final_position_error_m: float  # odometry pose to the goal
+    travel_time_s: float  # from the first tracking step to the stop
+    plan_time_s: float
+    max_lateral_error_m: float
+    min_braking_margin_m: float  # min over tracking steps of clearance − d(commanded speed), odometry pose
+    steps: int
+    step_cpu_median_s: float
+    step_cpu_p99_s: float
+    brake_overrides: int
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def ok(self) -> bool:
+        return self.exit_code == 0
+
+    def message(self) -> str:
+        """One line for the user."""
+        x, y, h = self.final_pose
+        where = f"at x={x:.3f} y={y:.3f} heading={math.degrees(h):.1f}° s={self.final_s_m:.3f} m"
+        if self.ok:
+            return (f"goal reached in {self.travel_time_s:.2f} s (plan {self.plan_time_s:.2f} s), final position "
+                    f"error {self.final_position_error_m * 1000:.1f} mm (odometry), max lateral error "
+                    f"{self.max_lateral_error_m * 1000:.1f} mm")
+        return f"run stopped: {self.reason} {where}"
+
+
+def speed_limits(mission: Mission) -> SpeedLimits:
+    """The governor's limits for a mission's robot (model geometry for the wheel base and speed steps)."""
+    robot = mission.robot
+    geo = geometry(robot.model)
+    step = 0.0285 if robot.model == "create2" else 0.0
+    return SpeedLimits(max_speed_mps=robot.max_speed_mps, accel_mps2=robot.accel_mps2,
+                       decel_mps2=robot.decel_mps2, reaction_time_s=robot.reaction_time_s,
+                       half_track_m=geo.wheel_base_m / 2.0, speed_step_mps=step)
+
+
+def motion_request(command: Command, half_track_m: float) -> tuple[str, tuple[float, ...]]:
+    """The Create method and arguments for a controller command: drive, spin, drive_direct or stop."""
+    if command.kind == "spin" and command.wheel_mps != 0.0:
+        return "spin", (command.wheel_mps,)
+    if command.kind != "drive" or command.speed_mps == 0.0:
+        return "stop", ()
+    v, kappa = command.speed_mps, command.curvature_per_m
+    if kappa == 0.0:
+        return "drive", (v, math.inf)
+    if abs(kappa) >= 1.0 / MAX_DRIVE_RADIUS_M:
+        return "drive", (v, 1.0 / kappa)
+    # A gentle curve beyond the Drive radius range: wheel speeds v(1 ∓ κ·b/2), continuous with the
+    # ±2000 mm Drive arc at the boundary and with straight at κ = 0.
+    return "drive_direct", (v * (1.0 - kappa * half_track_m), v * (1.0 + kappa * half_track_m))
+
+
+_PURE = {"drive": drive_command, "spin": spin_command, "drive_direct": drive_direct_command,
+         "stop": lambda: STOP_COMMAND}
+
+
+def to_drive_command(command: Command, half_track_m: float) -> DriveCommand:
+    """The OI command (opcode and firmware integers) a controller command becomes; pure."""
+    name, args = motion_request(command, half_track_m)
+    return _PURE[name](*args)  # type: ignore[operator, no-any-return]
+
+
+class _Sender:
+    """Sends commands through the Create only when they change or the refresh interval has passed."""
+
+    def __init__(self, create: Create, refresh_s: float, half_track_m: float) -> None:
+        self.create = create
+        self.refresh_s = refresh_s
+        self.half_track_m = half_track_m
+        self.last: DriveCommand | None = None
+        self.last_time = -math.inf
+
+    def send(self, command: Command, now_s: float) -> tuple[DriveCommand, bool]:
+        """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent)."""
+        name, args = motion_request(command, self.half_track_m)
+        oi = _PURE[name](*args)  # type: ignore[operator]
+        if oi == self.last and now_s - self.last_time < self.refresh_s:
+            return oi, False
+        sent = getattr(self.create, name)(*args)
+        self.last, self.last_time = sent, now_s
+        return sent, True
+
+
+def _start_pose(mission: Mission, ref: ReferencePath) -> Pose2D:
+    """Where the odometry starts: the mission's start; its heading, else the plan's first heading."""
+    heading = mission.start.heading_rad
+    if heading is None:
+        first_turn = ref.turns[0] if ref.turns and ref.turns[0].s_m == 0.0 else None
+        heading = first_turn.heading_before_rad if first_turn is not None else ref.start_heading()
+    return Pose2D(mission.start.x_m, mission.start.y_m, heading)
+
+
+def _check_battery(create: Create, log: RunLog) -> list[str]:
+    values = create.query([22, 25, 26])
+    charge, capacity = values.get(25, 0), values.get(26, 0)
+    warnings: list[str] = []
+    if capacity > 0:
+        fraction = charge / capacity
+        log.write("event", t=create.clock.now(), event="battery", charge_mah=charge, capacity_mah=capacity,
+                  voltage_v=values.get(22, 0) / 1000.0)
+        if fraction < MIN_BATTERY:
+            raise DeviceError(f"battery on {create.port_name} at {fraction:.0%} ({charge} of {capacity} mAh); "
+                              f"charge it before a run")
+        if fraction < WARN_BATTERY:
+            warnings.append(f"battery low: {fraction:.0%} ({charge} of {capacity} mAh)")
+    return warnings
+
+
+def execute(create: Create, ref: ReferencePath, mission: Mission, *, clearance_at: Callable[[float, float], float],
+            options: RunOptions | None = None, log: RunLog | None = None,
+            progress: Callable[[dict[str, Any]], None] | None = None,
+            warn: Callable[[str], None] | None = None) -> RunResult:
+    """Run the plan on ``create`` (not yet connected; this owns the session and closes it).
+
+    Returns a RunResult; never raises for a safety stop. DeviceError (exit 3) if the robot cannot be
+    reached or refuses the mode; ConnectionLost mid-run becomes a result with exit code 3.
+    """
+    options = options or RunOptions()
+    log = log or RunLog(None)
+    warn = warn or (lambda _msg: None)
+    limits = speed_limits(mission)
+    ctx = LoopContext(ref, limits, options.gains, clearance_at)
+    warnings: list[str] = []
+    tracker = _Tracker(ref, mission, limits)
+    try:
+        create.connect()
+        for w in _check_battery(create, log):
+            warnings.append(w)
+            warn(w)
+        if options.full:
+            w = "Full mode: the firmware's cliff and wheel-drop safety stops are off"
+            warnings.append(w)
+            warn(w)
+            create.full()
+        else:
+            create.safe()
+        expected_mode = Mode.FULL if options.full else Mode.SAFE
+        create.odometry.reset(_start_pose(mission, ref))
+        sender = _Sender(create, options.refresh_s, limits.half_track_m)
+        create.start_stream()
+        log.write("event", t=create.clock.now(), event="start", mode=expected_mode.name.lower(),
+                  start_pose=list(create.pose))
+        result = _loop(create, ctx, expected_mode, sender, tracker, log, progress)
+        if result is None:  # goal reached
+            if options.song:
+                try:
+                    create.define_song(GOAL_SONG_SLOT, GOAL_SONG)
+                    create.play_song(GOAL_SONG_SLOT)
+                except CreateVcError:
+                    pass
+            create.passive()
+            result = tracker.result(0, "goal reached", None, create.pose, warnings)
+        else:
+            _safe_stop(create)
+            result = tracker.result(result[0], result[1].detail, result[1].code, create.pose, warnings)
+    except ConnectionLost as error:
+        _safe_stop(create)
+        result = tracker.result(3, f"{error} (the robot may still be moving: switch it off)", "connection",
+                                create.pose, warnings)
+    except KeyboardInterrupt:
+        _safe_stop(create)
+        result = tracker.result(1, "interrupted (Ctrl-C)", "interrupted", create.pose, warnings)
+    except BaseException:
+        _safe_stop(create)
+        raise
+    finally:
+        create.close()
+    log.write("summary", **tracker.summary(result))
+    return result
+
+
+def _safe_stop(create: Create) -> None:
+    """Stop the wheels, never raising (the port may be gone)."""
+    try:
+        if not create.closed:
+            create.stop()
+    except Exception:  # noqa: BLE001 - close() tries again
+        pass
+
+
+def _loop(create: Create, ctx: LoopContext, expected_mode: Mode, sender: _Sender, tracker: _Tracker,
+          log: RunLog, progress: Callable[[dict[str, Any]], None] | None) -> tuple[int, StopReason] | None:
+    """The stream-clocked loop. Returns None at the goal, else (exit code, reason) after stopping the wheels."""
+    state: LoopState | None = None
+    previous_time: float | None = None
+    previous_pose: tuple[float, float, float] | None = None
+    while True:
+        try:
+            frame: SensorFrame = create.read_frame()
+        except StreamStalled as error:
+            create.stop()
+            tracker.note_stop_step(create.clock.now())
+            return 1, StopReason("stream", f"lost sensor stream: {error}")
+        t0 = time.perf_counter()
+        now = frame.time_s
+        pose = tuple(create.pose)
+        assert len(pose) == 3
+        fault = frame_fault(frame, expected_mode)
+        dt = 0.015 if previous_time is None else max(now - previous_time, 1e-3)
+        if fault is None and previous_pose is not None:
+            fault = odometry_jump(previous_pose, pose, dt, 2.0 * ctx.limits.half_track_m)  # type: ignore[arg-type]
+        if fault is not None:
+            create.stop()  # at once, before anything else
+            tracker.note_stop_step(now)
+            log.write("event", t=now, event="fault", code=fault.code, detail=fault.detail, pose=list(pose),
+                      s=tracker.s)
+            return 1, fault
+        if state is None:
+            state = ctx.initial_state(now)
+        result: StepResult = step(state, now, pose, dt, ctx)  # type: ignore[arg-type]
+        command, sent = sender.send(result.command, now)
+        tracker.observe(result, now, time.perf_counter() - t0, create.odometry.velocity.v_mps)
+        record = result.record
+        record["cmd"] = _command_fields(command)
+        record["sent"] = sent
+        record["v_meas"] = create.odometry.velocity.v_mps
+        if result.events:
+            record["events"] = list(result.events)
+        log.write("step", **record)
+        if progress is not None:
+            progress(tracker.progress())
+        if result.fault is not None:
+            create.stop()
+            return 1, result.fault
+        state = result.state
+        previous_time, previous_pose = now, pose
+        if state.phase == "done":
+            return None
+
+
+def _command_fields(command: DriveCommand) -> dict[str, Any]:
+    if command.radius_mm is not None:
+        return {"op": command.opcode, "v_mm_s": command.velocity_mm_s, "r_mm": command.radius_mm}
+    return {"op": command.opcode, "left_mm_s": command.left_mm_s, "right_mm_s": command.right_mm_s}
+
+
+class _Tracker:
+    """Running figures of the run: progress, errors, braking margin, step CPU times."""
+
+    def __init__(self, ref: ReferencePath, mission: Mission, limits: SpeedLimits) -> None:
+        self.ref = ref
+        self.mission = mission
+        self.limits = limits
+        self.s = 0.0
+        self.phase = "connect"
+        self.speed = 0.0
+        self.v_meas = 0.0
+        self.start_time: float | None = None
+        self.end_time: float | None = None
+        self.max_lateral = 0.0
+        self.min_margin = math.inf
+        self.cpu: list[float] = []
+        self.overrides = 0
+
+    def observe(self, result: StepResult, now: float, cpu_s: float, v_meas: float) -> None:
+        rec = result.record
+        self.phase = result.state.phase
+        self.cpu.append(cpu_s)
+        self.v_meas = v_meas
+        self.overrides = result.state.brake_overrides
+        if rec.get("phase") == "track":
+            if self.start_time is None:
+                self.start_time = now
+            self.s = rec["s"]
+            self.speed = rec["v_cmd"]
+            self.max_lateral = max(self.max_lateral, abs(rec["lateral_error"]))
+            d = float(braking_distance(rec["v_cmd"], self.limits.decel_mps2, self.limits.reaction_time_s))
+            self.min_margin = min(self.min_margin, rec["clearance"] - d)
+        if result.state.phase == "done" and self.end_time is None:
+            self.end_time = now
+
+    def note_stop_step(self, now: float) -> None:
+        if self.end_time is None:
+            self.end_time = now
+
+    def progress(self) -> dict[str, Any]:
+        remaining = max(self.ref.length_m - self.s, 0.0)
+        eta = max(self.ref.travel_time_s - self.ref.plan_time_at(self.s), 0.0)
+        return {"phase": self.phase, "s": self.s, "length": self.ref.length_m, "remaining": remaining,
+                "speed": self.speed, "v_meas": self.v_meas, "eta": eta}
+
+    def result(self, code: int, reason: str, stop_code: str | None, pose: Any,
+               warnings: list[str]) -> RunResult:
+        cpu = sorted(self.cpu) or [0.0]
+        p99 = cpu[min(len(cpu) - 1, int(math.ceil(0.99 * len(cpu))) - 1)]
+        goal = self.mission.goal
+        x, y, h = (float(v) for v in pose)
+        travel = 0.0
+        if self.start_time is not None:
+            travel = (self.end_time if self.end_time is not None else self.start_time) - self.start_time
+        return RunResult(
+            exit_code=code, reason=reason, stop_code=stop_code, final_pose=(x, y, h), final_s_m=self.s,
+            final_position_error_m=math.hypot(x - goal.x_m, y - goal.y_m), travel_time_s=travel,
+            plan_time_s=self.ref.travel_time_s, max_lateral_error_m=self.max_lateral,
+            min_braking_margin_m=self.min_margin if math.isfinite(self.min_margin) else 0.0,
+            steps=len(self.cpu), step_cpu_median_s=statistics.median(cpu), step_cpu_p99_s=p99,
+            brake_overrides=self.overrides, warnings=tuple(warnings))
+
+    def summary(self, result: RunResult) -> dict[str, Any]:
+        return {"format": FORMAT, "exit_code": result.exit_code, "reason": result.reason,
+                "stop_code": result.stop_code, "final_pose": list(result.final_pose), "final_s": result.final_s_m,
+                "final_position_error": result.final_position_error_m, "travel_time": result.travel_time_s,
+                "plan_time": result.plan_time_s, "max_lateral_error": result.max_lateral_error_m,
+                "min_braking_margin": result.min_braking_margin_m, "steps": result.steps,
+                "step_cpu_median": result.step_cpu_median_s, "step_cpu_p99": result.step_cpu_p99_s,
+                "brake_overrides": result.brake_overrides, "warnings": list(result.warnings)}

@@ -1,0 +1,253 @@
+"""The reference path of a plan: its lines and arcs by arc length s, with the plan's speed v(s).
+
+The executive tracks the plan in space, not in time: a pose is projected on the path to its progress s,
+its lateral error (+ = left of the path) and heading error, and the commanded speed is the plan's speed at
+that s. Turns in place are zero-length points of the path where the heading changes; the robot must be at
+rest there (``stops``). Projection searches a window around the previous s, so it never jumps across the
+path where it passes near itself.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from create_vc.errors import InputError
+
+_DENSE_STEP_M = 0.004  # polyline spacing for projection; the chord error on a 0.3 m arc is under 7 µm
+
+
+def wrap_angle(a: float) -> float:
+    """The angle ``a`` wrapped to [-π, π)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One line or arc of the path, starting at progress ``s0_m``. Arcs have a signed sweep (+ = CCW)."""
+
+    kind: str  # "line" | "arc"
+    s0_m: float
+    length_m: float
+    start: tuple[float, float]  # line start, or arc centre
+    end: tuple[float, float]  # line end (unused for arcs)
+    radius_m: float = 0.0
+    start_angle_rad: float = 0.0
+    sweep_rad: float = 0.0
+
+    def at(self, sigma_m: float) -> tuple[float, float, float, float]:
+        """(x, y, heading, curvature) at distance ``sigma_m`` from the piece's start."""
+        if self.kind == "line":
+            (x0, y0), (x1, y1) = self.start, self.end
+            h = math.atan2(y1 - y0, x1 - x0)
+            f = 0.0 if self.length_m <= 0.0 else sigma_m / self.length_m
+            return x0 + f * (x1 - x0), y0 + f * (y1 - y0), h, 0.0
+        turn = 1.0 if self.sweep_rad >= 0.0 else -1.0
+        phi = self.start_angle_rad + turn * sigma_m / self.radius_m
+        cx, cy = self.start
+        return (cx + self.radius_m * math.cos(phi), cy + self.radius_m * math.sin(phi),
+                wrap_angle(phi + turn * math.pi / 2.0), turn / self.radius_m)
+
+
+@dataclass(frozen=True)
+class Turn:
+    """A turn in place at progress ``s_m``: the robot stops there and turns to ``heading_after_rad``."""
+
+    s_m: float
+    heading_before_rad: float
+    heading_after_rad: float
+
+
+@dataclass(frozen=True)
+class Projection:
+    """A pose seen from the path: progress, signed lateral error (+ left), heading error, the path there."""
+
+    s_m: float
+    lateral_error_m: float
+    heading_error_rad: float
+    x_m: float
+    y_m: float
+    heading_rad: float
+    curvature_per_m: float
+
+
+def _get(seg: Any, *names: str) -> Any:
+    """Field ``names[0]`` of a segment given as a dict (plan file) or a dataclass (trajectory module)."""
+    for name in names:
+        if isinstance(seg, Mapping):
+            if name in seg:
+                return seg[name]
+        elif hasattr(seg, name):
+            return getattr(seg, name)
+    raise KeyError(names[0])
+
+
+def _kind(seg: Any) -> str:
+    if isinstance(seg, Mapping):
+        return str(seg.get("kind", ""))
+    name = type(seg).__name__.lower()
+    for kind in ("line", "arc", "turn"):
+        if kind in name:
+            return kind
+    return str(getattr(seg, "kind", ""))
+
+
+def _xy(value: Any) -> tuple[float, float]:
+    if hasattr(value, "x_m"):
+        return float(value.x_m), float(value.y_m)
+    x, y = value
+    return float(x), float(y)
+
+
+class ReferencePath:
+    """Lines and arcs laid end to end by arc length, the plan's speed by progress, and the turns in place."""
+
+    def __init__(self, segments: Iterable[Any], samples: NDArray[np.float64] | Sequence[Sequence[float]],
+                 source: str = "plan") -> None:
+        self.source = source
+        pieces: list[Piece] = []
+        turns: list[Turn] = []
+        s = 0.0
+        try:
+            for i, seg in enumerate(segments):
+                kind = _kind(seg)
+                if kind == "line":
+                    a, b = _xy(_get(seg, "start")), _xy(_get(seg, "end"))
+                    length = math.hypot(b[0] - a[0], b[1] - a[1])
+                    if length > 1e-9:
+                        pieces.append(Piece("line", s, length, a, b))
+                        s += length
+                elif kind == "arc":
+                    radius = float(_get(seg, "radius_m", "radius"))
+                    sweep = float(_get(seg, "sweep_rad", "sweep"))
+                    if not radius > 0.0 or not math.isfinite(sweep):
+                        raise InputError(f"{source}: segments[{i}]: arc radius must be > 0 and sweep finite")
+                    length = radius * abs(sweep)
+                    if length > 1e-9:
+                        pieces.append(Piece("arc", s, length, _xy(_get(seg, "center")), (0.0, 0.0), radius,
+                                            float(_get(seg, "start_angle_rad", "start_angle")), sweep))
+                        s += length
+                elif kind == "turn":
+                    h0 = float(_get(seg, "start_heading_rad", "start_heading"))
+                    sweep = float(_get(seg, "sweep_rad", "sweep"))
+                    turns.append(Turn(s, wrap_angle(h0), wrap_angle(h0 + sweep)))
+                else:
+                    raise InputError(f"{source}: segments[{i}]: unknown kind {kind!r} (line, arc or turn)")
+        except (KeyError, TypeError, ValueError) as error:
+            raise InputError(f"{source}: segments: malformed segment ({error}); re-plan the mission") from None
+        self.pieces: tuple[Piece, ...] = tuple(pieces)
+        self.turns: tuple[Turn, ...] = tuple(turns)
+        self.length_m = s
+        self._piece_s0 = np.array([p.s0_m for p in pieces]) if pieces else np.zeros(1)
+        self._build_dense()
+        self._build_speed(np.asarray(samples, dtype=float))
+
+    @classmethod
+    def from_plan_dict(cls, plan: Mapping[str, Any], source: str = "plan") -> ReferencePath:
+        """The reference path of a plan in its file form (DESIGN.md plan contract)."""
+        try:
+            return cls(plan["segments"], plan["samples"], source)
+        except KeyError as error:
+            raise InputError(f"{source}: missing key {error}; re-plan the mission") from None
+
+    # --- geometry -----------------------------------------------------------------------------------------
+
+    def _build_dense(self) -> None:
+        s_list, x_list, y_list = [], [], []
+        for p in self.pieces:
+            n = max(1, math.ceil(p.length_m / _DENSE_STEP_M))
+            for k in range(n):
+                sigma = p.length_m * k / n
+                x, y, _, _ = p.at(sigma)
+                s_list.append(p.s0_m + sigma)
+                x_list.append(x)
+                y_list.append(y)
+        if self.pieces:
+            x, y, _, _ = self.pieces[-1].at(self.pieces[-1].length_m)
+            s_list.append(self.length_m)
+            x_list.append(x)
+            y_list.append(y)
+        self._s = np.array(s_list)
+        self._xy = np.column_stack([x_list, y_list]) if s_list else np.zeros((0, 2))
+
+    def at(self, s_m: float) -> tuple[float, float, float, float]:
+        """(x, y, heading, curvature) of the path at progress ``s_m`` (clamped to [0, length])."""
+        if not self.pieces:
+            raise InputError(f"{self.source}: the path has no line or arc to follow")
+        s = min(max(s_m, 0.0), self.length_m)
+        i = int(np.searchsorted(self._piece_s0, s, side="right")) - 1
+        i = min(max(i, 0), len(self.pieces) - 1)
+        p = self.pieces[i]
+        return p.at(min(s - p.s0_m, p.length_m))
+
+    def project(self, x_m: float, y_m: float, heading_rad: float, s_prev_m: float,
+                back_m: float = 0.05, ahead_m: float = 0.25,
+                s_min_m: float = 0.0, s_max_m: float | None = None) -> Projection:
+        """Project a pose on the path within [s_prev − back, s_prev + ahead] ∩ [s_min, s_max]."""
+        s_hi = self.length_m if s_max_m is None else min(s_max_m, self.length_m)
+        lo_s = max(s_min_m, s_prev_m - back_m)
+        hi_s = min(s_hi, s_prev_m + ahead_m)
+        i0 = max(int(np.searchsorted(self._s, lo_s, side="right")) - 1, 0)
+        i1 = min(int(np.searchsorted(self._s, hi_s, side="left")) + 1, len(self._s))
+        a = self._xy[i0:i1 - 1]
+        b = self._xy[i0 + 1:i1]
+        if len(a) == 0:
+            s = min(max(s_prev_m, lo_s), hi_s)
+        else:
+            d = b - a
+            seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
+            p = np.array([x_m, y_m])
+            t = np.clip(np.einsum("ij,ij->i", p - a, d) / seg_len2, 0.0, 1.0)
+            foot = a + t[:, None] * d
+            dist2 = np.einsum("ij,ij->i", p - foot, p - foot)
+            k = int(np.argmin(dist2))
+            s = float(self._s[i0 + k] + t[k] * (self._s[i0 + k + 1] - self._s[i0 + k]))
+            s = min(max(s, lo_s), hi_s)
+        px, py, ph, kappa = self.at(s)
+        # Signed lateral error: the offset's component along the path's left normal.
+        lateral = -math.sin(ph) * (x_m - px) + math.cos(ph) * (y_m - py)
+        return Projection(s, lateral, wrap_angle(heading_rad - ph), px, py, ph, kappa)
+
+    # --- speed ---------------------------------------------------------------------------------------------
+
+    def _build_speed(self, samples: NDArray[np.float64]) -> None:
+        if samples.ndim != 2 or samples.shape[1] != 5 or len(samples) < 2 or not np.all(np.isfinite(samples)):
+            raise InputError(f"{self.source}: samples must be a list of at least 2 finite [t, x, y, heading, v]")
+        # Progress of each sample: project them in order, each from the previous one's s, so the plan's own
+        # speeds are found by the same projection the loop uses.
+        s_samples = np.empty(len(samples))
+        s = 0.0
+        for i, (_, x, y, h, _) in enumerate(samples):
+            if self.pieces:
+                s = self.project(float(x), float(y), float(h), s, back_m=0.0, ahead_m=0.5).s_m
+            s_samples[i] = s
+        self._speed_s = np.maximum.accumulate(s_samples)
+        self._speed_v = np.abs(samples[:, 4])
+        self._speed_t = samples[:, 0]
+        self.travel_time_s = float(samples[-1, 0] - samples[0, 0])
+
+    def speed_at(self, s_m: float) -> float:
+        """The plan's speed in m/s at progress ``s_m`` (linear between samples)."""
+        return float(np.interp(s_m, self._speed_s, self._speed_v))
+
+    def plan_time_at(self, s_m: float) -> float:
+        """The plan's time at progress ``s_m``, for ETAs and for plotting planned against executed speed."""
+        return float(np.interp(s_m, self._speed_s, self._speed_t))
+
+    def start_heading(self) -> float:
+        """The heading the robot must have at s = 0: the first turn's start if the plan begins with one."""
+        return self.at(0.0)[2]
+
+    def stops(self) -> list[float]:
+        """Progress values where the robot must be at rest: each turn in place after the start, and the goal."""
+        inner = sorted({round(t.s_m, 9) for t in self.turns if 1e-6 < t.s_m < self.length_m - 1e-6})
+        return [*inner, self.length_m]
+
+    def heading_after(self, s_m: float) -> float:
+        """The path heading right after progress ``s_m`` (the direction to leave a stop in)."""
+        return self.at(min(s_m + 1e-6, self.length_m))[2]

@@ -1,0 +1,58 @@
+"""The path-tracking law: commanded curvature = reference curvature + lateral and heading feedback.
+
+Samson's path-following law for a unicycle (C. Samson, "Control of chained systems: application to path
+following and time-varying point-stabilization of mobile robots", IEEE TAC 40(1), 1995; also De Luca,
+Oriolo & Samson, "Feedback control of a nonholonomic car-like robot", 1998, §4) written as a curvature:
+
+    κ = κ_ref·cos(θe)/(1 − κ_ref·e) − k_lat·e·sinc(θe) − k_head·θe      (for v > 0)
+
+with e the lateral error (+ left) and θe the heading error. V = k_lat·e²/2 + θe²/2 gives dV/ds = −k_head·θe²
+≤ 0, so the errors converge whenever the robot keeps moving. In the distance domain it is linear near the
+path, e'' + k_head·e' + k_lat·e = 0, so the gains are set by a natural wavenumber ω (1/m) and a damping ζ:
+k_lat = ω², k_head = 2ζω — the response is the same at every speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """Gains of the law. Defaults tuned on the imperfect simulator (tools/bench_tracking.py).
+
+    ω = 6 /m settles a lateral offset within about 0.6 m of travel; ζ = 0.9 leaves a small overshoot;
+    the correction is capped so a large error (e.g. after a slip) is not met with a spin-like turn.
+    """
+
+    wavenumber_per_m: float = 6.0
+    damping: float = 0.9
+    max_correction_per_m: float = 3.0  # |κ − κ_ref| cap, 1/m (radius 0.33 m)
+    enabled: bool = True  # False: open loop (the reference curvature only), for benchmarks
+
+    @property
+    def k_lat(self) -> float:
+        return self.wavenumber_per_m**2
+
+    @property
+    def k_head(self) -> float:
+        return 2.0 * self.damping * self.wavenumber_per_m
+
+
+def _sinc(x: float) -> float:
+    return 1.0 if abs(x) < 1e-6 else math.sin(x) / x
+
+
+def curvature_command(kappa_ref: float, lateral_error_m: float, heading_error_rad: float,
+                      gains: TrackingGains) -> float:
+    """The commanded curvature (1/m, + = left) for forward motion along the path."""
+    if not gains.enabled:
+        return kappa_ref
+    denom = 1.0 - kappa_ref * lateral_error_m
+    # Past the centre of curvature (denom ≤ 0) the feedforward term has no meaning; fall back to κ_ref.
+    feedforward = kappa_ref * math.cos(heading_error_rad) / denom if denom > 0.2 else kappa_ref
+    correction = -gains.k_lat * lateral_error_m * _sinc(heading_error_rad) - gains.k_head * heading_error_rad
+    correction += feedforward - kappa_ref
+    cap = gains.max_correction_per_m
+    return kappa_ref + max(-cap, min(cap, correction))

@@ -1,0 +1,355 @@
+"""The plan file (JSON, "create-vc/plan@1"): writing it atomically and loading it back, validated.
+
+A plan file is self-contained: the mission it came from, the geometry (lines, arcs, turns in place),
+the timed samples [t, x, y, heading, v] at most 0.05 s apart and the certificate, so the executive can
+drive it without re-planning. Angles are radians (CCW, world frame), lengths m, speeds m/s, times s.
+
+Segment kinds: {kind: line, start, end}; {kind: arc, center, radius, start_angle, sweep} (start_angle
+is the polar angle of the arc's first point about the centre, sweep signed, CCW > 0); {kind: turn, at,
+start_heading, sweep} for a turn in place at rest (no length).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from create_vc.errors import CreateVcError, InputError
+from create_vc.mission import Mission, mission_from_dict, mission_to_dict
+from create_vc.trajectory import ArcSegment, LineSegment, Segment, TurnInPlace
+
+if TYPE_CHECKING:
+    from create_vc.planner import Plan
+
+PLAN_FORMAT = "create-vc/plan@1"
+#: Largest time between samples the file promises (s), with rounding slack when loading.
+MAX_SAMPLE_GAP_S = 0.05
+_DIGITS = 6
+#: Consecutive segments must join within this (m) when loading (rounding to 1e-6 leaves ~1e-6).
+_JOIN_TOL_M = 1e-4
+
+
+def _r(x: float) -> float:
+    """Round to 1e-6 (µm, µs, µrad): far below anything the robot resolves."""
+    return round(float(x), _DIGITS) + 0.0  # + 0.0 turns −0.0 into 0.0
+
+
+def _pt(p: Any) -> list[float]:
+    return [_r(p[0]), _r(p[1])]
+
+
+def segment_to_dict(seg: Segment) -> dict[str, object]:
+    """One segment as plan-file JSON data."""
+    if isinstance(seg, LineSegment):
+        return {"kind": "line", "start": _pt(seg.start), "end": _pt(seg.end)}
+    if isinstance(seg, ArcSegment):
+        return {
+            "kind": "arc",
+            "center": _pt(seg.center),
+            "radius": _r(seg.radius_m),
+            "start_angle": _r(seg.start_angle_rad),
+            "sweep": _r(seg.sweep_rad),
+        }
+    return {
+        "kind": "turn",
+        "at": _pt(seg.at),
+        "start_heading": _r(seg.start_heading_rad),
+        "sweep": _r(seg.sweep_rad),
+    }
+
+
+def plan_to_dict(plan: Plan) -> dict[str, object]:
+    """The plan as the JSON data of the "create-vc/plan@1" contract (DESIGN.md, "Plan file")."""
+    tr = plan.trajectory
+    samples = tr.sample(MAX_SAMPLE_GAP_S)
+    data: dict[str, object] = {
+        "format": PLAN_FORMAT,
+        "mission": mission_to_dict(plan.mission),
+        "cost": plan.cost,
+        "travel_time": _r(tr.travel_time_s),
+        "length": _r(tr.length_m),
+        "max_speed": _r(tr.max_speed_mps),
+        "mean_speed": _r(tr.mean_speed_mps),
+        "route": [_pt(p) for p in plan.route_points],
+        "narrowest": {"at": _pt(plan.narrowest_point), "clearance": _r(plan.narrowest_clearance_m)},
+        "segments": [segment_to_dict(g) for g in tr.segments],
+        "samples": [[_r(x) for x in row] for row in samples],
+        "certificate": _jsonable(plan.certificate.to_dict()),
+    }
+    if plan.shortest is not None:
+        sh = plan.shortest
+        data["shortest"] = {
+            "travel_time": _r(sh.travel_time_s),
+            "length": _r(sh.length_m),
+            "max_speed": _r(sh.max_speed_mps),
+            "mean_speed": _r(sh.mean_speed_mps),
+        }
+    return data
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        f = float(value)
+        return _r(f) if math.isfinite(f) else None
+    return value
+
+
+def write_atomic(
+    path: str | os.PathLike[str], write: Callable[[IO[bytes]], None], what: str = "file"
+) -> None:
+    """Write a file through ``write`` into a temp file beside it, then os.replace: never half-written."""
+    target = Path(os.fspath(path))
+    directory = target.parent if str(target.parent) else Path(".")
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    except OSError as error:
+        raise InputError(f"{target}: cannot write the {what} ({error.strerror or error})") from None
+    try:
+        os.chmod(tmp_name, 0o666 & ~_current_umask())  # mkstemp makes 0600; give the usual mode
+        with os.fdopen(fd, "wb") as stream:
+            write(stream)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp_name, target)
+    except CreateVcError:
+        _unlink(tmp_name)
+        raise
+    except OSError as error:
+        _unlink(tmp_name)
+        raise InputError(f"{target}: cannot write the {what} ({error.strerror or error})") from None
+    except BaseException:
+        _unlink(tmp_name)
+        raise
+
+
+def _current_umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _unlink(name: str) -> None:
+    try:
+        os.unlink(name)
+    except OSError:
+        pass
+
+
+def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
+    """Write the plan file atomically (the JSON is fully built before the file is touched)."""
+    text = json.dumps(plan_to_dict(plan), indent=1, allow_nan=False).encode("utf-8") + b"\n"
+    write_atomic(path, lambda stream: stream.write(text), "plan file")
+
+
+# ------------------------------------------------------------------------------------------ load
+
+
+@dataclass(frozen=True)
+class PlanFile:
+    """A loaded, validated plan file: everything the executive needs to drive it."""
+
+    mission: Mission
+    segments: tuple[Segment, ...]
+    samples: NDArray[np.float64]
+    travel_time_s: float
+    length_m: float
+    max_speed_mps: float
+    mean_speed_mps: float
+    route: tuple[tuple[float, float], ...]
+    certificate: dict[str, Any]
+    raw: dict[str, Any]
+    source: str
+
+
+class _Reader:
+    """Field access that names the file and the field path in every error."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, what: str) -> InputError:
+        return InputError(f"{self.source}: {path}: {what}" if path else f"{self.source}: {what}")
+
+    def mapping(self, value: Any, path: str) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(path, f"expected a mapping, got {type(value).__name__}")
+        return value
+
+    def key(self, data: dict[str, Any], key: str, path: str) -> Any:
+        if key not in data:
+            raise self.fail(f"{path}.{key}" if path else key, "missing")
+        return data[key]
+
+    def number(self, value: Any, path: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.fail(path, f"expected a finite number, got {value!r}")
+        return float(value)
+
+    def point(self, value: Any, path: str) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.fail(path, "expected a point [x, y]")
+        return (self.number(value[0], f"{path}[0]"), self.number(value[1], f"{path}[1]"))
+
+    def sequence(self, value: Any, path: str) -> list[Any]:
+        if not isinstance(value, list):
+            raise self.fail(path, f"expected a list, got {type(value).__name__}")
+        return value
+
+
+def _segment_from_dict(rd: _Reader, value: Any, path: str) -> Segment:
+    data = rd.mapping(value, path)
+    kind = rd.key(data, "kind", path)
+    fields = {"line": {"kind", "start", "end"}, "arc": {"kind", "center", "radius", "start_angle", "sweep"}}
+    fields["turn"] = {"kind", "at", "start_heading", "sweep"}
+    if kind not in fields:
+        raise rd.fail(f"{path}.kind", f"expected line, arc or turn, got {kind!r}")
+    extra = sorted(set(data) - fields[kind])
+    if extra:
+        raise rd.fail(f"{path}.{extra[0]}", f"unknown key for a {kind} segment")
+    if kind == "line":
+        seg: Segment = LineSegment(
+            rd.point(rd.key(data, "start", path), f"{path}.start"),
+            rd.point(rd.key(data, "end", path), f"{path}.end"),
+        )
+        if seg.length_m <= 0.0:
+            raise rd.fail(path, "a line segment has zero length")
+        return seg
+    if kind == "arc":
+        radius = rd.number(rd.key(data, "radius", path), f"{path}.radius")
+        if radius <= 0.0:
+            raise rd.fail(f"{path}.radius", "must be positive")
+        return ArcSegment(
+            rd.point(rd.key(data, "center", path), f"{path}.center"),
+            radius,
+            rd.number(rd.key(data, "start_angle", path), f"{path}.start_angle"),
+            rd.number(rd.key(data, "sweep", path), f"{path}.sweep"),
+        )
+    return TurnInPlace(
+        rd.point(rd.key(data, "at", path), f"{path}.at"),
+        rd.number(rd.key(data, "start_heading", path), f"{path}.start_heading"),
+        rd.number(rd.key(data, "sweep", path), f"{path}.sweep"),
+    )
+
+
+def _seg_end(seg: Segment) -> tuple[float, float]:
+    p = seg.point_at(seg.length_m)[0]
+    return (float(p[0]), float(p[1]))
+
+
+def _seg_start(seg: Segment) -> tuple[float, float]:
+    p = seg.point_at(0.0)[0]
+    return (float(p[0]), float(p[1]))
+
+
+def plan_from_dict(data: Any, source: str) -> PlanFile:
+    """Validate parsed plan JSON and build the PlanFile; errors name ``source`` and the field."""
+    rd = _Reader(source)
+    top = rd.mapping(data, "")
+    fmt = rd.key(top, "format", "")
+    if fmt != PLAN_FORMAT:
+        raise rd.fail("format", f"expected {PLAN_FORMAT!r}, got {fmt!r}")
+    try:
+        mission = mission_from_dict(rd.key(top, "mission", ""), f"{source}: mission")
+    except InputError as error:
+        raise InputError(str(error)) from None
+    segments_raw = rd.sequence(rd.key(top, "segments", ""), "segments")
+    if not segments_raw:
+        raise rd.fail("segments", "is empty")
+    segments = tuple(_segment_from_dict(rd, s, f"segments[{i}]") for i, s in enumerate(segments_raw))
+    for i in range(1, len(segments)):
+        a, b = _seg_end(segments[i - 1]), _seg_start(segments[i])
+        if math.hypot(a[0] - b[0], a[1] - b[1]) > _JOIN_TOL_M:
+            raise rd.fail(f"segments[{i}]", f"does not start where segments[{i - 1}] ends")
+    samples_raw = rd.sequence(rd.key(top, "samples", ""), "samples")
+    if len(samples_raw) < 2:
+        raise rd.fail("samples", "needs at least two samples")
+    rows = []
+    for i, row in enumerate(samples_raw):
+        if not isinstance(row, list) or len(row) != 5:
+            raise rd.fail(f"samples[{i}]", "expected [t, x, y, heading, v]")
+        rows.append([rd.number(x, f"samples[{i}][{j}]") for j, x in enumerate(row)])
+    samples = np.array(rows, dtype=float)
+    gaps = np.diff(samples[:, 0])
+    if np.any(gaps <= 0.0):
+        raise rd.fail(f"samples[{int(np.argmax(gaps <= 0.0)) + 1}]", "time does not increase")
+    if np.any(gaps > MAX_SAMPLE_GAP_S + 1e-5):
+        raise rd.fail(
+            f"samples[{int(np.argmax(gaps > MAX_SAMPLE_GAP_S + 1e-5)) + 1}]",
+            "more than 0.05 s after the previous",
+        )
+    if samples[0, 0] != 0.0 or samples[0, 4] != 0.0 or samples[-1, 4] != 0.0:
+        raise rd.fail("samples", "must start at t = 0 at rest and end at rest")
+    if np.any(samples[:, 4] < 0.0) or np.any(samples[:, 4] > mission.robot.max_speed_mps + 1e-6):
+        raise rd.fail("samples", "a speed is negative or above the robot's max_speed")
+    certificate = rd.mapping(rd.key(top, "certificate", ""), "certificate")
+    if certificate.get("ok") is not True:
+        raise rd.fail("certificate.ok", "the plan is not certified: it must not be executed; plan again")
+    route_raw = rd.sequence(rd.key(top, "route", ""), "route")
+    route = tuple(rd.point(p, f"route[{i}]") for i, p in enumerate(route_raw))
+    travel_time = rd.number(rd.key(top, "travel_time", ""), "travel_time")
+    if abs(travel_time - samples[-1, 0]) > 1e-4:
+        raise rd.fail(
+            "travel_time", f"{travel_time} s does not match the last sample's t = {samples[-1, 0]} s"
+        )
+    return PlanFile(
+        mission=mission,
+        segments=segments,
+        samples=samples,
+        travel_time_s=travel_time,
+        length_m=rd.number(rd.key(top, "length", ""), "length"),
+        max_speed_mps=rd.number(rd.key(top, "max_speed", ""), "max_speed"),
+        mean_speed_mps=rd.number(rd.key(top, "mean_speed", ""), "mean_speed"),
+        route=route,
+        certificate=certificate,
+        raw=top,
+        source=source,
+    )
+
+
+def load_plan(path: str | os.PathLike[str]) -> PlanFile:
+    """Read and validate a plan file; raises InputError (one line, naming file and field) on any problem."""
+    source = os.fspath(path)
+    try:
+        with open(source, encoding="utf-8") as stream:
+            text = stream.read()
+    except OSError as error:
+        raise InputError(f"{source}: cannot read the plan file ({error.strerror or error})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{source}: not a text (UTF-8) file") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InputError(
+            f"{source}: line {error.lineno}, column {error.colno}: not valid JSON: {error.msg}"
+        ) from None
+    return plan_from_dict(data, source)
+
+
+def is_plan_file(path: str | os.PathLike[str]) -> bool:
+    """True when ``path`` looks like a plan file (JSON with the plan format), for `create-vc run`."""
+    p = Path(os.fspath(path))
+    if p.suffix.lower() == ".json":
+        return True
+    try:
+        with open(p, encoding="utf-8") as stream:
+            head = stream.read(4096)
+    except (OSError, UnicodeDecodeError):
+        return False
+    return PLAN_FORMAT in head and head.lstrip().startswith("{")

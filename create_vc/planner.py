@@ -1,0 +1,139 @@
+"""The planner: mission → routes (vc-method) → certified trajectory, for the `paper` or `exact` cost.
+
+``paper`` realizes the route the paper's Type A cost picks on G^v. ``exact`` (the default) ranks the
+candidate routes by the travel time of the realized trajectory: every candidate gets a cheap estimate
+(the maximal profile on its raw polyline, 5 cm grid), the best few plus the paper route are realized
+in full (smoothing + maximal profile), and the fastest wins. Both costs use the same trajectory
+builder, and the paper route is always realized for ``exact``, so exact is never slower than paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from create_vc.errors import InputError, PlanningError
+from create_vc.mission import Mission
+from create_vc.roadmap import Roadmap
+from create_vc.trajectory import Certificate, Trajectory, build_trajectory, certify, estimate_travel_time
+from create_vc.vcgraph import Route, RouteSet, plan_routes
+from create_vc.workspace import Workspace
+
+CostName = Literal["exact", "paper"]
+COSTS: tuple[str, ...] = ("exact", "paper")
+#: Candidate routes realized in full for ``exact`` (besides the paper route), by cheap estimate.
+FULL_CANDIDATES = 3
+#: Candidate routes asked of the vc-graph search.
+CANDIDATE_ROUTES = 20
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A certified plan and what it was chosen against."""
+
+    mission: Mission
+    route: Route
+    trajectory: Trajectory
+    certificate: Certificate
+    cost: str
+    shortest: Trajectory | None  # the geometrically shortest route, realized with the same rules
+    roadmap: Roadmap  # the connected roadmap (start and goal joined), for plotting
+    workspace: Workspace
+    shortest_route: Route | None = None
+    routes_realized: int = 1
+    routes_considered: int = 1
+
+    @property
+    def route_points(self) -> tuple[tuple[float, float], ...]:
+        """The roadmap nodes the route visits, start and goal included."""
+        return self.route.nodes
+
+    @property
+    def narrowest_index(self) -> int:
+        return int(self.trajectory.clearance.argmin())
+
+    @property
+    def narrowest_clearance_m(self) -> float:
+        """Smallest robot clearance along the final trajectory (m)."""
+        return float(self.trajectory.clearance[self.narrowest_index])
+
+    @property
+    def narrowest_point(self) -> tuple[float, float]:
+        s = self.trajectory.s[self.narrowest_index]
+        x, y, _ = self.trajectory.pose_at_s([s])[0]
+        return (float(x), float(y))
+
+
+def _realize(route: Route, mission: Mission, ws: Workspace) -> Trajectory:
+    return build_trajectory(
+        route.polyline, ws, mission.robot, mission.start.heading_rad, mission.goal.heading_rad
+    )
+
+
+def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTES) -> Plan:
+    """Plan the mission; raises PlanningError when no route is realizable or certification fails."""
+    if cost not in COSTS:
+        raise InputError(f"unknown cost {cost!r}: use one of {', '.join(COSTS)}")
+    ws = Workspace.from_mission(mission)
+    routes: RouteSet = plan_routes(ws, mission.start, mission.goal, k=k)
+    realized: dict[tuple[int, ...], Trajectory] = {}
+    failures: list[str] = []
+
+    def realize(route: Route) -> Trajectory | None:
+        if route.edges not in realized:
+            try:
+                realized[route.edges] = _realize(route, mission, ws)
+            except PlanningError as error:
+                failures.append(str(error))
+                return None
+        return realized[route.edges]
+
+    if cost == "paper":
+        chosen = routes.paper
+        tr = realize(chosen)
+        if tr is None:
+            raise PlanningError(f"{mission.source}: the paper route cannot be realized: {failures[-1]}")
+    else:
+        estimates = sorted(
+            (
+                (estimate_travel_time(r.polyline, ws, mission.robot), i)
+                for i, r in enumerate(routes.candidates)
+            ),
+        )
+        pool = [routes.candidates[i] for _, i in estimates[:FULL_CANDIDATES]]
+        if all(r.edges != routes.paper.edges for r in pool):
+            pool.append(routes.paper)
+        best: tuple[float, Route, Trajectory] | None = None
+        for r in pool:
+            t = realize(r)
+            if t is not None and (best is None or t.travel_time_s < best[0]):
+                best = (t.travel_time_s, r, t)
+        if best is None:  # the few best estimates all failed: try the rest in order
+            for _, i in estimates[FULL_CANDIDATES:]:
+                t = realize(routes.candidates[i])
+                if t is not None:
+                    best = (t.travel_time_s, routes.candidates[i], t)
+                    break
+        if best is None:
+            raise PlanningError(f"{mission.source}: no route can be realized: {failures[-1]}")
+        _, chosen, tr = best
+    assert tr is not None
+    certificate = certify(tr, ws, mission.robot)
+    if not certificate.ok:
+        raise PlanningError(
+            f"{mission.source}: the planned trajectory fails certification: {certificate.violations[0]}"
+        )
+    shortest = realize(routes.shortest)
+    return Plan(
+        mission=mission,
+        route=chosen,
+        trajectory=tr,
+        certificate=certificate,
+        cost=cost,
+        shortest=shortest,
+        roadmap=routes.connected.roadmap,
+        workspace=ws,
+        shortest_route=routes.shortest,
+        routes_realized=len(realized),
+        routes_considered=len(routes.candidates),
+    )

@@ -1,0 +1,754 @@
+"""Compile a certified plan into a Create 1 OI script (≤ 100 bytes) that drives it with no host attached.
+
+A Create 1 script is a list of OI commands the robot replays on Play Script (153). Motion is a
+sequence of *steps*: a Drive (137) at constant velocity and radius, held until a Wait Distance (156),
+Wait Angle (157) or Wait Time (155) completes. Each step costs 8 bytes, so a script holds about 11.
+
+Speed steps.  The plan's v(s) is approximated by a staircase that never goes above it: a step of
+commanded speed u over the stretch [s0, s1] needs u ≤ min E(s) over that stretch, where E is the
+envelope below. The firmware changes speed at its own rate (a real Create 1: roughly 0.5..1 m/s²;
+the simulator: 1.5 m/s² per wheel), so a step *down* must be commanded before the slower zone: the
+robot slowing from u at the firmware's lowest assumed deceleration a_b must stay under E, i.e.
+u² ≤ E(s')² + 2·a_b·(s' − s1) for every s' beyond the step. Both conditions together are
+u ≤ min over [s0, s1] of B(s), with B the backward pass of E at a_b (B² = min_{s'≥s} E(s')² + 2a_b(s'−s)).
+The best staircase with k steps per segment is an exact dynamic programme on a 5 mm grid, and the
+steps are shared between segments by a knapsack over travel time; speeds round down to whole mm/s.
+
+The envelope E.  E = the plan's v(s), except at the rest points where each driving leg starts and
+ends: there the plan ramps from 0 at the mission's accel, which no constant-speed step can follow (a
+step from rest jumps at the firmware's rate). In those rest ramps only, E is the mission's own speed
+limit curve — the braking constraint v ≤ d⁻¹(c(q)) of the vc-method, capped by max_speed and the
+lateral-acceleration limit on arcs — profiled without the rest boundary conditions. So away from
+rest points the script is never faster than the plan, and near them it is never faster than the
+speed from which the robot can still stop within its clearance.
+
+Arcs are Drive with the radius in mm and Wait Distance along the arc (mm resolution, better than
+Wait Angle's 1°); their speed is capped so the outer wheel stays within 500 mm/s. Turns in place
+spin at ``spin_wheel_speed_mps`` with Wait Angle, then stop and settle (Drive 0, Wait Time). The
+last step of a leg commands the stop u²/(2·a) before the rest point (a = the nominal firmware
+acceleration), so the robot coasts to rest on it.
+
+Bumps.  While a wait runs the Create 1 ignores all input, so nothing in a script can react to a
+bump; Safe mode's reflexes (cliff, wheel drop) still stop the motors and drop to Passive, where the
+remaining Drive commands do nothing. See ``BUMP_NOTE``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from create_vc.braking import braking_distance, stoppable_speed
+from create_vc.errors import PlanningError
+from create_vc.mission import Mission
+from create_vc.plan_file import PlanFile
+from create_vc.trajectory import ArcSegment, LineSegment, Segment, TurnInPlace
+from firmware_protocol import annotate, commands
+from firmware_protocol.command_parser import CommandParser, UnknownOpcode
+from firmware_protocol.models import Model, geometry
+from firmware_protocol.opcodes import Opcode
+
+FloatArray = NDArray[np.float64]
+
+#: Bytes a Create 1 script can hold (oi_facts.md §2.2, opcode 152).
+SCRIPT_CAPACITY_BYTES = commands.MAX_SCRIPT_BYTES
+#: Create 1 axle length (libcreate; oi_facts.md §6).
+WHEEL_BASE_M = geometry(Model.CREATE1).wheel_base_m
+#: Firmware limits of Drive (137).
+MAX_WHEEL_SPEED_MPS = commands.MAX_WHEEL_SPEED_MM_S / 1000.0
+MAX_RADIUS_M = commands.MAX_RADIUS_MM / 1000.0
+#: Bytes per motion step: Drive (5) + one wait (3).
+STEP_BYTES = 8
+_DRIVE_BYTES = 5
+_WAIT_TIME_BYTES = 2
+#: Most grid points per segment in the staircase search.
+_MAX_GRID = 601
+
+BUMP_NOTE = (
+    "a bump does NOT stop the script: while a wait runs the Create 1 ignores all input, so the robot "
+    "keeps pushing (Wait Distance counts wheel turns, and wheels that slip keep counting); Safe mode "
+    "still stops the motors on a cliff or a wheel drop (lift the robot to stop it)"
+)
+OPEN_LOOP_NOTE = (
+    "open loop: the script assumes the robot starts exactly at the mission's start pose and heading; "
+    "it has no localisation, so every start error and wheel slip carries through to the goal"
+)
+
+
+@dataclass(frozen=True)
+class FirmwareModel:
+    """What the compiler assumes about the robot's own speed control (per wheel, m/s²; tick in s).
+
+    ``accel_mps2`` is the nominal rate: it places each final stop and predicts spin overshoot and
+    step durations. ``decel_bound_mps2`` is the lowest deceleration the robot is assumed to reach:
+    it places the step-downs, so a slower firmware can only brake earlier than needed, never later.
+    ``tick_s`` is the firmware's update period: a wait notices its target up to one tick late.
+    """
+
+    accel_mps2: float = 1.0
+    decel_bound_mps2: float = 0.5
+    tick_s: float = 0.015
+
+    def __post_init__(self) -> None:
+        if not (self.accel_mps2 > 0.0 and 0.0 < self.decel_bound_mps2 <= self.accel_mps2 and self.tick_s > 0.0):
+            raise ValueError("firmware model needs 0 < decel_bound <= accel and a positive tick")
+
+
+@dataclass(frozen=True)
+class ScriptOptions:
+    """Choices of the compiler; the defaults suit a real Create 1."""
+
+    firmware: FirmwareModel = field(default_factory=FirmwareModel)
+    #: Each wheel's speed in a turn in place (m/s): slow keeps the stop overshoot small and predictable.
+    spin_wheel_speed_mps: float = 0.1
+    #: Wait this long (s, 0..25.5) after Play before moving, e.g. to unplug the cable and step back.
+    start_delay_s: float = 0.0
+    #: Start moving only when the robot's Play button is pressed (Wait Event 17).
+    wait_for_play_button: bool = False
+    capacity_bytes: int = SCRIPT_CAPACITY_BYTES
+    #: Spacing of the grid the speed steps are placed on (m).
+    grid_step_m: float = 0.005
+    #: Lines shorter than this (m) may be dropped, and turns below ``drop_turn_deg``, only if needed to fit.
+    drop_length_m: float = 0.02
+    drop_turn_deg: float = 2.0
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of the script: a Drive held until its wait completes (or a settle pause).
+
+    ``kind``: drive (line or arc), spin (turn in place), stop (Drive 0 and an optional settle wait).
+    ``speed_mps`` is the commanded mean velocity (for a spin: each wheel's speed); ``radius_mm`` the
+    Drive radius (None straight). ``wait`` names the wait and ``wait_value`` its argument as sent (mm,
+    degrees or tenths of a second). ``s_start_m``/``s_end_m`` is the stretch of the plan it covers.
+    """
+
+    kind: Literal["drive", "spin", "stop"]
+    speed_mps: float
+    radius_mm: int | None
+    wait: Literal["distance", "angle", "time"] | None
+    wait_value: int
+    s_start_m: float
+    s_end_m: float
+    raw: bytes
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The script replayed on the nominal firmware model: timeline (t, x, y, heading, v) and its summary."""
+
+    samples: FloatArray
+    duration_s: float
+    end_pose: tuple[float, float, float]
+    min_braking_margin_m: float
+    min_clearance_m: float
+
+
+@dataclass(frozen=True)
+class CompiledScript:
+    """A compiled script: its body bytes (without the 152/len header), steps and predictions."""
+
+    body: bytes
+    steps: tuple[Step, ...]
+    mission: Mission
+    start_pose: tuple[float, float, float]
+    goal: tuple[float, float]
+    plan_time_s: float
+    predicted: Prediction
+    slow_firmware: Prediction
+    notes: tuple[str, ...]
+    dropped: tuple[str, ...]
+    min_bytes_needed: int
+
+    @property
+    def size_bytes(self) -> int:
+        return len(self.body)
+
+    @property
+    def time_cost_s(self) -> float:
+        """Predicted script time minus the plan's travel time (the price of the staircase)."""
+        return self.predicted.duration_s - self.plan_time_s
+
+    def upload_bytes(self) -> bytes:
+        """The Script (152) command that stores this script."""
+        return commands.script(self.body)
+
+    def annotated(self) -> list[tuple[int, bytes, str]]:
+        """(offset in the body, command bytes, meaning) for every command, for printing."""
+        out: list[tuple[int, bytes, str]] = []
+        offset = 0
+        for raw, text in annotate(Model.CREATE1, self.body):
+            out.append((offset, raw, text))
+            offset += len(raw)
+        return out
+
+
+# ----------------------------------------------------------------------------------- plan pieces
+
+
+@dataclass(frozen=True)
+class _Leg:
+    """A run of drive segments between two rests: grid, envelope and per-segment index ranges."""
+
+    segments: tuple[LineSegment | ArcSegment, ...]
+    seg_index: tuple[int, ...]  # index of each segment in the plan's segment list
+    s0_m: float  # plan path position at the leg's start
+    s: FloatArray  # grid, leg-local (0 .. leg length)
+    bounds: tuple[tuple[int, int], ...]  # inclusive grid index range of each segment
+    envelope: FloatArray  # E(s)
+    backward: FloatArray  # B(s)
+
+
+def _signed_radius_m(seg: ArcSegment) -> float:
+    return seg.radius_m if seg.sweep_rad >= 0.0 else -seg.radius_m
+
+
+def _wheel_speed_cap(seg: LineSegment | ArcSegment) -> float:
+    """Highest mean speed whose outer wheel stays within the firmware's 500 mm/s."""
+    if isinstance(seg, LineSegment):
+        return MAX_WHEEL_SPEED_MPS
+    return MAX_WHEEL_SPEED_MPS / (1.0 + WHEEL_BASE_M / (2.0 * seg.radius_m))
+
+
+def _plan_speed_on(samples: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Path position s (cumulative chord length) and speed v of every plan sample."""
+    xy = samples[:, 1:3]
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    return s, samples[:, 4]
+
+
+def _interp_speed(s_query: FloatArray, s_samples: FloatArray, v_samples: FloatArray) -> FloatArray:
+    # Between samples the plan accelerates uniformly, so v² is linear in s (profile.py).
+    return np.sqrt(np.maximum(np.interp(s_query, s_samples, v_samples**2), 0.0))
+
+
+def _backward_pass(s: FloatArray, envelope: FloatArray, decel_mps2: float) -> FloatArray:
+    """B(s) = sqrt(min over s' ≥ s of E(s')² + 2·decel·(s' − s)): braking at ``decel`` stays under E."""
+    key = envelope**2 + 2.0 * decel_mps2 * s
+    tail_min = np.minimum.accumulate(key[::-1])[::-1]
+    return np.sqrt(np.maximum(tail_min - 2.0 * decel_mps2 * s, 0.0))
+
+
+def _limit_curve(mission: Mission, segs: Sequence[LineSegment | ArcSegment], pts: FloatArray,
+                 seg_of: NDArray[np.intp], grid_step_m: float) -> FloatArray:
+    """The mission's speed limit on the grid: d⁻¹(clearance), max_speed, √(a_lat·R) on arcs, wheel cap."""
+    from create_vc.workspace import Workspace
+
+    robot = mission.robot
+    ws = Workspace.from_mission(mission)
+    # Clearance is 1-Lipschitz, so half a grid step below the sampled value bounds it between samples.
+    c = ws.clearance(pts) - 0.5 * grid_step_m
+    lim = np.where(c > 0.0, stoppable_speed(c, robot.decel_mps2, robot.reaction_time_s), 0.0)
+    lim = np.minimum(lim, robot.max_speed_mps)
+    for k, seg in enumerate(segs):
+        cap = _wheel_speed_cap(seg)
+        if isinstance(seg, ArcSegment) and robot.max_lateral_accel_mps2 is not None:
+            cap = min(cap, math.sqrt(robot.max_lateral_accel_mps2 * seg.radius_m))
+        lim[seg_of == k] = np.minimum(lim[seg_of == k], cap)
+    return lim
+
+
+def _rest_ramp_envelope(s: FloatArray, v_plan: FloatArray, limit: FloatArray, mission: Mission) -> FloatArray:
+    """E: the plan's speed, with the ramps from/to the leg's rest points replaced by the limit profile."""
+    from create_vc.profile import max_velocity_profile
+
+    robot = mission.robot
+    try:
+        free = max_velocity_profile(s, limit, robot.accel_mps2, robot.decel_mps2,
+                                    v_start=float(limit[0]), v_end=float(limit[-1]))
+    except PlanningError:
+        return v_plan.copy()
+    envelope = v_plan.copy()
+    tol = 0.005
+    # The start ramp runs until the plan first reaches the free profile; the end ramp likewise from the end.
+    reach = np.nonzero(v_plan >= free - tol)[0]
+    if reach.size:
+        first, last = int(reach[0]), int(reach[-1])
+        envelope[:first] = free[:first]
+        envelope[last + 1 :] = free[last + 1 :]
+    else:  # the plan never reaches the free profile (a short leg): the whole leg is a ramp
+        envelope = np.minimum(free, np.maximum(v_plan, free))
+    return np.maximum(envelope, 0.0)
+
+
+def _build_leg(plan: PlanFile, items: list[tuple[int, LineSegment | ArcSegment]], plan_s0: Mapping[int, float],
+               s_samples: FloatArray, v_samples: FloatArray, options: ScriptOptions) -> _Leg:
+    """Grid one leg and compute its envelope E and backward pass B (``plan_s0``: plan s of each segment)."""
+    segs = tuple(seg for _, seg in items)
+    s_parts: list[FloatArray] = []
+    q_parts: list[FloatArray] = []  # the same points as positions along the plan's own s
+    p_parts: list[FloatArray] = []
+    seg_of_parts: list[NDArray[np.intp]] = []
+    bounds: list[tuple[int, int]] = []
+    offset = 0.0
+    count = 0
+    for k, (i, seg) in enumerate(items):
+        # At most _MAX_GRID points per segment keeps the exact search's n×n tables small.
+        n = min(_MAX_GRID, max(2, math.ceil(seg.length_m / options.grid_step_m) + 1))
+        local = np.linspace(0.0, seg.length_m, n)
+        # Segment k shares its first grid point with the end of segment k-1 (a junction belongs to both).
+        start_index = count - 1 if k else 0
+        if k:
+            local = local[1:]
+        s_parts.append(offset + local)
+        q_parts.append(plan_s0[i] + local)
+        p_parts.append(seg.point_at(local))
+        seg_of_parts.append(np.full(local.size, k, dtype=np.intp))
+        count += local.size
+        bounds.append((start_index, count - 1))
+        offset += seg.length_m
+    s = np.concatenate(s_parts)
+    pts = np.concatenate(p_parts)
+    seg_of = np.concatenate(seg_of_parts)
+    v_plan = _interp_speed(np.concatenate(q_parts), s_samples, v_samples)
+    h = float(np.max(np.diff(s)))
+    limit = _limit_curve(plan.mission, segs, pts, seg_of, h)
+    envelope = _rest_ramp_envelope(s, v_plan, limit, plan.mission)
+    # Hard firmware caps apply everywhere (a junction takes the lower cap of its two segments).
+    for k, seg in enumerate(segs):
+        a, b = bounds[k]
+        envelope[a : b + 1] = np.minimum(envelope[a : b + 1], _wheel_speed_cap(seg))
+    backward = _backward_pass(s, envelope, options.firmware.decel_bound_mps2)
+    return _Leg(segs, tuple(i for i, _ in items), plan_s0[items[0][0]], s, tuple(bounds), envelope, backward)
+
+
+# ------------------------------------------------------------------------------- staircase search
+
+
+@dataclass(frozen=True)
+class _Stair:
+    """Best staircase of one segment for each step count: times[k-1] and breakpoints (grid indices)."""
+
+    times: tuple[float, ...]
+    cuts: tuple[tuple[int, ...], ...]
+    speeds: tuple[tuple[float, ...], ...]
+
+
+def _floor_mm(speed_mps: FloatArray) -> FloatArray:
+    """Round speeds down to whole mm/s, the Drive command's unit (never upward)."""
+    return np.floor(np.asarray(speed_mps) * 1000.0 + 1e-9) / 1000.0
+
+
+def _staircase(s: FloatArray, backward: FloatArray, max_steps: int) -> _Stair:
+    """Exact min-time staircase under B on grid points s (k = 1..max_steps steps)."""
+    n = s.size
+    cost = np.full((n, n), np.inf)
+    speed = np.zeros((n, n))
+    for i in range(n - 1):
+        u = _floor_mm(np.minimum.accumulate(backward[i:]))[1:]
+        speed[i, i + 1 :] = u
+        with np.errstate(divide="ignore"):
+            cost[i, i + 1 :] = np.where(u > 0.0, (s[i + 1 :] - s[i]) / np.where(u > 0.0, u, 1.0), np.inf)
+    dp = np.full(n, np.inf)
+    dp[0] = 0.0
+    parents: list[NDArray[np.intp]] = []
+    times: list[float] = []
+    cuts: list[tuple[int, ...]] = []
+    speeds: list[tuple[float, ...]] = []
+    for _ in range(max_steps):
+        total = dp[:, None] + cost
+        arg = np.argmin(total, axis=0)
+        dp = total[arg, np.arange(n)]
+        parents.append(arg)
+        times.append(float(dp[-1]))
+        # Reconstruct the path for this step count.
+        j, path = n - 1, [n - 1]
+        for parent in reversed(parents):
+            j = int(parent[j])
+            path.append(j)
+        path.reverse()
+        cuts.append(tuple(path))
+        speeds.append(tuple(float(speed[a, b]) for a, b in zip(path[:-1], path[1:])))
+    return _Stair(tuple(times), tuple(cuts), tuple(speeds))
+
+
+def _allocate(stairs: Sequence[_Stair], budget_steps: int) -> list[int] | None:
+    """Steps per segment (≥ 1 each, total ≤ budget) minimising the summed time; None if it cannot fit."""
+    n = len(stairs)
+    if n > budget_steps:
+        return None
+    inf = math.inf
+    # best[j][k]: least time of the first j segments using exactly k steps.
+    best = [[inf] * (budget_steps + 1) for _ in range(n + 1)]
+    choice = [[0] * (budget_steps + 1) for _ in range(n + 1)]
+    best[0][0] = 0.0
+    for j, stair in enumerate(stairs):
+        for k in range(budget_steps + 1):
+            if best[j][k] == inf:
+                continue
+            for m, t in enumerate(stair.times, start=1):
+                if k + m > budget_steps:
+                    break
+                if best[j][k] + t < best[j + 1][k + m] - 1e-9:
+                    best[j + 1][k + m] = best[j][k] + t
+                    choice[j + 1][k + m] = m
+    k_best = min(range(budget_steps + 1), key=lambda k: (best[n][k], k))
+    if best[n][k_best] == inf:
+        return None
+    out = [0] * n
+    k = k_best
+    for j in range(n, 0, -1):
+        out[j - 1] = choice[j][k]
+        k -= out[j - 1]
+    return out
+
+
+# ------------------------------------------------------------------------------------ the compiler
+
+
+def _spin_overshoot_rad(wheel_speed_mps: float, fw: FirmwareModel) -> float:
+    """Heading still turned after the wait ends: half a tick at full rate plus each wheel's stop ramp."""
+    rate = 2.0 * wheel_speed_mps / WHEEL_BASE_M
+    stop_travel = wheel_speed_mps**2 / (2.0 * fw.accel_mps2)
+    return rate * 0.5 * fw.tick_s + 2.0 * stop_travel / WHEEL_BASE_M
+
+
+def _settle_tenths(speed_mps: float, fw: FirmwareModel) -> int:
+    """Wait Time (tenths) for the wheels to stop from ``speed_mps`` at the slowest assumed rate."""
+    return max(1, math.ceil((speed_mps / fw.decel_bound_mps2 + 2.0 * fw.tick_s) * 10.0 - 1e-9))
+
+
+def _header(options: ScriptOptions) -> bytes:
+    out = commands.safe()  # Drive does nothing in Passive: the script puts the robot in Safe itself
+    if options.wait_for_play_button:
+        out += commands.wait_event(int(commands.WaitEvent.PLAY_BUTTON))
+    if options.start_delay_s > 0.0:
+        tenths = round(options.start_delay_s * 10.0)
+        if not 0 < tenths <= 255:
+            raise PlanningError(f"start delay {options.start_delay_s} s: must be at most 25.5 s")
+        out += commands.wait_time(tenths)
+    return out
+
+
+def _start_pose(plan: PlanFile) -> tuple[float, float, float]:
+    first = plan.segments[0]
+    if isinstance(first, TurnInPlace):
+        heading = first.start_heading_rad
+    elif plan.mission.start.heading_rad is not None:
+        heading = plan.mission.start.heading_rad
+    else:
+        heading = float(first.heading_at(0.0)[0])
+    return (plan.mission.start.x_m, plan.mission.start.y_m, heading)
+
+
+def _check_geometry(plan: PlanFile) -> None:
+    for i, seg in enumerate(plan.segments):
+        if isinstance(seg, ArcSegment) and seg.radius_m > MAX_RADIUS_M:
+            raise PlanningError(
+                f"{plan.source}: segments[{i}]: arc radius {seg.radius_m:.3f} m exceeds the Create's Drive "
+                f"radius limit of {MAX_RADIUS_M:g} m; a script cannot drive it (use create-vc run)"
+            )
+        if seg.length_m > 32.767:
+            raise PlanningError(f"{plan.source}: segments[{i}]: longer than Wait Distance's 32.767 m")
+
+
+# A plan piece as the compiler sees it: (index in plan.segments, segment). A turn with sweep 0 is a
+# rest only (a turn too small for Wait Angle's 1°, or dropped to fit): the legs still stop there.
+_Piece = tuple[int, Segment]
+
+
+def _select_segments(plan: PlanFile, options: ScriptOptions, drop: bool) -> tuple[list[_Piece], list[str]]:
+    """The plan's pieces, with turns too small for Wait Angle (and, when ``drop``, tiny pieces) removed."""
+    kept: list[_Piece] = []
+    dropped: list[str] = []
+    for i, seg in enumerate(plan.segments):
+        if isinstance(seg, TurnInPlace):
+            deg = abs(math.degrees(seg.sweep_rad))
+            if deg < 0.5 or (drop and deg < options.drop_turn_deg):
+                dropped.append(f"segments[{i}]: turn in place of {deg:.1f} deg")
+                seg = TurnInPlace(seg.at, seg.start_heading_rad, 0.0)
+        elif drop and isinstance(seg, LineSegment) and seg.length_m < options.drop_length_m:
+            dropped.append(f"segments[{i}]: line of {seg.length_m * 100:.1f} cm")
+            continue
+        kept.append((i, seg))
+    return kept, dropped
+
+
+_Item = list[tuple[int, LineSegment | ArcSegment]] | TurnInPlace
+
+
+def _items_of(pieces: Sequence[_Piece]) -> list[_Item]:
+    """Legs (maximal runs of drive segments) and turns, in order."""
+    items: list[_Item] = []
+    for i, seg in pieces:
+        if isinstance(seg, TurnInPlace):
+            items.append(seg)
+        elif items and isinstance(items[-1], list):
+            items[-1].append((i, seg))
+        else:
+            items.append([(i, seg)])
+    return items
+
+
+def _fixed_bytes(items: Sequence[_Item], header: bytes) -> tuple[int, int]:
+    """(bytes outside the drive steps, number of drive segments) of a script for these items."""
+    fixed = len(header)
+    drive_count = 0
+    for k, item in enumerate(items):
+        if isinstance(item, TurnInPlace):
+            if item.sweep_rad != 0.0:
+                fixed += STEP_BYTES + _DRIVE_BYTES + _WAIT_TIME_BYTES  # spin, then stop and settle
+            continue
+        drive_count += len(item)
+        fixed += _DRIVE_BYTES  # the leg's stop
+        if k < len(items) - 1:
+            fixed += _WAIT_TIME_BYTES  # settle before what follows the rest
+    return fixed, drive_count
+
+
+def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> CompiledScript:
+    """Compile a loaded plan into a Create 1 script; PlanningError (exit 2) if no safe script fits.
+
+    Raises PlanningError for a Create 2 mission (it has no scripts), an arc above the 2 m Drive radius,
+    or a plan that needs more than the script capacity even in its coarsest form (the message says by
+    how many bytes).
+    """
+    options = options or ScriptOptions()
+    fw = options.firmware
+    if plan.mission.robot.model != "create1":
+        raise PlanningError(
+            f"{plan.source}: robot.model is {plan.mission.robot.model}: only the Create 1 stores OI scripts; "
+            "drive a Create 2 with `create-vc run`"
+        )
+    _check_geometry(plan)
+    header = _header(options)
+    pieces, dropped = _select_segments(plan, options, drop=False)
+    items = _items_of(pieces)
+    fixed, drive_count = _fixed_bytes(items, header)
+    min_needed = fixed + STEP_BYTES * drive_count
+    if min_needed > options.capacity_bytes:
+        pieces, dropped = _select_segments(plan, options, drop=True)
+        items = _items_of(pieces)
+        fixed, drive_count = _fixed_bytes(items, header)
+        coarse = fixed + STEP_BYTES * drive_count
+        if coarse > options.capacity_bytes:
+            raise PlanningError(
+                f"{plan.source}: the plan needs at least {min_needed} script bytes "
+                f"({coarse} after dropping tiny pieces), the Create 1 holds {options.capacity_bytes}: "
+                f"over by {coarse - options.capacity_bytes}; use `create-vc run` or a simpler mission"
+            )
+    if drive_count == 0:
+        raise PlanningError(f"{plan.source}: the plan has no driving segment")
+    budget_steps = (options.capacity_bytes - fixed) // STEP_BYTES
+
+    s_samples, v_samples = _plan_speed_on(plan.samples)
+    plan_s0: dict[int, float] = {}
+    acc = 0.0
+    for i, seg in enumerate(plan.segments):  # dropped pieces keep their place along the plan's s
+        plan_s0[i] = acc
+        acc += seg.length_m
+    legs: list[_Leg | TurnInPlace] = [
+        item if isinstance(item, TurnInPlace) else _build_leg(plan, item, plan_s0, s_samples, v_samples, options)
+        for item in items
+    ]
+    max_per_seg = max(1, budget_steps - drive_count + 1)
+    stairs = [
+        _staircase(leg.s[a : b + 1] - leg.s[a], leg.backward[a : b + 1], max_per_seg)
+        for leg in legs
+        if isinstance(leg, _Leg)
+        for a, b in leg.bounds
+    ]
+    allocation = _allocate(stairs, budget_steps)
+    if allocation is None:  # cannot happen after the byte check above, but never emit a bad script
+        raise PlanningError(f"{plan.source}: the plan does not fit in {options.capacity_bytes} script bytes")
+
+    steps: list[Step] = []
+    k_seg = 0
+    for n, leg in enumerate(legs):
+        if isinstance(leg, TurnInPlace):
+            steps.extend(_spin_steps(leg, options))
+            continue
+        leg_steps = _leg_steps(leg, stairs, allocation, k_seg, fw)
+        k_seg += len(leg.bounds)
+        if n < len(legs) - 1:  # something follows this rest: let the wheels stop first
+            top = max(st.speed_mps for st in leg_steps)
+            tenths = _settle_tenths(top, fw)
+            stop = leg_steps[-1]
+            leg_steps[-1] = Step("stop", 0.0, None, "time", tenths, stop.s_start_m, stop.s_end_m,
+                                 stop.raw + commands.wait_time(tenths))
+        steps.extend(leg_steps)
+    body = header + b"".join(st.raw for st in steps)
+    commands.script(body)  # validates: whole Create 1 commands, at most 100 bytes
+
+    start = _start_pose(plan)
+    predicted = predict(body, start, plan.mission, fw)
+    slow = predict(body, start, plan.mission, FirmwareModel(fw.decel_bound_mps2, fw.decel_bound_mps2, fw.tick_s))
+    if predicted.min_clearance_m < 0.0:
+        raise PlanningError(
+            f"{plan.source}: the compiled script's predicted path touches an obstacle "
+            f"(clearance {predicted.min_clearance_m * 100:.1f} cm); use `create-vc run`"
+        )
+    notes = [OPEN_LOOP_NOTE, BUMP_NOTE]
+    if dropped:
+        notes.append("dropped: " + "; ".join(dropped))
+    return CompiledScript(
+        body=body,
+        steps=tuple(steps),
+        mission=plan.mission,
+        start_pose=start,
+        goal=(plan.mission.goal.x_m, plan.mission.goal.y_m),
+        plan_time_s=plan.travel_time_s,
+        predicted=predicted,
+        slow_firmware=slow,
+        notes=tuple(notes),
+        dropped=tuple(dropped),
+        min_bytes_needed=min_needed,
+    )
+
+
+def _spin_steps(turn: TurnInPlace, options: ScriptOptions) -> list[Step]:
+    """Spin at the chosen wheel speed until the compensated angle, then stop and settle."""
+    if turn.sweep_rad == 0.0:
+        return []
+    fw = options.firmware
+    v_mm = round(options.spin_wheel_speed_mps * 1000.0)
+    target = abs(turn.sweep_rad) - _spin_overshoot_rad(v_mm / 1000.0, fw)
+    deg = max(0, round(math.degrees(target)))
+    ccw = turn.sweep_rad > 0.0
+    signed_deg = deg if ccw else -deg
+    spin_raw = commands.spin(v_mm, clockwise=not ccw) + commands.wait_angle(signed_deg)
+    tenths = _settle_tenths(v_mm / 1000.0, fw)
+    stop_raw = commands.drive_straight(0) + commands.wait_time(tenths)
+    radius = commands.RADIUS_SPIN_CCW if ccw else commands.RADIUS_SPIN_CW
+    return [
+        Step("spin", v_mm / 1000.0, radius, "angle", signed_deg, math.nan, math.nan, spin_raw),
+        Step("stop", 0.0, None, "time", tenths, math.nan, math.nan, stop_raw),
+    ]
+
+
+def _leg_steps(leg: _Leg, stairs: Sequence[_Stair], allocation: Sequence[int], k0: int,
+               fw: FirmwareModel) -> list[Step]:
+    """Drive steps of one leg from the allocated staircases (equal commands merged), then its stop."""
+    pieces: list[tuple[float, int | None, float, float]] = []  # speed, radius_mm, s0, s1 (leg-local)
+    for j, (seg, (a, _b)) in enumerate(zip(leg.segments, leg.bounds)):
+        stair = stairs[k0 + j]
+        m = allocation[k0 + j]
+        cuts, speeds = stair.cuts[m - 1], stair.speeds[m - 1]
+        radius = None if isinstance(seg, LineSegment) else round(_signed_radius_m(seg) * 1000.0)
+        for c0, c1, u in zip(cuts[:-1], cuts[1:], speeds):
+            s0, s1 = float(leg.s[a + c0]), float(leg.s[a + c1])
+            if pieces and pieces[-1][0] == u and pieces[-1][1] == radius:
+                pieces[-1] = (u, radius, pieces[-1][2], s1)
+            else:
+                pieces.append((u, radius, s0, s1))
+    out: list[Step] = []
+    overshoot = 0.0  # how far (m) the previous wait is expected to end past its step's end
+    for idx, (u, radius, s0, s1) in enumerate(pieces):
+        u_mm = int(round(u * 1000.0))
+        # A wait notices its target at the next firmware tick: about half a tick of travel late.
+        late = 0.5 * u * fw.tick_s
+        # The last step commands the stop early enough that coasting at the nominal rate ends at the rest.
+        coast = u * u / (2.0 * fw.accel_mps2) if idx == len(pieces) - 1 else 0.0
+        goal_m = (s1 - s0) - overshoot - coast  # travel wanted during this wait
+        wait_mm = max(0, round((goal_m - late) * 1000.0))
+        overshoot = wait_mm / 1000.0 + late - goal_m
+        drive_raw = commands.drive(u_mm, radius if radius is not None else commands.RADIUS_STRAIGHT)
+        out.append(Step("drive", u_mm / 1000.0, radius, "distance", wait_mm, leg.s0_m + s0, leg.s0_m + s1,
+                        drive_raw + commands.wait_distance(wait_mm)))
+    end = out[-1].s_end_m
+    out.append(Step("stop", 0.0, None, None, 0, end, end, commands.drive_straight(0)))
+    return out
+
+
+# ------------------------------------------------------------------------------------- prediction
+
+
+def _drive_targets(velocity_mm_s: int, radius_mm: int) -> tuple[float, float]:
+    """Wheel speed targets (left, right) m/s of a Drive command (oi_facts.md §2.2)."""
+    v = velocity_mm_s / 1000.0
+    if radius_mm in (-32768, 32767):
+        left, right = v, v
+    elif radius_mm == -1:
+        left, right = v, -v
+    elif radius_mm == 1:
+        left, right = -v, v
+    else:
+        r = radius_mm / 1000.0
+        left, right = v * (r - WHEEL_BASE_M / 2.0) / r, v * (r + WHEEL_BASE_M / 2.0) / r
+    lim = MAX_WHEEL_SPEED_MPS
+    return max(-lim, min(lim, left)), max(-lim, min(lim, right))
+
+
+def predict(body: bytes, start: tuple[float, float, float], mission: Mission,
+            firmware: FirmwareModel, max_time_s: float = 600.0) -> Prediction:
+    """Replay a script on a model of the firmware: wheels slew at ``firmware.accel_mps2``, waits tick.
+
+    Returns the timeline, its duration (until the wheels rest after the last command) and the least
+    braking margin c(q) − d(v) and clearance along it, from the mission's workspace.
+    """
+    from create_vc.workspace import Workspace
+
+    parsed = [c for c in CommandParser(Model.CREATE1).feed(body) if not isinstance(c, UnknownOpcode)]
+    dt = firmware.tick_s
+    dv = firmware.accel_mps2 * dt
+    x, y, th = start
+    left = right = 0.0
+    tl = tr = 0.0
+    t = 0.0
+    rows: list[tuple[float, float, float, float, float]] = [(t, x, y, th, 0.0)]
+
+    def tick() -> tuple[float, float]:
+        nonlocal left, right, x, y, th, t
+        old_l, old_r = left, right
+        left = tl if abs(tl - left) <= dv else left + math.copysign(dv, tl - left)
+        right = tr if abs(tr - right) <= dv else right + math.copysign(dv, tr - right)
+        dl, dr = 0.5 * (old_l + left) * dt, 0.5 * (old_r + right) * dt
+        d, dth = 0.5 * (dl + dr), (dr - dl) / WHEEL_BASE_M
+        x += d * math.cos(th + 0.5 * dth)
+        y += d * math.sin(th + 0.5 * dth)
+        th += dth
+        t += dt
+        rows.append((t, x, y, th, 0.5 * (left + right)))
+        return d, dth
+
+    for cmd in parsed:
+        data = cmd.data
+        if cmd.opcode == Opcode.DRIVE:
+            v = int.from_bytes(data[0:2], "big", signed=True)
+            r = int.from_bytes(data[2:4], "big", signed=True)
+            tl, tr = _drive_targets(v, r)
+        elif cmd.opcode == Opcode.DRIVE_DIRECT:
+            tr = int.from_bytes(data[0:2], "big", signed=True) / 1000.0
+            tl = int.from_bytes(data[2:4], "big", signed=True) / 1000.0
+        elif cmd.opcode == Opcode.WAIT_DISTANCE:
+            target = int.from_bytes(data, "big", signed=True) / 1000.0
+            moved = 0.0
+            while abs(moved) < abs(target) - 1e-12 and t < max_time_s:
+                moved += tick()[0]
+        elif cmd.opcode == Opcode.WAIT_ANGLE:
+            target = math.radians(int.from_bytes(data, "big", signed=True))
+            turned = 0.0
+            while abs(turned) < abs(target) - 1e-12 and t < max_time_s:
+                turned += tick()[1]
+        elif cmd.opcode == Opcode.WAIT_TIME:
+            end = t + data[0] / 10.0
+            while t < end - 1e-9:
+                tick()
+        # Safe, Wait Event and the rest do not move the robot in this model.
+    while (abs(left) > 1e-9 or abs(right) > 1e-9 or abs(tl) > 1e-9 or abs(tr) > 1e-9) and t < max_time_s:
+        if abs(tl) > 1e-9 or abs(tr) > 1e-9:
+            break  # the script ends with the robot still moving: it keeps going (never compiled this way)
+        tick()
+    samples = np.array(rows, dtype=float)
+    ws = Workspace.from_mission(mission)
+    clearance = ws.clearance(samples[:, 1:3])
+    margin = clearance - braking_distance(samples[:, 4], mission.robot.decel_mps2, mission.robot.reaction_time_s)
+    return Prediction(
+        samples=samples,
+        duration_s=t,
+        end_pose=(x, y, math.atan2(math.sin(th), math.cos(th))),
+        min_braking_margin_m=float(np.min(margin)),
+        min_clearance_m=float(np.min(clearance)),
+    )
+
+
+def plan_file_from_mapping(data: Mapping[str, Any], source: str) -> PlanFile:
+    """A PlanFile from plan JSON data (``plan_to_dict`` output), validated like a file on disk."""
+    from create_vc.plan_file import plan_from_dict
+
+    return plan_from_dict(dict(data), source)

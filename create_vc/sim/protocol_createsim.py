@@ -1,0 +1,231 @@
+"""pyserial URL handler ``createsim://``: a pyserial-compatible port with a simulated Create behind it.
+
+``serial.serial_for_url("createsim://?model=create2&mission=missions/x.yaml&seed=1", baudrate=115200,
+timeout=0.1)`` finds this module through ``serial.protocol_handler_packages`` (create_vc/__init__.py
+registers "create_vc.sim"). The query parameters are documented in ``create_vc.sim.config``.
+
+The port exposes ``port.sim`` (the Simulator: ``truth``, ``trace``, ``schedule``, ``stats``, ...) and
+``port.clock`` (``now()``, ``sleep(s)``), so a driver can run on simulated time.
+
+- Lockstep clock (default): simulated time moves only while the client waits. ``read(n)`` advances it
+  until n bytes have arrived or ``timeout`` seconds of simulated time have passed, whichever is first;
+  ``timeout=0`` returns what has arrived without advancing; ``timeout=None`` would block forever on
+  a silent robot, so it is capped at ``timeout_cap`` (default 10 s) of simulated time. ``write`` takes
+  no simulated time (the bytes then travel at the robot's baud); ``clock.sleep(s)`` advances time.
+- Realtime clock: the robot follows the wall clock; reads sleep for real.
+- The port's ``baudrate`` must match the robot's (57600 on create1, 115200 on create2 at power-on,
+  or what a Baud command set): otherwise the robot ignores the host and the host receives nothing,
+  which is what a wrong-baud client of a real robot sees. pyserial's default of 9600 is wrong for both.
+- Closing and reopening the port keeps the same robot (it stays powered, like a USB adapter
+  unplugged from the host side only). Bytes it sends while the port is closed are lost.
+- After ``disconnect_at`` every read and write raises ``serial.SerialException``.
+- Received bytes beyond 4095 not yet read are lost, like the Linux tty buffer.
+"""
+
+from __future__ import annotations
+
+import numbers
+from urllib.parse import urlsplit
+
+from serial.serialutil import PortNotOpenError, SerialBase, SerialException, to_bytes
+
+from create_vc.errors import CreateVcError
+from create_vc.sim.clock import LockstepClock, RealtimeClock
+from create_vc.sim.config import SimConfig
+from create_vc.sim.simulator import HOST_BUFFER_BYTES, Simulator, build_simulator
+
+
+class Serial(SerialBase):
+    """A serial port whose other end is a simulated iRobot Create."""
+
+    BAUDRATES = (300, 600, 1200, 2400, 4800, 9600, 14400, 19200, 28800, 38400, 57600, 115200)
+
+    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        self.sim: Simulator | None = None
+        self.clock: LockstepClock | RealtimeClock | None = None
+        self._url: str | None = None
+        self._rx = bytearray()
+        self.overrun_bytes = 0
+        super().__init__(*args, **kwargs)
+
+    # -- pyserial plumbing ----------------------------------------------------------------------
+
+    def open(self) -> None:
+        """Build (or reconnect to) the simulated robot the URL describes."""
+        if self.is_open:  # type: ignore[has-type]
+            raise SerialException("createsim: port is already open")
+        if self._port is None:
+            raise SerialException("createsim: port must be configured before it can be used")
+        self.from_url(self._port)
+        self._reconfigure_port()
+        self.is_open = True
+        self.reset_input_buffer()
+
+    def from_url(self, url: str) -> None:
+        """Parse the URL and make the Simulator (only once per URL, so a reopen finds the same robot)."""
+        if self.sim is not None and self._url == url:
+            return
+        parts = urlsplit(url)
+        if parts.scheme != "createsim":
+            raise SerialException(f"createsim: expected a URL like createsim://?model=create2, got {url!r}")
+        if parts.netloc or parts.path not in ("", "/"):
+            raise SerialException(
+                f"createsim: put every setting in the query, e.g. createsim://?model=create2; got {url!r}"
+            )
+        try:
+            config = SimConfig.from_query(parts.query)
+        except ValueError as error:
+            raise SerialException(str(error)) from None
+        try:
+            self.sim = build_simulator(config)
+        except (OSError, ValueError, CreateVcError) as error:  # e.g. the mission loader's InputError
+            raise SerialException(f"createsim: {error}") from None
+        self.clock = self.sim.clock
+        self._url = url
+
+    def _reconfigure_port(self) -> None:
+        if not isinstance(self._baudrate, numbers.Integral) or not 0 < int(self._baudrate) < 2**32:
+            raise ValueError(f"invalid baudrate: {self._baudrate!r}")
+        if self.sim is not None:
+            self.sim.host_baud = int(self._baudrate)
+
+    def close(self) -> None:
+        """Close the host side; the robot keeps running (on the lockstep clock it simply waits)."""
+        if self.is_open and self.sim is not None and not self.sim.disconnected:
+            self._catch_up()
+            self.sim.take_output()
+        self._rx.clear()
+        self.is_open = False
+
+    def _update_rts_state(self) -> None:
+        pass
+
+    def _update_dtr_state(self) -> None:
+        pass
+
+    def _update_break_state(self) -> None:
+        pass
+
+    @property
+    def cts(self) -> bool:
+        return True
+
+    @property
+    def dsr(self) -> bool:
+        return True
+
+    @property
+    def ri(self) -> bool:
+        return False
+
+    @property
+    def cd(self) -> bool:
+        return True
+
+    # -- I/O ------------------------------------------------------------------------------------
+
+    def _check(self) -> Simulator:
+        if not self.is_open or self.sim is None:
+            raise PortNotOpenError()
+        if self.sim.disconnected:
+            raise SerialException(
+                f"createsim: device disconnected at {self.sim.time_s:.3f} s (disconnect_at fault)"
+            )
+        return self.sim
+
+    def _catch_up(self) -> None:
+        sim = self.sim
+        assert sim is not None and self.clock is not None
+        if self.clock.kind == "realtime":
+            sim.run_until(self.clock.now())
+
+    def _pull(self) -> None:
+        sim = self.sim
+        assert sim is not None
+        data = sim.take_output()
+        if data:
+            room = HOST_BUFFER_BYTES - len(self._rx)
+            if len(data) > room:
+                self.overrun_bytes += len(data) - max(room, 0)
+                data = data[: max(room, 0)]
+            self._rx += data
+
+    @property
+    def in_waiting(self) -> int:
+        """Bytes that have arrived and not been read (no time passes)."""
+        self._check()
+        self._catch_up()
+        self._pull()
+        return len(self._rx)
+
+    @property
+    def out_waiting(self) -> int:
+        self._check()
+        return 0
+
+    def read(self, size: int = 1) -> bytes:
+        """Up to ``size`` bytes; waits (in the port's clock) until they arrive or the timeout passes."""
+        sim = self._check()
+        clock = self.clock
+        assert clock is not None
+        self._catch_up()
+        rx = self._rx
+        out = bytearray()
+        self._pull()
+        out += rx[:size]
+        del rx[:size]
+        if len(out) < size and self._timeout != 0:
+            timeout = self._timeout if self._timeout is not None else sim.config.timeout_cap_s
+            deadline = clock.now() + timeout
+            lockstep = clock.kind == "lockstep"
+            while len(out) < size:
+                now = clock.now()
+                if now >= deadline:
+                    break
+                due = sim.output_due_s(size - len(out))
+                target = due if due is not None else sim.next_event_s()
+                if target > deadline:
+                    target = deadline
+                if target <= now:
+                    target = now + 1e-9
+                if lockstep:
+                    clock.advance_to(target)  # type: ignore[union-attr]
+                else:
+                    clock.sleep(min(target - now, 0.05))
+                    sim.run_until(clock.now())
+                if sim.disconnected:
+                    self._check()
+                self._pull()
+                need = size - len(out)
+                out += rx[:need]
+                del rx[:need]
+        return bytes(out)
+
+    def write(self, data) -> int:  # type: ignore[no-untyped-def]
+        """Send bytes to the robot; they arrive one byte time apart at the robot's baud."""
+        sim = self._check()
+        data = to_bytes(data)
+        self._catch_up()
+        sim.receive(data)
+        return len(data)
+
+    def flush(self) -> None:
+        """Nothing is buffered on the host side."""
+        self._check()
+
+    def reset_input_buffer(self) -> None:
+        """Discard every byte that has arrived and not been read."""
+        self._check()
+        self._catch_up()
+        self._pull()
+        self._rx.clear()
+
+    def reset_output_buffer(self) -> None:
+        """Nothing is buffered on the host side."""
+        self._check()
+
+    def cancel_read(self) -> None:
+        pass
+
+    def cancel_write(self) -> None:
+        pass

@@ -1,0 +1,153 @@
+"""Pure odometry: encoder wrap both ways, arc integration, Create 1 truncation reconciliation."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from create_vc.driver.odometry import Odometry, Pose2D, advance, reconcile_truncated
+from firmware_protocol.models import geometry
+
+MM_PER_COUNT = geometry("create2").mm_per_count
+assert MM_PER_COUNT is not None
+
+
+def _as_signed(count: int) -> int:
+    return ((count + 0x8000) & 0xFFFF) - 0x8000
+
+
+def test_forward_wrap_of_encoders() -> None:
+    # oi_facts §6: 65530 -> 10 is +16 counts (libcreate's formula gives 17).
+    odo = Odometry("create2")
+    odo.update({43: _as_signed(65530), 44: _as_signed(65530)}, 0.015)
+    odo.update({43: 10, 44: 10}, 0.015)
+    assert odo.pose.x_m == pytest.approx(16 * MM_PER_COUNT / 1000.0)
+    assert odo.pose.heading_rad == 0.0
+
+
+def test_backward_wrap_of_encoders_unsigned_readings() -> None:
+    # 10 -> 65530 is -16 counts (libcreate's formula gives +65521); readings may come unsigned too.
+    odo = Odometry("create2")
+    odo.update({43: 10, 44: 10}, 0.015)
+    odo.update({43: 65530, 44: 65530}, 0.015)
+    assert odo.pose.x_m == pytest.approx(-16 * MM_PER_COUNT / 1000.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(start=st.integers(0, 0xFFFF), steps=st.lists(st.integers(-300, 300), min_size=1, max_size=60))
+def test_encoder_integration_matches_true_count_across_wraps(start: int, steps: list[int]) -> None:
+    """Straight driving in any step pattern: the position is the true total count, whatever the wraps."""
+    odo = Odometry("create2")
+    count = start
+    odo.update({43: _as_signed(count), 44: _as_signed(count)}, 0.015)
+    for step in steps:
+        count += step
+        odo.update({43: _as_signed(count), 44: _as_signed(count)}, 0.015)
+    assert odo.pose.x_m == pytest.approx((count - start) * MM_PER_COUNT / 1000.0, abs=1e-9)
+
+
+def test_first_encoder_frame_is_only_a_baseline() -> None:
+    odo = Odometry("create2")
+    assert odo.update({43: 12345, 44: -20000}, 0.0) == Pose2D(0.0, 0.0, 0.0)
+
+
+def test_spin_in_place_from_encoders_and_wheel_base_calibration() -> None:
+    odo = Odometry("create2", wheel_base_m=0.235)
+    # Quarter turn CCW: each wheel travels b*pi/4.
+    counts = round(0.235 * math.pi / 4 / (MM_PER_COUNT / 1000.0))
+    odo.update({43: 0, 44: 0}, 0.015)
+    odo.update({43: -counts, 44: counts}, 0.5)
+    assert odo.pose.heading_rad == pytest.approx(math.pi / 2, abs=2e-3)
+    assert math.hypot(odo.pose.x_m, odo.pose.y_m) < 1e-9
+    assert odo.velocity.omega_radps == pytest.approx(math.pi / 2 / 0.5, abs=5e-3)
+
+
+def test_scale_factors_multiply_each_wheel() -> None:
+    odo = Odometry("create2", left_scale=1.1, right_scale=1.1)
+    odo.update({43: 0, 44: 0}, 0.0)
+    odo.update({43: 1000, 44: 1000}, 1.0)
+    assert odo.pose.x_m == pytest.approx(1.1 * 1000 * MM_PER_COUNT / 1000.0)
+
+
+def test_arc_integration_is_exact() -> None:
+    # Quarter circle of radius 1 m to the left from the origin facing +x ends at (1, 1) facing +y.
+    pose = advance(Pose2D(0.0, 0.0, 0.0), math.pi / 2, math.pi / 2)
+    assert pose.x_m == pytest.approx(1.0) and pose.y_m == pytest.approx(1.0)
+    assert pose.heading_rad == pytest.approx(math.pi / 2)
+    # Heading stays wrapped into (-pi, pi].
+    assert advance(Pose2D(0, 0, 3.0), 0.0, 1.0).heading_rad == pytest.approx(4.0 - math.tau)
+
+
+def test_reconcile_truncated_intervals() -> None:
+    assert reconcile_truncated(0, 0.4) == 0.4
+    assert reconcile_truncated(0, 3.0) == 1.0  # a report of 0 allows at most one unit either way
+    assert reconcile_truncated(0, -3.0) == -1.0
+    assert reconcile_truncated(2, 0.5) == 2.0
+    assert reconcile_truncated(2, 2.7) == 2.7
+    assert reconcile_truncated(2, 9.0) == 3.0
+    assert reconcile_truncated(-2, -2.7) == -2.7
+    assert reconcile_truncated(-2, 5.0) == -2.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(truth=st.floats(-50.0, 50.0), error=st.floats(-5.0, 5.0))
+def test_reconciled_increment_never_worse_than_report_or_prediction(truth: float, error: float) -> None:
+    reported = math.trunc(truth)
+    estimate = reconcile_truncated(reported, truth + error)
+    width = 2.0 if reported == 0 else 1.0  # a 0 report allows (-1, 1)
+    assert abs(estimate - truth) <= min(abs(error), width) + 1e-9
+
+
+def _create1_slow_turn(odo: Odometry, omega_radps: float, seconds: float, dt: float = 0.015) -> float:
+    """Feed a Create 1 odometry with reports truncated and remainder dropped, as the firmware does."""
+    base = odo.wheel_base_m
+    left, right = -omega_radps * base / 2, omega_radps * base / 2
+    odo.command(left, right)
+    truth = 0.0
+    for _ in range(round(seconds / dt)):
+        step_deg = math.degrees(omega_radps * dt)
+        truth += step_deg
+        odo.update({19: 0, 20: math.trunc(step_deg)}, dt)
+    return math.radians(truth)
+
+
+def test_create1_slow_turn_is_not_lost_to_truncation() -> None:
+    # 20 deg/s at 15 ms reads is 0.3 deg per read: the raw reports are all 0.
+    odo = Odometry("create1")
+    truth = _create1_slow_turn(odo, math.radians(20.0), 4.5)
+    assert truth == pytest.approx(math.radians(90.0), abs=1e-6)
+    assert odo.pose.heading_rad == pytest.approx(truth, abs=math.radians(0.5))
+    raw = Odometry("create1", truncation="keep")  # naive summing of the same reports sees no turn
+    _create1_slow_turn(raw, math.radians(20.0), 4.5)
+    assert raw.pose.heading_rad == 0.0
+
+
+def test_create1_without_a_command_uses_reports_as_they_are() -> None:
+    odo = Odometry("create1")
+    odo.update({19: 10, 20: 0}, 0.015)
+    assert odo.pose.x_m == pytest.approx(0.010)
+
+
+def test_frames_without_odometry_packets_change_nothing() -> None:
+    odo = Odometry("create2")
+    assert odo.update({7: 0, 35: 2}, 0.015) == Pose2D(0.0, 0.0, 0.0)
+    assert not Odometry.uses({43: 1}) and Odometry.uses({43: 1, 44: 2}) and Odometry.uses({19: 0, 20: 0})
+
+
+def test_reset_and_bad_parameters() -> None:
+    odo = Odometry("create2")
+    odo.update({43: 0, 44: 0}, 0.0)
+    odo.update({43: 100, 44: 100}, 0.1)
+    odo.reset(Pose2D(1.0, 2.0, 0.5))
+    assert odo.pose == Pose2D(1.0, 2.0, 0.5) and odo.velocity.v_mps == 0.0
+    odo.update({43: 5000, 44: 5000}, 0.1)  # after a reset the next frame is a new baseline
+    assert odo.pose == Pose2D(1.0, 2.0, 0.5)
+    with pytest.raises(ValueError):
+        Odometry("create2", wheel_base_m=0.0)
+    with pytest.raises(ValueError):
+        Odometry("create2", left_scale=-1.0)
+    with pytest.raises(ValueError):
+        Odometry("create3")

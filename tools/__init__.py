@@ -1,0 +1,1 @@
+"""Offline tools: baselines, benchmarks and the paper reproduction (not part of the installed package)."""

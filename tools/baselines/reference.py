@@ -1,0 +1,386 @@
+"""Near-optimal reference: an A* search over (x, y, heading, speed) with motion primitives at the limits.
+
+Used offline only, to measure how far the vc-method's travel time is from the time-optimal safe path
+under the same rules. The search is a hybrid-A* lattice:
+
+* A primitive is a circular arc (or line) of fixed length L with curvature κ ∈ [−1/r_min, 1/r_min]
+  (2J + 1 values) during which v² changes linearly (constant acceleration) between two speed levels
+  u_k = k·q, q = 2·min(accel, decel)·L / m, with |Δu| ≤ 2·accel·L up and 2·decel·L down. Time on it is
+  2L/(v0 + v1), exact for constant acceleration.
+* Braking: every primitive is sampled every ``sample_m``; on each interval the clearance lower bound
+  (c_i + c_{i+1} − Δs)/2 (clearance is 1-Lipschitz) must be ≥ d(v) at the interval's top speed, so
+  c(q) ≥ d(v) holds along the whole primitive, not only at samples (the same bound create_vc.trajectory
+  uses). Turning: |κ| ≤ 1/r_min(v) with r_min(v) = max(min_turn_radius, v²/max_lateral_accel).
+* At rest the robot may turn in place (timed like the planner's turns, create_vc.trajectory).
+* The goal is reached by an "analytic shot": from a popped state near the goal, the unique arc tangent
+  to the heading through the goal point, with the maximal braking profile from the current speed to
+  rest (create_vc.profile). So the goal is hit exactly and the final braking is continuous.
+* States are pruned per bin (cell × cell × heading bin × speed level): the usual hybrid-A* pruning,
+  which is what makes the result resolution-dependent. Run it at two resolutions and report the
+  difference (``COARSE`` and ``FINE``).
+* Heuristic: minimum time on an 8-connected grid with speeds bounded above by the braking limit at
+  the best clearance an edge can have, scaled by ``heuristic_weight`` (default 0.9) to stay below the
+  continuous bound the 8-connected metric slightly overestimates (up to 8%); 0 gives plain Dijkstra.
+
+Every primitive it returns is feasible under the robot's limits, so its time is an upper bound on the
+true optimum of this motion model; the resolution error is the gap to that optimum.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from create_vc.braking import braking_distance, stoppable_speed
+from create_vc.errors import PlanningError
+from create_vc.mission import Mission, Robot
+from create_vc.profile import max_velocity_profile, profile_times
+from create_vc.trajectory import turn_duration_s
+from create_vc.workspace import Workspace
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Lattice resolution of the reference search."""
+
+    name: str
+    step_m: float  # primitive length L
+    cell_m: float  # position bin for pruning
+    headings: int  # heading bins for pruning
+    curvatures_per_side: int  # J: curvatures κ = i/J · κ_max, i = −J..J
+    levels_per_step: int  # m: speed levels per full acceleration step (finer speeds than one step)
+    sample_m: float  # clearance sample spacing along primitives and shots
+    shot_radius_m: float = 1.2  # try the analytic shot to the goal from states closer than this
+
+
+#: Spacing of the heuristic's grid (m).
+HEURISTIC_GRID_M = 0.025
+
+COARSE = Resolution("coarse", step_m=0.2, cell_m=0.1, headings=24, curvatures_per_side=2, levels_per_step=2,
+                    sample_m=0.02)
+FINE = Resolution("fine", step_m=0.1, cell_m=0.05, headings=48, curvatures_per_side=3, levels_per_step=4,
+                  sample_m=0.01)
+
+
+@dataclass(frozen=True)
+class ReferenceResult:
+    """Outcome of one reference search. ``samples`` rows are [t, x, y, heading, v] (s, m, rad, m/s)."""
+
+    found: bool
+    travel_time_s: float
+    length_m: float
+    samples: FloatArray
+    expansions: int
+    planning_time_s: float
+    resolution: Resolution
+    min_braking_margin_m: float  # min over samples of c(q) − d(v), exact clearance (NaN if not found)
+
+    @property
+    def mean_speed_mps(self) -> float:
+        return self.length_m / self.travel_time_s if self.found and self.travel_time_s > 0 else 0.0
+
+
+def r_min(speed_mps: float, robot: Robot) -> float:
+    """Minimum turning radius at a speed: max(min_turn_radius, v²/max_lateral_accel)."""
+    if robot.max_lateral_accel_mps2 is None:
+        return robot.min_turn_radius_m
+    return max(robot.min_turn_radius_m, speed_mps * speed_mps / robot.max_lateral_accel_mps2)
+
+
+def _arc_points(kappa: float, s: FloatArray) -> FloatArray:
+    """Poses (N, 3) [x, y, heading] along an arc of curvature κ from the origin heading +x."""
+    if abs(kappa) < 1e-12:
+        return np.column_stack((s, np.zeros_like(s), np.zeros_like(s)))
+    ang = kappa * s
+    return np.column_stack((np.sin(ang) / kappa, (1.0 - np.cos(ang)) / kappa, ang))
+
+
+def _transform(rel: FloatArray, x: float, y: float, th: float) -> FloatArray:
+    """Relative poses (..., 3) placed at pose (x, y, th)."""
+    c, s = math.cos(th), math.sin(th)
+    out = np.empty_like(rel)
+    out[..., 0] = x + c * rel[..., 0] - s * rel[..., 1]
+    out[..., 1] = y + s * rel[..., 0] + c * rel[..., 1]
+    out[..., 2] = th + rel[..., 2]
+    return out
+
+
+class _Heuristic:
+    """Lower-bound-style time to the goal on a grid (see module docstring)."""
+
+    def __init__(self, ws: Workspace, goal: tuple[float, float], spacing_m: float, weight: float) -> None:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import dijkstra
+
+        robot = ws.robot
+        minx, miny, maxx, maxy = ws.bounds
+        self.origin = (minx, miny)
+        self.h = spacing_m
+        nx = int(math.ceil((maxx - minx) / spacing_m)) + 1
+        ny = int(math.ceil((maxy - miny) / spacing_m)) + 1
+        self.shape = (nx, ny)
+        gx, gy = np.meshgrid(minx + spacing_m * np.arange(nx), miny + spacing_m * np.arange(ny), indexing="ij")
+        clr = ws.clearance(np.column_stack((gx.ravel(), gy.ravel()))).reshape(nx, ny)
+        idx = np.arange(nx * ny).reshape(nx, ny)
+        rows, cols, costs = [], [], []
+        # 16-connected: its paths are at most 1/cos(9.2°) ≈ 1.3% longer than straight lines.
+        for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, -1)):
+            length = spacing_m * math.hypot(dx, dy)
+            xa = slice(0, nx - dx)
+            xb = slice(dx, nx)
+            ya = slice(max(0, -dy), ny - max(0, dy))
+            yb = slice(max(0, dy), ny - max(0, -dy) if dy < 0 else ny)
+            ca, cb = clr[xa, ya], clr[xb, yb]
+            best = 0.5 * (ca + cb + length)  # highest clearance anywhere on the edge (1-Lipschitz)
+            v_up = np.minimum(stoppable_speed(best, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
+            ok = best > 0.0
+            rows.append(idx[xa, ya][ok])
+            cols.append(idx[xb, yb][ok])
+            costs.append(length / v_up[ok])
+        r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+        graph = coo_matrix((np.concatenate((w, w)), (np.concatenate((r, c)), np.concatenate((c, r)))),
+                           shape=(nx * ny, nx * ny)).tocsr()
+        gi = self._index(np.array([goal]))[0]
+        dist = dijkstra(graph, indices=int(gi))
+        self.table = weight * dist.reshape(nx, ny)
+
+    def _index(self, pts: FloatArray) -> NDArray[np.intp]:
+        ix = np.clip(np.rint((pts[:, 0] - self.origin[0]) / self.h).astype(int), 0, self.shape[0] - 1)
+        iy = np.clip(np.rint((pts[:, 1] - self.origin[1]) / self.h).astype(int), 0, self.shape[1] - 1)
+        return ix * self.shape[1] + iy
+
+    def __call__(self, pts: FloatArray) -> FloatArray:
+        return self.table.ravel()[self._index(pts)]
+
+
+def reference_search(
+    mission: Mission,
+    resolution: Resolution = FINE,
+    workspace: Workspace | None = None,
+    heuristic_weight: float = 0.985,
+    max_expansions: int = 3_000_000,
+) -> ReferenceResult:
+    """Search the lattice for the fastest safe rest-to-rest motion from start to goal (see module doc)."""
+    t_wall = time.perf_counter()
+    ws = workspace if workspace is not None else Workspace.from_mission(mission)
+    robot = mission.robot
+    res = resolution
+    L, h_s = res.step_m, res.sample_m
+    acc, dec, tr = robot.accel_mps2, robot.decel_mps2, robot.reaction_time_s
+    vmax = robot.max_speed_mps
+
+    # Speed levels in u = v².
+    q = 2.0 * min(acc, dec) * L / res.levels_per_step
+    n_lev = int(math.floor(vmax * vmax / q + 1e-9))
+    u_levels = [k * q for k in range(n_lev + 1)]
+    if vmax * vmax - u_levels[-1] > 1e-9:
+        u_levels.append(vmax * vmax)
+    u = np.array(u_levels)
+    v_lev = np.sqrt(u)
+
+    # Primitive geometry: curvatures and samples.
+    kappa_max = 1.0 / robot.min_turn_radius_m
+    J = res.curvatures_per_side
+    kappas = np.array([i / J * kappa_max for i in range(-J, J + 1)])
+    n_int = max(1, int(math.ceil(L / h_s - 1e-9)))
+    s_samp = np.linspace(0.0, L, n_int + 1)
+    ds = L / n_int
+    rel = np.stack([_arc_points(float(k), s_samp) for k in kappas])  # (C, n+1, 3)
+
+    # Transitions k -> j: braking distance at each interval's top speed, time, allowed curvatures.
+    trans: list[tuple[NDArray[np.intp], FloatArray, FloatArray, NDArray[np.bool_]]] = []
+    for k in range(len(u)):
+        js = [j for j in range(len(u))
+              if u[j] - u[k] <= 2 * acc * L + 1e-12 and u[k] - u[j] <= 2 * dec * L + 1e-12
+              and not (u[j] == 0.0 and u[k] == 0.0)]
+        uu = u[k] + (u[js, None] - u[k]) * (s_samp[None, :] / L)  # (nj, n+1)
+        top = np.sqrt(np.maximum(uu[:, :-1], uu[:, 1:]))
+        d_int = braking_distance(top, dec, tr)  # (nj, n_int)
+        t_prim = 2.0 * L / (v_lev[k] + v_lev[js])
+        vtop = np.maximum(v_lev[k], v_lev[js])
+        kap_ok = np.abs(kappas[None, :]) <= 1.0 / np.array([r_min(float(v), robot) for v in vtop])[:, None] + 1e-12
+        trans.append((np.array(js, dtype=np.intp), d_int, t_prim, kap_ok))
+
+    goal = (mission.goal.x_m, mission.goal.y_m)
+    heur = _Heuristic(ws, goal, spacing_m=HEURISTIC_GRID_M, weight=heuristic_weight)
+    dth = 2.0 * math.pi / res.headings
+    cell = res.cell_m
+
+    def bin_of(x: float, y: float, th: float, k: int) -> tuple[int, int, int, int]:
+        return (math.floor(x / cell), math.floor(y / cell), int(round(th / dth)) % res.headings, k)
+
+    # Node store (parallel lists): pose, speed level, parent, how reached.
+    nx_: list[float] = []
+    ny_: list[float] = []
+    nth: list[float] = []
+    nk: list[int] = []
+    npar: list[int] = []
+    nhow: list[tuple[str, float]] = []  # ("start", 0) | ("arc", κ) | ("spin", sweep)
+    best: dict[tuple[int, int, int, int], float] = {}
+    heap: list[tuple[float, float, int]] = []
+
+    def push(x: float, y: float, th: float, k: int, g: float, parent: int, how: tuple[str, float],
+             hval: float) -> None:
+        if not math.isfinite(hval):
+            return
+        b = bin_of(x, y, th, k)
+        if g >= best.get(b, math.inf) - 1e-9:
+            return
+        best[b] = g
+        nx_.append(x)
+        ny_.append(y)
+        nth.append(th)
+        nk.append(k)
+        npar.append(parent)
+        nhow.append(how)
+        heapq.heappush(heap, (g + hval, g, len(nx_) - 1))
+
+    sx, sy = mission.start.x_m, mission.start.y_m
+    h0 = float(heur(np.array([[sx, sy]]))[0])
+    if mission.start.heading_rad is None:
+        for i in range(res.headings):
+            push(sx, sy, i * dth, 0, 0.0, -1, ("start", 0.0), h0)
+    else:
+        push(sx, sy, mission.start.heading_rad, 0, 0.0, -1, ("start", 0.0), h0)
+
+    shots: list[tuple[FloatArray, FloatArray, FloatArray]] = []  # (poses, v, t) of each goal shot
+    shot_parent: list[int] = []
+    expansions = 0
+    goal_entry = -1
+    while heap:
+        f, g, i = heapq.heappop(heap)
+        if i < 0:  # a goal shot: the cheapest complete solution
+            goal_entry = -1 - i
+            break
+        x, y, th, k = nx_[i], ny_[i], nth[i], nk[i]
+        if g > best.get(bin_of(x, y, th, k), math.inf) + 1e-9:
+            continue  # stale entry: a cheaper state took this bin
+        expansions += 1
+        if expansions > max_expansions:
+            break
+        # Analytic shot to the goal.
+        if k > 0 and math.hypot(goal[0] - x, goal[1] - y) < res.shot_radius_m:
+            shot = _goal_shot(ws, robot, x, y, th, float(v_lev[k]), goal, h_s)
+            if shot is not None:
+                t_shot = float(shot[2][-1])
+                if mission.goal.heading_rad is not None:
+                    end_th = float(shot[0][-1, 2])
+                    turn = math.remainder(mission.goal.heading_rad - end_th, 2 * math.pi)
+                    t_shot += turn_duration_s(turn, robot)
+                shots.append(shot)
+                shot_parent.append(i)
+                heapq.heappush(heap, (g + t_shot, g + t_shot, -len(shots)))
+        # Turns in place at rest.
+        if k == 0:
+            h_here = float(heur(np.array([[x, y]]))[0])
+            for m in range(1, res.headings // 2 + 1):
+                sweep = m * dth
+                cost = turn_duration_s(sweep, robot)
+                for sgn in (1.0, -1.0):
+                    push(x, y, th + sgn * sweep, 0, g + cost, i, ("spin", sgn * sweep), h_here)
+        # Arc primitives.
+        poses = _transform(rel, x, y, th)  # (C, n+1, 3)
+        clr = ws.clearance(poses[:, :, :2].reshape(-1, 2)).reshape(len(kappas), n_int + 1)
+        lb = 0.5 * (clr[:, :-1] + clr[:, 1:] - ds)  # (C, n_int)
+        js, d_int, t_prim, kap_ok = trans[k]
+        feasible = np.all(lb[None, :, :] >= d_int[:, None, :], axis=2) & kap_ok  # (nj, C)
+        if not feasible.any():
+            continue
+        ends = poses[:, -1, :]
+        hv = heur(ends[:, :2])
+        for a, c in zip(*np.nonzero(feasible)):
+            e = ends[c]
+            push(float(e[0]), float(e[1]), float(e[2]), int(js[a]), g + float(t_prim[a]), i,
+                 ("arc", float(kappas[c])), float(hv[c]))
+
+    elapsed = time.perf_counter() - t_wall
+    if goal_entry < 0:
+        return ReferenceResult(False, math.inf, math.nan, np.zeros((0, 5)), expansions, elapsed, res, math.nan)
+
+    # Reconstruct: chain of nodes from the start, then the shot.
+    chain = []
+    node = shot_parent[goal_entry]
+    while node >= 0:
+        chain.append(node)
+        node = npar[node]
+    chain.reverse()
+    rows: list[FloatArray] = []
+    t_now = 0.0
+    first = chain[0]
+    rows.append(np.array([[0.0, nx_[first], ny_[first], nth[first], 0.0]]))
+    for prev, cur in zip(chain[:-1], chain[1:]):
+        kind, val = nhow[cur]
+        if kind == "spin":
+            t_now += turn_duration_s(val, robot)
+            rows.append(np.array([[t_now, nx_[cur], ny_[cur], nth[cur], 0.0]]))
+            continue
+        u0, u1 = u[nk[prev]], u[nk[cur]]
+        pts = _transform(_arc_points(val, s_samp), nx_[prev], ny_[prev], nth[prev])
+        vv = np.sqrt(np.maximum(u0 + (u1 - u0) * s_samp / L, 0.0))
+        tt = t_now + profile_times(s_samp, vv)
+        rows.append(np.column_stack((tt, pts, vv))[1:])
+        t_now = float(tt[-1])
+    poses, vv, tt = shots[goal_entry]
+    rows.append(np.column_stack((t_now + tt, poses, vv))[1:])
+    t_now += float(tt[-1])
+    if mission.goal.heading_rad is not None:
+        turn = math.remainder(mission.goal.heading_rad - float(poses[-1, 2]), 2 * math.pi)
+        t_now += turn_duration_s(turn, robot)
+        rows.append(np.array([[t_now, goal[0], goal[1], mission.goal.heading_rad, 0.0]]))
+    samples = np.concatenate(rows)
+    length = float(np.sum(np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2]))))
+    margin = float(np.min(ws.clearance(samples[:, 1:3]) - braking_distance(samples[:, 4], dec, tr)))
+    return ReferenceResult(True, t_now, length, samples, expansions, time.perf_counter() - t_wall, res, margin)
+
+
+def _goal_shot(
+    ws: Workspace, robot: Robot, x: float, y: float, th: float, v0: float, goal: tuple[float, float],
+    h_s: float,
+) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+    """The arc tangent to (x, y, th) through the goal with the maximal profile from v0 to rest, or None."""
+    dxg, dyg = goal[0] - x, goal[1] - y
+    c, s = math.cos(th), math.sin(th)
+    lx, ly = c * dxg + s * dyg, -s * dxg + c * dyg
+    dist = math.hypot(lx, ly)
+    phi = math.atan2(ly, lx)
+    if dist < 1e-9 or abs(phi) >= 0.5 * math.pi:
+        return None
+    kappa = 2.0 * math.sin(phi) / dist
+    length = dist if abs(phi) < 1e-9 else dist * phi / math.sin(phi)
+    if braking_distance(v0, robot.decel_mps2, robot.reaction_time_s) > length + 1e-9:
+        return None
+    if abs(kappa) > 1.0 / robot.min_turn_radius_m + 1e-12:
+        return None
+    n = max(2, int(math.ceil(length / h_s)))
+    s_arr = np.linspace(0.0, length, n + 1)
+    poses = _transform(_arc_points(kappa, s_arr), x, y, th)
+    clr = ws.clearance(poses[:, :2])
+    c_int = 0.5 * (clr[:-1] + clr[1:] - (s_arr[1] - s_arr[0]))
+    c_node = np.minimum(np.concatenate((c_int[:1], c_int)), np.concatenate((c_int, c_int[-1:])))
+    lim = np.minimum(stoppable_speed(c_node, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
+    lim = np.where(c_node > 0.0, lim, 0.0)
+    if robot.max_lateral_accel_mps2 is not None and abs(kappa) > 1e-12:
+        lim = np.minimum(lim, math.sqrt(robot.max_lateral_accel_mps2 / abs(kappa)))
+    lim[-1] = max(lim[-1], 0.0)
+    try:
+        v = max_velocity_profile(s_arr, lim, robot.accel_mps2, robot.decel_mps2, v_start=min(v0, lim[0] + 1e-12),
+                                 v_end=0.0)
+    except PlanningError:
+        return None
+    if v0 > lim[0] + 1e-9:
+        return None
+    # The profile forces v[0] = v0; it is feasible only if braking from v0 fits before the next sample.
+    if v[1] ** 2 < v0 * v0 - 2.0 * robot.decel_mps2 * (s_arr[1] - s_arr[0]) - 1e-9:
+        return None
+    try:
+        t = profile_times(s_arr, v)
+    except PlanningError:
+        return None
+    return poses, v, t
