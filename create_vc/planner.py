@@ -9,7 +9,8 @@ builder, and the paper route is always realized for ``exact``, so exact is never
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Literal
 
 from create_vc.errors import InputError, PlanningError
@@ -42,6 +43,7 @@ class Plan:
     shortest_route: Route | None = None
     routes_realized: int = 1
     routes_considered: int = 1
+    timings_s: dict[str, float] = field(default_factory=dict, compare=False)  # routes, trajectory, certify
 
     @property
     def route_points(self) -> tuple[tuple[float, float], ...]:
@@ -74,8 +76,10 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTE
     """Plan the mission; raises PlanningError when no route is realizable or certification fails."""
     if cost not in COSTS:
         raise InputError(f"unknown cost {cost!r}: use one of {', '.join(COSTS)}")
+    t0 = time.perf_counter()
     ws = Workspace.from_mission(mission)
     routes: RouteSet = plan_routes(ws, mission.start, mission.goal, k=k)
+    t1 = time.perf_counter()
     realized: dict[tuple[int, ...], Trajectory] = {}
     failures: list[str] = []
 
@@ -96,7 +100,7 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTE
     else:
         estimates = sorted(
             (
-                (estimate_travel_time(r.polyline, ws, mission.robot), i)
+                (estimate_travel_time(r.polyline, ws, mission.robot, r.clearance), i)
                 for i, r in enumerate(routes.candidates)
             ),
         )
@@ -118,12 +122,13 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTE
             raise PlanningError(f"{mission.source}: no route can be realized: {failures[-1]}")
         _, chosen, tr = best
     assert tr is not None
+    shortest = realize(routes.shortest)
+    t2 = time.perf_counter()
     certificate = certify(tr, ws, mission.robot)
     if not certificate.ok:
         raise PlanningError(
             f"{mission.source}: the planned trajectory fails certification: {certificate.violations[0]}"
         )
-    shortest = realize(routes.shortest)
     return Plan(
         mission=mission,
         route=chosen,
@@ -136,4 +141,5 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTE
         shortest_route=routes.shortest,
         routes_realized=len(realized),
         routes_considered=len(routes.candidates),
+        timings_s={"routes": t1 - t0, "trajectory": t2 - t1, "certify": time.perf_counter() - t2},
     )

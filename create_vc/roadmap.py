@@ -24,6 +24,7 @@ saddle clearance; the search layer excludes them.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -43,6 +44,8 @@ _INT_LIMIT = 1e9
 _MAX_FACTOR_EXPONENT = 5  # at most a 10 µm grid
 # Two Boost vertices closer than this are one node (cocircular sites give zero-length edges).
 _SAME_VERTEX_M = 1e-7
+# A clearance maximum inside an edge becomes a node when it rises this much above its neighbouring minima.
+_PEAK_PROMINENCE_M = 0.005
 
 
 @dataclass(frozen=True)
@@ -54,8 +57,8 @@ class RoadmapEdge:
     points: FloatArray  # (K, 2) polyline from node u to node v, in m
     clearance: FloatArray  # (K,) robot clearance (after radius and margin) at the points, in m
     length_m: float
-    saddle_index: int  # index into points of the clearance minimum (the Type I critical point)
-    saddle_clearance_m: float
+    saddle_index: int  # index into points of the clearance minimum (middle of a plateau): the Type I point
+    saddle_clearance_m: float  # the minimum of clearance (exact; clearance[saddle_index] is within 1 µm)
     parabolic: bool  # True when any part of the edge is a parabolic arc
 
     @property
@@ -92,6 +95,19 @@ def choose_scaling_factor(half_extent_m: float) -> int:
         if half_extent_m * 10**k < _INT_LIMIT:
             return int(10**k)
     raise InputError(f"world is too large for the roadmap: half extent {half_extent_m:g} m exceeds 1e9 m")
+
+
+def saddle_index(points: FloatArray, clearance: FloatArray, tolerance_m: float = 1e-6) -> int:
+    """Index of the clearance minimum; on a plateau (a corridor of constant width), its middle point."""
+    low = np.flatnonzero(clearance <= clearance.min() + tolerance_m)
+    if len(low) == 1:
+        return int(low[0])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    # The first contiguous run of minimal points, and the point nearest its arc-length middle.
+    run_end = int(np.argmax(np.diff(low) > 1)) if np.any(np.diff(low) > 1) else len(low) - 1
+    run = low[: run_end + 1]
+    middle = 0.5 * (s[run[0]] + s[run[-1]])
+    return int(run[np.argmin(np.abs(s[run] - middle))])
 
 
 def _input_segments(workspace: Workspace, origin: FloatArray, factor: int) -> NDArray[np.int64]:
@@ -194,12 +210,14 @@ class _RawEdge:
     b: int
     points: FloatArray
     parabolic: bool
+    loop: bool = False  # a closed ring of degree-2 vertices: a and b are an arbitrary anchor
 
 
-def _merge_chains(raw: list[_RawEdge], vertex_xy: dict[int, FloatArray]) -> tuple[list[int], list[_RawEdge]]:
-    """Merge chains through degree-2 vertices; return the kept vertex ids and the merged edges.
+def _merge_chains(raw: list[_RawEdge], height: dict[int, float]) -> list[_RawEdge]:
+    """Merge chains through degree-2 vertices into single edges between the remaining vertices.
 
-    ``vertex_xy`` maps vertex id to position; vertices added to split loops are added to it.
+    A loop made only of degree-2 vertices (a ring around an obstacle) is anchored at its vertex of
+    largest ``height`` (distance to the walls) and comes out as a loop edge from that vertex to itself.
     """
     degree: dict[int, int] = {}
     incident: dict[int, list[int]] = {}
@@ -222,10 +240,8 @@ def _merge_chains(raw: list[_RawEdge], vertex_xy: dict[int, FloatArray]) -> tupl
             pieces.append(pts if not pieces else pts[1:])
             parabolic = parabolic or e.parabolic
             v = e.b if e.a == v else e.a
-            if v in keep:
-                return _RawEdge(start, v, np.concatenate(pieces), parabolic)
             nxt = [j for j in incident[v] if not used[j]]
-            if not nxt:  # closed loop back to a kept vertex through an already used edge
+            if v in keep or not nxt:
                 return _RawEdge(start, v, np.concatenate(pieces), parabolic)
             ei = nxt[0]
 
@@ -233,38 +249,79 @@ def _merge_chains(raw: list[_RawEdge], vertex_xy: dict[int, FloatArray]) -> tupl
         for ei in incident[v]:
             if not used[ei]:
                 merged.append(walk(v, ei))
-    # Loops of degree-2 vertices only (a ring around an obstacle): anchor two nodes on each loop.
     while not all(used):
         first = used.index(False)
         start = raw[first].a
-        order, v, j, visited = [start], start, first, set()
+        loop, v, j, visited = [start], start, first, {first}
         while True:
-            visited.add(j)
             v = raw[j].b if raw[j].a == v else raw[j].a
             if v == start:
                 break
-            order.append(v)
+            loop.append(v)
             j = next(k for k in incident[v] if k not in visited)
-        keep.update({start, order[len(order) // 2]})
-        for k in incident[start]:
-            if not used[k]:
-                merged.append(walk(start, k))
-    # A loop from a vertex back to itself (a ring with one branch point) gets a node half way round,
-    # so that every edge joins two distinct nodes.
-    next_id = max([*keep, *(v for e in raw for v in (e.a, e.b)), -1]) + 1
-    untangled: list[_RawEdge] = []
-    for e in merged:
-        if e.a != e.b:
-            untangled.append(e)
-            continue
-        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(e.points, axis=0).T))])
-        k = int(np.clip(np.searchsorted(s, s[-1] / 2.0), 1, len(e.points) - 2))
-        vertex_xy[next_id] = e.points[k]
-        untangled.append(_RawEdge(e.a, next_id, e.points[: k + 1], e.parabolic))
-        untangled.append(_RawEdge(next_id, e.b, e.points[k:], e.parabolic))
-        keep.add(next_id)
+            visited.add(j)
+        anchor = max(loop, key=lambda u: height[u])
+        keep.add(anchor)
+        ring = walk(anchor, next(k for k in incident[anchor] if not used[k]))
+        merged.append(_RawEdge(ring.a, ring.b, ring.points, ring.parabolic, loop=True))
+    return merged
+
+
+def _halfway(points: FloatArray) -> int:
+    """Index of the interior polyline point nearest half the arc length."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    return int(np.clip(np.searchsorted(s, s[-1] / 2.0), 1, len(points) - 2))
+
+
+def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], distances: list[FloatArray],
+                     prominence: float) -> list[_RawEdge]:
+    """Split edges at interior local maxima of their distance profile, so each edge has one saddle.
+
+    A maximum must stand ``prominence`` above the lower of the minima around it (scipy find_peaks;
+    on a plateau it takes the middle). A ring (``loop``) is cut at all its maxima, found on the ring
+    re-started at its clearance minimum; an edge from a node back to itself with a single maximum is
+    also cut half way round, so that every edge joins two distinct nodes.
+    """
+    from scipy.signal import find_peaks
+
+    next_id = max(vertex_xy, default=-1) + 1
+    out: list[_RawEdge] = []
+
+    def new_node(p: FloatArray) -> int:
+        nonlocal next_id
+        vertex_xy[next_id] = p
         next_id += 1
-    return sorted(keep & {v for e in untangled for v in (e.a, e.b)}), untangled
+        return next_id - 1
+
+    def cut(points: FloatArray, a: int, b: int, at: list[int], parabolic: bool) -> None:
+        ids = [a, *(new_node(points[k]) for k in at), b]
+        for (k0, k1), (u, v) in zip(itertools.pairwise([0, *at, len(points) - 1]), itertools.pairwise(ids),
+                                    strict=True):
+            out.append(_RawEdge(u, v, points[k0 : k1 + 1], parabolic))
+
+    for e, d in zip(edges, distances, strict=True):
+        if e.loop and len(e.points) > 3:
+            n = len(e.points) - 1  # points[0] and points[n] are the same anchor vertex
+            m = int(np.argmin(d[:n]))
+            ring = np.concatenate([e.points[m:n], e.points[: m + 1]])
+            ring_d = np.concatenate([d[m:n], d[: m + 1]])
+            peaks = list(find_peaks(ring_d, prominence=prominence)[0]) or [int(np.argmax(ring_d[1:-1])) + 1]
+            first, last = peaks[0], peaks[-1]
+            wrap = np.concatenate([ring[last:n], ring[: first + 1]])
+            if len(peaks) == 1:  # rotate to start at the only maximum, then cut half way round
+                node = new_node(ring[first])
+                cut(wrap, node, node, [_halfway(wrap)], e.parabolic)
+                continue
+            ids = [new_node(ring[k]) for k in peaks]
+            for (k0, k1), (u, v) in zip(itertools.pairwise(peaks), itertools.pairwise(ids), strict=True):
+                out.append(_RawEdge(u, v, ring[k0 : k1 + 1], e.parabolic))
+            out.append(_RawEdge(ids[-1], ids[0], wrap, e.parabolic))
+            continue
+        peaks = list(find_peaks(d, prominence=prominence)[0]) if len(d) > 2 else []
+        if e.a == e.b and not peaks:
+            peaks = [_halfway(e.points)]
+        cut(e.points, e.a, e.b, peaks, e.parabolic)
+    return out
 
 
 def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: float = 0.00025) -> Roadmap:
@@ -326,9 +383,14 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
 
     raw = [r for r in raw if r.a != r.b or len(r.points) > 2]
     vertex_xy = {v: vertices[v] for r in raw for v in (r.a, r.b)}
-    kept, merged = _merge_chains(raw, vertex_xy)
+    xy = np.array(list(vertex_xy.values())).reshape(-1, 2) + origin
+    height = dict(zip(vertex_xy, workspace.distance(xy), strict=True))
+    merged = _merge_chains(raw, height)
     if not merged:
         return _lone_node(workspace, vertices, origin, factor)
+    profiles = [workspace.distance(m.points + origin) for m in merged]
+    merged = _split_at_maxima(merged, vertex_xy, profiles, _PEAK_PROMINENCE_M)
+    kept = sorted({v for m in merged for v in (m.a, m.b)})
     index = {v: k for k, v in enumerate(kept)}
     nodes = np.array([vertex_xy[v] for v in kept], dtype=float) + origin
     node_clearance = workspace.clearance(nodes)
@@ -337,10 +399,10 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
         pts = m.points + origin
         pts[0], pts[-1] = nodes[index[m.a]], nodes[index[m.b]]
         clearance = workspace.clearance(pts)
-        saddle = int(np.argmin(clearance))
+        saddle = saddle_index(pts, clearance)
         length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
         out.append(RoadmapEdge(index[m.a], index[m.b], pts, clearance, length, saddle,
-                               float(clearance[saddle]), m.parabolic))
+                               float(clearance.min()), m.parabolic))
     return Roadmap(nodes, node_clearance, tuple(out), factor)
 
 

@@ -113,9 +113,6 @@ class ScriptOptions:
     capacity_bytes: int = SCRIPT_CAPACITY_BYTES
     #: Spacing of the grid the speed steps are placed on (m).
     grid_step_m: float = 0.005
-    #: Lines shorter than this (m) may be dropped, and turns below ``drop_turn_deg``, only if needed to fit.
-    drop_length_m: float = 0.02
-    drop_turn_deg: float = 2.0
 
 
 @dataclass(frozen=True)
@@ -156,14 +153,16 @@ class CompiledScript:
     body: bytes
     steps: tuple[Step, ...]
     mission: Mission
+    plan: PlanFile  # the plan compiled: the input, or its re-fit when the input did not fit
     start_pose: tuple[float, float, float]
     goal: tuple[float, float]
-    plan_time_s: float
+    plan_time_s: float  # the input plan's travel time
+    compiled_plan_time_s: float  # the compiled plan's (differs from plan_time_s after a re-fit)
     predicted: Prediction
-    slow_firmware: Prediction
+    slow_firmware: Prediction  # the same replay with the firmware at its slowest assumed rate
     notes: tuple[str, ...]
-    dropped: tuple[str, ...]
-    min_bytes_needed: int
+    refit_tolerance_m: float | None
+    min_bytes_needed: int  # bytes the input plan needs at one step per segment
 
     @property
     def size_bytes(self) -> int:
@@ -452,21 +451,14 @@ def _check_geometry(plan: PlanFile) -> None:
 _Piece = tuple[int, Segment]
 
 
-def _select_segments(plan: PlanFile, options: ScriptOptions, drop: bool) -> tuple[list[_Piece], list[str]]:
-    """The plan's pieces, with turns too small for Wait Angle (and, when ``drop``, tiny pieces) removed."""
+def _select_segments(plan: PlanFile) -> list[_Piece]:
+    """The plan's pieces; a turn too small for Wait Angle's 1° resolution becomes a rest only."""
     kept: list[_Piece] = []
-    dropped: list[str] = []
     for i, seg in enumerate(plan.segments):
-        if isinstance(seg, TurnInPlace):
-            deg = abs(math.degrees(seg.sweep_rad))
-            if deg < 0.5 or (drop and deg < options.drop_turn_deg):
-                dropped.append(f"segments[{i}]: turn in place of {deg:.1f} deg")
-                seg = TurnInPlace(seg.at, seg.start_heading_rad, 0.0)
-        elif drop and isinstance(seg, LineSegment) and seg.length_m < options.drop_length_m:
-            dropped.append(f"segments[{i}]: line of {seg.length_m * 100:.1f} cm")
-            continue
+        if isinstance(seg, TurnInPlace) and abs(math.degrees(seg.sweep_rad)) < 0.5:
+            seg = TurnInPlace(seg.at, seg.start_heading_rad, 0.0)
         kept.append((i, seg))
-    return kept, dropped
+    return kept
 
 
 _Item = list[tuple[int, LineSegment | ArcSegment]] | TurnInPlace
@@ -501,37 +493,111 @@ def _fixed_bytes(items: Sequence[_Item], header: bytes) -> tuple[int, int]:
     return fixed, drive_count
 
 
+class _DoesNotFit(Exception):
+    """The plan's geometry needs more script bytes than the capacity, even at one step per segment."""
+
+    def __init__(self, needed: int) -> None:
+        super().__init__(needed)
+        self.needed = needed
+
+
+#: Douglas-Peucker tolerances (m) tried, finest first, when a plan's geometry has too many pieces.
+REFIT_TOLERANCES_M = (0.05, 0.08, 0.12, 0.17, 0.25, 0.35, 0.5, 0.7, 1.0)
+
+
 def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> CompiledScript:
     """Compile a loaded plan into a Create 1 script; PlanningError (exit 2) if no safe script fits.
 
-    Raises PlanningError for a Create 2 mission (it has no scripts), an arc above the 2 m Drive radius,
-    or a plan that needs more than the script capacity even in its coarsest form (the message says by
-    how many bytes).
+    If the plan's geometry has too many pieces for 100 bytes (each line or arc costs at least one
+    8-byte step), its corner polyline is simplified with growing tolerance (chords kept in free
+    space), re-filleted, re-profiled and re-certified by the planner's own rules
+    (create_vc.trajectory), and the finest such re-fit that fits is compiled; the result says so.
+    Raises PlanningError for a Create 2 mission (it has no scripts), an arc above the 2 m Drive
+    radius, or when nothing fits (the message says by how many bytes).
     """
     options = options or ScriptOptions()
-    fw = options.firmware
     if plan.mission.robot.model != "create1":
         raise PlanningError(
             f"{plan.source}: robot.model is {plan.mission.robot.model}: only the Create 1 stores OI scripts; "
             "drive a Create 2 with `create-vc run`"
         )
+    try:
+        return _compile_fitting(plan, options, plan.travel_time_s, None)
+    except _DoesNotFit as error:
+        needed = error.needed
+    coarsest = needed
+    for tolerance in REFIT_TOLERANCES_M:
+        refit = refit_plan(plan, tolerance)
+        if refit is None:
+            continue
+        try:
+            return _compile_fitting(refit, options, plan.travel_time_s, (tolerance, len(plan.segments), needed))
+        except _DoesNotFit as error:
+            coarsest = min(coarsest, error.needed)
+    raise PlanningError(
+        f"{plan.source}: the plan needs at least {needed} script bytes ({coarsest} after simplifying its "
+        f"route), the Create 1 holds {options.capacity_bytes}: over by {coarsest - options.capacity_bytes}; "
+        "use `create-vc run` or a simpler mission"
+    )
+
+
+def _corner_polyline(plan: PlanFile) -> FloatArray:
+    """The plan's route before filleting: start, the corner of every arc (its tangents' crossing), goal."""
+    pts: list[tuple[float, float]] = [(plan.mission.start.x_m, plan.mission.start.y_m)]
+    for seg in plan.segments:
+        if isinstance(seg, ArcSegment):
+            half = 0.5 * seg.sweep_rad
+            mid = seg.start_angle_rad + half
+            dist = seg.radius_m / max(math.cos(half), 1e-6)
+            pts.append((seg.center[0] + dist * math.cos(mid), seg.center[1] + dist * math.sin(mid)))
+        elif isinstance(seg, TurnInPlace) and math.dist(pts[-1], seg.at) > 1e-6:
+            pts.append(seg.at)  # a stop-and-turn corner is a vertex itself
+    pts.append((plan.mission.goal.x_m, plan.mission.goal.y_m))
+    return np.asarray(pts, dtype=float)
+
+
+def refit_plan(plan: PlanFile, tolerance_m: float) -> PlanFile | None:
+    """The plan with its route simplified to ``tolerance_m``, rebuilt and certified; None if that fails."""
+    from create_vc.trajectory import build_trajectory, certify, simplify_polyline
+    from create_vc.workspace import Workspace
+
+    mission = plan.mission
+    ws = Workspace.from_mission(mission)
+    poly = simplify_polyline(_corner_polyline(plan), ws, tolerance_m)
+    try:
+        tr = build_trajectory(poly, ws, mission.robot, mission.start.heading_rad, mission.goal.heading_rad)
+    except PlanningError:
+        return None
+    certificate = certify(tr, ws, mission.robot)
+    if not certificate.ok:
+        return None
+    samples = tr.sample(0.05)
+    return PlanFile(
+        mission=mission,
+        segments=tr.segments,
+        samples=samples,
+        travel_time_s=tr.travel_time_s,
+        length_m=tr.length_m,
+        max_speed_mps=tr.max_speed_mps,
+        mean_speed_mps=tr.mean_speed_mps,
+        route=tuple((float(x), float(y)) for x, y in poly),
+        certificate=certificate.to_dict(),
+        raw={},
+        source=plan.source,
+    )
+
+
+def _compile_fitting(plan: PlanFile, options: ScriptOptions, original_time_s: float,
+                     refit: tuple[float, int, int] | None) -> CompiledScript:
+    """Compile ``plan`` as it is; _DoesNotFit if even one step per segment exceeds the capacity."""
+    fw = options.firmware
     _check_geometry(plan)
     header = _header(options)
-    pieces, dropped = _select_segments(plan, options, drop=False)
-    items = _items_of(pieces)
+    items = _items_of(_select_segments(plan))
     fixed, drive_count = _fixed_bytes(items, header)
     min_needed = fixed + STEP_BYTES * drive_count
     if min_needed > options.capacity_bytes:
-        pieces, dropped = _select_segments(plan, options, drop=True)
-        items = _items_of(pieces)
-        fixed, drive_count = _fixed_bytes(items, header)
-        coarse = fixed + STEP_BYTES * drive_count
-        if coarse > options.capacity_bytes:
-            raise PlanningError(
-                f"{plan.source}: the plan needs at least {min_needed} script bytes "
-                f"({coarse} after dropping tiny pieces), the Create 1 holds {options.capacity_bytes}: "
-                f"over by {coarse - options.capacity_bytes}; use `create-vc run` or a simpler mission"
-            )
+        raise _DoesNotFit(min_needed)
     if drive_count == 0:
         raise PlanningError(f"{plan.source}: the plan has no driving segment")
     budget_steps = (options.capacity_bytes - fixed) // STEP_BYTES
@@ -539,7 +605,7 @@ def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> Compil
     s_samples, v_samples = _plan_speed_on(plan.samples)
     plan_s0: dict[int, float] = {}
     acc = 0.0
-    for i, seg in enumerate(plan.segments):  # dropped pieces keep their place along the plan's s
+    for i, seg in enumerate(plan.segments):
         plan_s0[i] = acc
         acc += seg.length_m
     legs: list[_Leg | TurnInPlace] = [
@@ -555,7 +621,7 @@ def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> Compil
     ]
     allocation = _allocate(stairs, budget_steps)
     if allocation is None:  # cannot happen after the byte check above, but never emit a bad script
-        raise PlanningError(f"{plan.source}: the plan does not fit in {options.capacity_bytes} script bytes")
+        raise _DoesNotFit(min_needed)
 
     steps: list[Step] = []
     k_seg = 0
@@ -584,20 +650,27 @@ def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> Compil
             f"(clearance {predicted.min_clearance_m * 100:.1f} cm); use `create-vc run`"
         )
     notes = [OPEN_LOOP_NOTE, BUMP_NOTE]
-    if dropped:
-        notes.append("dropped: " + "; ".join(dropped))
+    if refit is not None:
+        tolerance, n_before, bytes_before = refit
+        notes.insert(0, (
+            f"the plan's {n_before} pieces need {bytes_before} bytes; compiled a re-fit instead: route "
+            f"simplified to {tolerance * 100:.0f} cm, {len(plan.segments)} pieces, re-profiled and certified "
+            f"(plan time {original_time_s:.2f} s -> {plan.travel_time_s:.2f} s)"
+        ))
     return CompiledScript(
         body=body,
         steps=tuple(steps),
         mission=plan.mission,
+        plan=plan,
         start_pose=start,
         goal=(plan.mission.goal.x_m, plan.mission.goal.y_m),
-        plan_time_s=plan.travel_time_s,
+        plan_time_s=original_time_s,
+        compiled_plan_time_s=plan.travel_time_s,
         predicted=predicted,
         slow_firmware=slow,
         notes=tuple(notes),
-        dropped=tuple(dropped),
-        min_bytes_needed=min_needed,
+        refit_tolerance_m=None if refit is None else refit[0],
+        min_bytes_needed=min_needed if refit is None else refit[2],
     )
 
 
@@ -621,6 +694,22 @@ def _spin_steps(turn: TurnInPlace, options: ScriptOptions) -> list[Step]:
     ]
 
 
+def _transition_lead_m(before: tuple[float, int | None, float, float], after: tuple[float, int | None, float, float],
+                       fw: FirmwareModel) -> float:
+    """How early (m) to command a change of radius: half the distance the wheels take to reach it.
+
+    The wheels ramp to the new speeds at the firmware's rate, so the curvature changes over a stretch
+    rather than at a point; starting the change half that stretch early centres it on the planned
+    junction and keeps the heading after an arc right (a symmetric ramp in, a symmetric ramp out).
+    """
+    if before[1] == after[1]:
+        return 0.0
+    lb, rb = _drive_targets(round(before[0] * 1000.0), before[1] if before[1] is not None else 32767)
+    la, ra = _drive_targets(round(after[0] * 1000.0), after[1] if after[1] is not None else 32767)
+    ramp_s = max(abs(la - lb), abs(ra - rb)) / fw.accel_mps2
+    return 0.5 * ramp_s * 0.5 * (before[0] + after[0])
+
+
 def _leg_steps(leg: _Leg, stairs: Sequence[_Stair], allocation: Sequence[int], k0: int,
                fw: FirmwareModel) -> list[Step]:
     """Drive steps of one leg from the allocated staircases (equal commands merged), then its stop."""
@@ -638,13 +727,15 @@ def _leg_steps(leg: _Leg, stairs: Sequence[_Stair], allocation: Sequence[int], k
                 pieces.append((u, radius, s0, s1))
     out: list[Step] = []
     overshoot = 0.0  # how far (m) the previous wait is expected to end past its step's end
+    lead = [0.0] + [_transition_lead_m(pieces[k - 1], pieces[k], fw) for k in range(1, len(pieces))] + [0.0]
     for idx, (u, radius, s0, s1) in enumerate(pieces):
         u_mm = int(round(u * 1000.0))
         # A wait notices its target at the next firmware tick: about half a tick of travel late.
         late = 0.5 * u * fw.tick_s
         # The last step commands the stop early enough that coasting at the nominal rate ends at the rest.
         coast = u * u / (2.0 * fw.accel_mps2) if idx == len(pieces) - 1 else 0.0
-        goal_m = (s1 - s0) - overshoot - coast  # travel wanted during this wait
+        # Each change of curvature is commanded early by its lead, so the ramping wheels centre on it.
+        goal_m = (s1 - s0) - overshoot - coast + lead[idx] - lead[idx + 1]  # travel wanted during this wait
         wait_mm = max(0, round((goal_m - late) * 1000.0))
         overshoot = wait_mm / 1000.0 + late - goal_m
         drive_raw = commands.drive(u_mm, radius if radius is not None else commands.RADIUS_STRAIGHT)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Protocol, Union
 
 import numpy as np
@@ -268,27 +269,34 @@ class Trajectory:
         idx = np.clip(np.searchsorted(starts, s_arr, side="right") - 1, 0, len(starts) - 1)
         return idx, s_arr - starts[idx]
 
+    @cached_property
+    def _seg_table(self) -> FloatArray:
+        """Per drive segment: [is_arc, x0|cx, y0|cy, heading|start_angle, radius, sign] for vector maths."""
+        rows = []
+        for g in self.drive_segments:
+            if isinstance(g, ArcSegment):
+                rows.append([1.0, g.center[0], g.center[1], g.start_angle_rad, g.radius_m, g._sign])
+            else:
+                rows.append([0.0, g.start[0], g.start[1], g.heading_rad, 0.0, 0.0])
+        return np.array(rows, dtype=float).reshape(-1, 6)
+
     def pose_at_s(self, s: ArrayLike) -> FloatArray:
         """Poses (N, 3) [x, y, heading] at arc lengths ``s`` along the drive segments."""
         idx, local = self._locate(s)
-        out = np.empty((idx.size, 3))
-        drive = self.drive_segments
-        for k in np.unique(idx):
-            m = idx == k
-            seg = drive[int(k)]
-            out[m, :2] = seg.point_at(local[m])
-            out[m, 2] = seg.heading_at(local[m])
-        return out
+        tab = self._seg_table[idx]
+        arc = tab[:, 0] > 0.5
+        radius = np.where(arc, tab[:, 4], 1.0)
+        ang = tab[:, 3] + tab[:, 5] * local / radius
+        x = np.where(arc, tab[:, 1] + radius * np.cos(ang), tab[:, 1] + local * np.cos(tab[:, 3]))
+        y = np.where(arc, tab[:, 2] + radius * np.sin(ang), tab[:, 2] + local * np.sin(tab[:, 3]))
+        h = np.where(arc, ang + tab[:, 5] * (math.pi / 2.0), tab[:, 3])
+        return np.column_stack((x, y, np.arctan2(np.sin(h), np.cos(h))))
 
     def curvature_at_s(self, s: ArrayLike) -> FloatArray:
         """Signed curvature (1/m) at arc lengths ``s`` (the later segment's at a junction)."""
-        idx, local = self._locate(s)
-        out = np.empty(idx.size)
-        drive = self.drive_segments
-        for k in np.unique(idx):
-            m = idx == k
-            out[m] = drive[int(k)].curvature_at(local[m])
-        return out
+        idx, _ = self._locate(s)
+        tab = self._seg_table[idx]
+        return np.where(tab[:, 0] > 0.5, tab[:, 5] / np.where(tab[:, 4] > 0.0, tab[:, 4], 1.0), 0.0)
 
     def speed_at_s(self, s: ArrayLike) -> FloatArray:
         """Planned speed at arc lengths ``s`` (constant acceleration between grid samples)."""
@@ -499,11 +507,7 @@ def simplify_polyline(
         else:
             d = np.abs(ab[0] * (mid[:, 1] - a[1]) - ab[1] * (mid[:, 0] - a[0])) / norm
         k = i + 1 + int(np.argmax(d))
-        if (
-            float(np.max(d)) <= tolerance_m
-            and norm > 1e-12
-            and _chord_clearance(field_, a, b) > _MIN_FREE_M
-        ):
+        if float(np.max(d)) <= tolerance_m and norm > 1e-12 and _chord_clearance(field_, a, b) > _MIN_FREE_M:
             continue
         keep[k] = True
         stack.append((i, k))
@@ -768,17 +772,42 @@ def trajectory_from_segments(
 
 
 def estimate_travel_time(
-    polyline: ArrayLike, workspace: ClearanceField, robot: Robot, step_m: float = 0.05
+    polyline: ArrayLike,
+    workspace: ClearanceField,
+    robot: Robot,
+    clearance: ArrayLike | None = None,
+    max_step_m: float = 0.1,
 ) -> float:
-    """A cheap time estimate: the maximal profile on the raw polyline (no arcs), coarse grid."""
-    pts = dedupe_polyline(polyline)
-    lines = [LineSegment(tuple(pts[i]), tuple(pts[i + 1])) for i in range(len(pts) - 1)]
-    if not lines:
+    """A cheap travel-time estimate: the maximal profile on the raw polyline (no arcs, no turns).
+
+    Uses the route's own clearance at its vertices when given (no geometry query); chords longer than
+    ``max_step_m`` are subdivided with linearly interpolated clearance. inf if the route touches.
+    """
+    pts = np.asarray(polyline, dtype=float).reshape(-1, 2)
+    if clearance is None:
+        c = np.asarray(workspace.clearance(pts), dtype=float)
+    else:
+        c = np.asarray(clearance, dtype=float)
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    keep = np.concatenate(([True], seg > 1e-12))
+    pts, c = pts[keep], c[keep]
+    if len(pts) < 2:
         return math.inf
-    s, lim, _ = _leg_grid(lines, 0.0, robot, workspace, step_m)  # type: ignore[arg-type]
+    s_v = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))))
+    n_sub = np.maximum(1, np.ceil(np.diff(s_v) / max_step_m).astype(int))
+    if np.any(n_sub > 1):
+        frac = np.concatenate([np.arange(k) / k for k in n_sub])
+        base = np.repeat(np.arange(len(n_sub)), n_sub)
+        s = np.concatenate((s_v[base] + frac * np.diff(s_v)[base], s_v[-1:]))
+        c = np.concatenate((c[base] + frac * np.diff(c)[base], c[-1:]))
+    else:
+        s = s_v
+    c_int = 0.5 * (c[:-1] + c[1:] - np.diff(s))
+    c_node = np.minimum(np.concatenate((c_int[:1], c_int)), np.concatenate((c_int, c_int[-1:])))
+    lim = np.minimum(stoppable_speed(c_node, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
     if s.size > 2 and float(np.min(lim[1:-1])) <= 0.0:
         return math.inf
-    v = max_velocity_profile(s, np.maximum(lim, 0.0), robot.accel_mps2, robot.decel_mps2)
+    v = max_velocity_profile(s, lim, robot.accel_mps2, robot.decel_mps2)
     return float(profile_times(s, v)[-1])
 
 
@@ -835,27 +864,24 @@ def r_min(speed_mps: ArrayLike, robot: Robot) -> FloatArray:
 
 
 def certify(
-    trajectory: Trajectory, workspace: ClearanceField, robot: Robot, dt_s: float = 0.01
+    trajectory: Trajectory, workspace: ClearanceField, robot: Robot, dt_s: float = 0.05
 ) -> Certificate:
-    """Check c(q) ≥ d(v), |a| within limits and curvature ≤ 1/r_min(v) at dense samples.
+    """Check c(q) ≥ d(v), |a| within limits and curvature ≤ 1/r_min(v) against the real geometry.
 
-    Samples: every profile grid point (≤ 1 cm apart), every interval midpoint, and the trajectory
-    state every ``dt_s`` seconds (so between-grid positions are checked too).
+    Braking is checked at every profile grid point (≤ 1 cm apart) and at the timed samples every
+    ``dt_s`` (by default the plan file's 0.05 s samples, what the executive follows); between grid
+    points the clearance bound (c_i + c_{i+1} − Δs)/2 ≥ max d(v) covers every point of the interval.
     """
     tr = trajectory
     violations: list[str] = []
     ds = np.diff(tr.s)
     drive = ds > 0.0
-    # Positions and speeds to check.
     s_mid = 0.5 * (tr.s[:-1] + tr.s[1:])[drive]
-    v_mid = np.sqrt(0.5 * (tr.v[:-1] ** 2 + tr.v[1:] ** 2))[drive]
     timed = tr.state_at_t(np.arange(0.0, tr.travel_time_s + dt_s, dt_s))
-    s_grid = tr.s
-    pos_grid = tr.pose_at_s(s_grid)[:, :2]
-    # Points at rest during turns sit at s of the turn: pose_at_s gives the same place.
-    pos_mid = tr.pose_at_s(s_mid)[:, :2]
-    pts = np.vstack((pos_grid, pos_mid, timed[:, 1:3]))
-    speeds = np.concatenate((tr.v, v_mid, timed[:, 4]))
+    # Points at rest during turns sit at the turn's s: pose_at_s gives the same place.
+    pos_grid = tr.pose_at_s(tr.s)[:, :2]
+    pts = np.vstack((pos_grid, timed[:, 1:3]))
+    speeds = np.concatenate((tr.v, timed[:, 4]))
     clearance = np.asarray(workspace.clearance(pts), dtype=float)
     margin = clearance - braking_distance(speeds, robot.decel_mps2, robot.reaction_time_s)
     worst = int(np.argmin(margin))

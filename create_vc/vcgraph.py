@@ -44,7 +44,7 @@ from scipy.spatial import cKDTree
 
 from create_vc.errors import PlanningError
 from create_vc.mission import Pose
-from create_vc.roadmap import Roadmap, RoadmapEdge, build_roadmap
+from create_vc.roadmap import Roadmap, RoadmapEdge, build_roadmap, saddle_index
 from create_vc.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
@@ -147,9 +147,9 @@ class RouteSet:
 def _make_edge(u: int, v: int, pts: FloatArray, workspace: Workspace, parabolic: bool,
                clearance: FloatArray | None = None) -> RoadmapEdge:
     c = workspace.clearance(pts) if clearance is None else clearance
-    saddle = int(np.argmin(c))
+    saddle = saddle_index(pts, c)
     length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-    return RoadmapEdge(u, v, pts, c, length, saddle, float(c[saddle]), parabolic)
+    return RoadmapEdge(u, v, pts, c, length, saddle, float(c.min()), parabolic)
 
 
 def _segment_points(a: FloatArray, b: FloatArray, max_chord: float) -> FloatArray:
@@ -336,7 +336,7 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
         clearance = rm.node_clearance[node_ids[:1]].copy()
     keep = np.concatenate([[True], np.hypot(*np.diff(polyline, axis=0).T) > 1e-12])
     polyline, clearance = polyline[keep], clearance[keep]
-    narrow = int(np.argmin(clearance))
+    narrow = saddle_index(polyline, clearance)
     length = float(np.sum(np.hypot(*np.diff(polyline, axis=0).T)))
     v = np.maximum(vc.workspace.speed_limit_for_clearance(clearance), _SPEED_FLOOR_MPS)
     seg = np.hypot(*np.diff(polyline, axis=0).T)
@@ -346,7 +346,7 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
         polyline=polyline,
         clearance=clearance,
         length_m=length,
-        narrowest_clearance_m=float(clearance[narrow]),
+        narrowest_clearance_m=float(clearance.min()),
         narrowest_point=(float(polyline[narrow][0]), float(polyline[narrow][1])),
         paper_cost=paper,
         edges=tuple(edge_ids),

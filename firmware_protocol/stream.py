@@ -137,6 +137,10 @@ class StreamParser:
     After a rejected candidate it rescans from the byte after that candidate's header, so a 19 inside
     data or a frame cut short never hides the valid frame that follows. A frame is emitted only once its
     checksum byte has arrived. ``feed`` never raises on bytes input.
+
+    A stray 19 whose claimed length has not yet arrived holds back the bytes after it until it can be
+    judged: at most 258 bytes (22 ms at 115200 baud). With ``expected_ids`` (what a driver should use) a
+    stray header is usually rejected at its length byte or its first id, so the hold-back is a few bytes.
     """
 
     def __init__(
@@ -160,6 +164,8 @@ class StreamParser:
         self._buf = bytearray()
         self._offset = 0  # stream position of _buf[0], for the truncated-frame bookkeeping
         self._reject_ends: list[int] = []  # stream end positions of candidates rejected since the last frame
+        # Progress of the id walk over the held candidate (at _buf[0]), so byte-sized feeds stay linear.
+        self._walk: tuple[int, int] | None = None
 
     @property
     def buffered(self) -> int:
@@ -172,6 +178,7 @@ class StreamParser:
         self._buf.clear()
         self._offset = 0
         self._reject_ends.clear()
+        self._walk = None
 
     def flush(self) -> list[StreamFrame]:
         """Declare the end of input: give up on a pending incomplete candidate and rescan what follows it.
@@ -184,6 +191,7 @@ class StreamParser:
             # feed() leaves only an undecided candidate, so the buffer starts with its header.
             rest = bytes(self._buf[1:])
             self._buf.clear()
+            self._walk = None
             self._offset += 1
             self.stats.truncated += 1
             self.stats.bytes_skipped += 1
@@ -214,10 +222,13 @@ class StreamParser:
             n = buf[i + 1]
             end_data = i + 2 + n
             verdict = 0  # 0 ok, 1 wait, 2 bad length, 3 unknown id, 4 unexpected ids
-            if n == 0 or (expected is not None and n != expected_n):
-                verdict = 4 if n and expected is not None else 2
+            if n == 0:
+                verdict = 2  # the firmware never sends an empty frame
+            elif expected is not None and n != expected_n:
+                verdict = 4
             else:
-                j, k = i + 2, 0
+                resume, self._walk = self._walk, None
+                j, k = (i + resume[0], resume[1]) if resume is not None and i == 0 else (i + 2, 0)
                 while j < end_data:
                     if j >= length:
                         verdict = 1
@@ -237,14 +248,17 @@ class StreamParser:
                         break
             if verdict == 0:
                 if end_data >= length:
+                    self._walk = (j - i, k)
                     break  # wait for the checksum
-                total = sum(buf[i : end_data + 1]) & 0xFF
+                raw = bytes(buf[i : end_data + 1])
+                total = sum(raw) & 0xFF
                 if total == 0 or (self.accept_headerless_checksum and total == HEADER):
-                    frames.append(self._emit(bytes(buf[i : end_data + 1]), self._offset + i))
+                    frames.append(self._emit(raw, self._offset + i))
                     pos = end_data + 1
                     continue
                 stats.bad_checksums += 1
             elif verdict == 1:
+                self._walk = (j - i, k)
                 break  # wait for more ids
             elif verdict == 2:
                 stats.bad_lengths += 1

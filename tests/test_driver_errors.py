@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import serial
 import pytest
+import serial
 
 from create_vc.driver import ConnectionLost, Create, NoAnswer
 from create_vc.errors import DeviceError, InputError

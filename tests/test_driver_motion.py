@@ -84,7 +84,9 @@ def test_wheel_speeds_of_commands() -> None:
 @settings(max_examples=300, deadline=None)
 @given(
     speed=st.floats(-2.0, 2.0, allow_nan=False),
-    radius=st.one_of(st.floats(0.001, 100.0), st.floats(-100.0, -0.001), st.sampled_from([math.inf, -math.inf])),
+    radius=st.one_of(
+        st.floats(0.001, 100.0), st.floats(-100.0, -0.001), st.sampled_from([math.inf, -math.inf])
+    ),
 )
 def test_drive_always_encodes_a_legal_command(speed: float, radius: float) -> None:
     cmd = drive_command(speed, radius)

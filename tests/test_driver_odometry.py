@@ -119,7 +119,8 @@ def test_create1_slow_turn_is_not_lost_to_truncation() -> None:
     odo = Odometry("create1")
     truth = _create1_slow_turn(odo, math.radians(20.0), 4.5)
     assert truth == pytest.approx(math.radians(90.0), abs=1e-6)
-    assert odo.pose.heading_rad == pytest.approx(truth, abs=math.radians(0.5))
+    # The remaining error is the prediction's ramp-up (this synthetic robot turns at full rate at once).
+    assert odo.pose.heading_rad == pytest.approx(truth, abs=math.radians(1.0))
     raw = Odometry("create1", truncation="keep")  # naive summing of the same reports sees no turn
     _create1_slow_turn(raw, math.radians(20.0), 4.5)
     assert raw.pose.heading_rad == 0.0
@@ -151,3 +152,52 @@ def test_reset_and_bad_parameters() -> None:
         Odometry("create2", left_scale=-1.0)
     with pytest.raises(ValueError):
         Odometry("create3")
+
+
+def test_counts_up_under_a_zero_command_are_read_as_the_wheel_coasting_backward() -> None:
+    """Encoders count in the commanded direction (up for 0), so a stop from reverse must not add distance."""
+    odo = Odometry("create2")
+    odo.command(-0.3, -0.3)
+    count = 0
+    odo.update({43: count, 44: count}, 0.015)
+    for _ in range(10):  # reversing at 0.3 m/s: ~10 counts per frame, counting down
+        count -= 10
+        odo.update({43: count, 44: count}, 0.015)
+    odo.command(0.0, 0.0)
+    for step in (7, 4, 2, 1, 0, 0):  # coasting to a stop: the firmware now counts *up*
+        count += step
+        odo.update({43: count, 44: count}, 0.015)
+    assert odo.pose.x_m == pytest.approx(-(100 + 14) * MM_PER_COUNT / 1000.0)
+
+
+def _reversing_wheel(odo: Odometry, true_accel: float, tell_commands: bool = True) -> float:
+    """Drive forward at 0.3 m/s, then command -0.3 m/s; the firmware counts in the commanded direction.
+
+    Returns the true signed travel; the wheel really ramps at ``true_accel``.
+    """
+    dt, m_per_count = 0.015, MM_PER_COUNT / 1000.0
+    speed, truth, counted = 0.0, 0.0, 0.0
+    odo.update({43: 0, 44: 0}, dt)
+    for command in [0.3] * 30 + [-0.3] * 40:
+        if tell_commands:
+            odo.command(command, command)
+        before = speed
+        speed += max(-true_accel * dt, min(true_accel * dt, command - speed))
+        travel = (before + speed) / 2 * dt
+        truth += travel
+        counted += math.copysign(abs(travel), command) / m_per_count
+        count = math.floor(counted)
+        odo.update({43: count, 44: count}, dt)
+    return truth
+
+
+@pytest.mark.parametrize("true_accel", [1.5, 1.0, 2.5])
+def test_reversal_keeps_the_old_direction_until_the_wheel_passes_zero(true_accel: float) -> None:
+    odo = Odometry("create2", wheel_accel_mps2=1.5)
+    truth = _reversing_wheel(odo, true_accel)
+    naive = Odometry("create2")  # never told the commands: counts taken as they come
+    _reversing_wheel(naive, true_accel, tell_commands=False)
+    naive_error = abs(naive.pose.x_m - truth)
+    assert naive_error > 0.03  # the firmware's counting really misleads a plain difference
+    tolerance = 0.002 if true_accel == 1.5 else 0.02  # a wrong ramp guess errs only near zero speed
+    assert odo.pose.x_m == pytest.approx(truth, abs=tolerance)

@@ -103,7 +103,7 @@ def test_create2_encoder_wrap_forwards_and_backwards() -> None:
             settle(robot)
             assert_pose_matches_truth(robot, sim, 0.005, math.radians(0.2))
         # The counts really rolled over, in both directions.
-        jumps = [b - a for a, b in zip(lefts, lefts[1:])]
+        jumps = [b - a for a, b in zip(lefts, lefts[1:], strict=False)]
         assert any(j < -60000 for j in jumps) and any(j > 60000 for j in jumps)
         assert abs(sim.truth.x_m) < 0.05  # back where it started
 

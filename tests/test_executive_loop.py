@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from executive_plans import l_plan
+from test_executive_plans import l_plan
 
 from create_vc.executive.controller import Command, LoopContext, step
 from create_vc.executive.governor import SpeedLimits

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from create_vc.errors import InputError
 from create_vc.executive.reference import ReferencePath, wrap_angle
-from executive_plans import l_path_point, l_plan
+from test_executive_plans import l_path_point, l_plan
 
 LENGTH = 2.0 + math.pi / 4
 

@@ -215,7 +215,10 @@ def test_accessory_encoders() -> None:
         c.digit_leds_ascii("HELLO")
     with pytest.raises(ValueError, match="minute"):
         c.set_day_time(0, 0, 60)
-    for model, raw in [(C2, c.motors(1)), (C2, c.pwm_motors(1, 2, 3)), (C2, c.digit_leds_ascii("ab")),
-                       (C2, c.set_day_time(1, 2, 3)), (C1, c.send_ir(1)), (C1, c.pwm_low_side_drivers(1, 2, 3))]:  # fmt: skip
+    samples = [
+        (C2, c.motors(1)), (C2, c.pwm_motors(1, 2, 3)), (C2, c.digit_leds_ascii("ab")),
+        (C2, c.set_day_time(1, 2, 3)), (C1, c.send_ir(1)), (C1, c.pwm_low_side_drivers(1, 2, 3)),
+    ]  # fmt: skip
+    for model, raw in samples:
         out = CommandParser(model).feed(raw)
         assert len(out) == 1 and out[0].raw == raw  # type: ignore[union-attr]

@@ -310,3 +310,15 @@ def test_never_raises_on_any_bytes(
     assert len(data) == sum(len(f.raw) for f in out) + parser.stats.bytes_skipped
     for frame in out:
         assert sum(frame.raw) & 0xFF in ((0, 19) if tolerant else (0,))
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(streams(allow_header=True))
+def test_byte_by_byte_feeding_matches_one_feed(case: tuple[Model, list[Piece], list[int]]) -> None:
+    model, pieces, _ = case
+    data = b"".join(p.raw for p in pieces)
+    whole, single = StreamParser(model), StreamParser(model)
+    expected = whole.feed(data) + whole.flush()
+    out = [frame for k in range(len(data)) for frame in single.feed(data[k : k + 1])] + single.flush()
+    assert out == expected and [f.position for f in out] == [f.position for f in expected]
+    assert single.stats == whole.stats

@@ -36,8 +36,8 @@ def check_roadmap(ws: Workspace, rm: Roadmap) -> None:
         truth = brute_distance(ws.world, pts) - ws.inflation_m
         assert np.max(np.abs(np.interp(fine, s, e.clearance) - truth)) <= 1e-3
         assert np.max(np.hypot(*np.diff(e.points, axis=0).T)) <= 0.02 + 1e-9
-        assert e.saddle_clearance_m == pytest.approx(e.clearance.min())
-        assert e.clearance[e.saddle_index] == e.saddle_clearance_m
+        assert e.saddle_clearance_m == e.clearance.min()
+        assert e.clearance[e.saddle_index] <= e.saddle_clearance_m + 1e-6
         assert e.length_m == pytest.approx(s[-1])
         assert e.clearance.min() + ws.inflation_m > 0, "spokes into corners (distance 0) are pruned"
     node_truth = brute_distance(ws.world, rm.nodes) - ws.inflation_m
@@ -104,16 +104,20 @@ def test_gvd_matches_sampled_scipy_voronoi(world: World) -> None:
     assert np.max(shapely.distance(theirs, our_points)) < 0.003  # and every GVD point on a sampled ridge
 
 
-def test_ring_around_single_obstacle_is_two_edges_between_anchor_nodes() -> None:
+def test_ring_around_single_obstacle_has_a_node_at_each_clearance_maximum() -> None:
+    # Obstacle x 1..1.6, y 1..2 in a 4 x 3 room: 1 m corridors left, below and above, 2.4 m to the right.
     ws = Workspace(World(box(0, 0, 4, 3), (box(1, 1, 1.6, 2),)), ROBOT)
     rm = build_roadmap(ws)
     check_roadmap(ws, rm)
-    assert len(rm.edges) == 2 and len(rm.nodes) == 2
-    assert {frozenset((e.u, e.v)) for e in rm.edges} == {frozenset((0, 1))}
-    # The passages left (x 0..1) and below (y 0..1) of the obstacle are 1 m wide: saddles at 0.5 m.
-    assert sorted(round(e.saddle_clearance_m + 0.17, 6) for e in rm.edges) == [0.5, 0.5]
+    # The ring's maxima: the two left corners (equidistant from two walls and a corner of the obstacle)
+    # and the middle of the open right part; one edge through each corridor between them.
+    assert len(rm.edges) == 3 and len(rm.nodes) == 3
+    corners = np.array([[2 - np.sqrt(2), 2 - np.sqrt(2)], [2 - np.sqrt(2), 1 + np.sqrt(2)]])
+    for corner in corners:
+        assert np.min(np.hypot(*(rm.nodes - corner).T)) < 1e-6
+    assert sorted(round(e.saddle_clearance_m + 0.17, 6) for e in rm.edges) == [0.5, 0.5, 0.5]
     g = rm.graph()
-    assert g.number_of_edges() == 2 and all("index" in d for _, _, d in g.edges(data=True))
+    assert g.number_of_edges() == 3 and sorted(d["index"] for _, _, d in g.edges(data=True)) == [0, 1, 2]
 
 
 def test_two_passages_have_their_known_saddles() -> None:

@@ -5,7 +5,7 @@ stray 0x13 bytes), firmware text lines and frames cut short mixed in. It is fed 
 chunks, with and without the expected id list. The goal is at least 50x the 115200-baud line rate
 (11,520 bytes/s at 10 bits per byte).
 
-Run: .venv/bin/python tools/bench_protocol.py [--megabytes 4] [--chunk 64]
+Run: .venv/bin/python tools/bench_protocol.py [--megabytes 2] [--chunks 1,64,4096]
 """
 
 from __future__ import annotations
@@ -64,13 +64,14 @@ def run(data: bytes, chunk: int, expected: bool) -> tuple[float, StreamParser, i
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--megabytes", type=float, default=4.0, help="size of the mixed stream (default 4)")
-    ap.add_argument("--chunk", type=int, default=64, help="bytes per feed (default 64)")
+    ap.add_argument("--megabytes", type=float, default=2.0, help="size of the mixed stream (default 2)")
+    ap.add_argument("--chunks", default="1,64,4096", help="bytes per feed, comma-separated")
     args = ap.parse_args()
+    chunks = sorted({int(c) for c in args.chunks.split(",")})
     data, planted = build_stream(args.megabytes)
-    print(f"stream: {len(data):,} bytes, {planted:,} valid frames of 75 bytes, chunks of {args.chunk} bytes")
+    print(f"stream: {len(data):,} bytes, {planted:,} valid frames of 75 bytes")
     for expected in (False, True):
-        for chunk in sorted({args.chunk, 4096}):
+        for chunk in chunks:
             seconds, parser, count = run(data, chunk, expected)
             rate = len(data) / seconds
             label = "expected ids" if expected else "any ids     "

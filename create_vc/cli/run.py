@@ -174,7 +174,10 @@ def run(
             run_log.write("header", format="create-vc/run@1", mission=mission.name, source=str(mission_or_plan),
                           plan=how, model=robot_model, device=device, full=full, correction=not no_correction,
                           length=ref.length_m, plan_time=ref.travel_time_s,
-                          goal=[mission.goal.x_m, mission.goal.y_m],
+                          goal=[mission.goal.x_m, mission.goal.y_m], decel=mission.robot.decel_mps2,
+                          reaction_time=mission.robot.reaction_time_s,
+                          boundary=[list(p) for p in mission.world.boundary],
+                          obstacles=[[list(p) for p in o] for o in mission.world.obstacles],
                           samples=[[round(float(v), 5) for v in row] for row in plan["samples"]])
             result = execute(create, ref, mission, clearance_at=clearance_at, options=options, log=run_log,
                              progress=progress, warn=progress.warn)

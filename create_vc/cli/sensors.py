@@ -25,9 +25,12 @@ def _sim_url(model: str, realtime: bool) -> str:
 
 
 def sensor_table(
-    model: str, values: Mapping[int, int], title: str, stats: StreamStats | None = None
+    model: str, values: Mapping[int, int], title: str, stats: StreamStats | None = None, mode_offset: int = 0
 ) -> Table:
-    """Every single packet of ``model``: id, name, value with its unit, and the raw number."""
+    """Every single packet of ``model``: id, name, value with its unit, and the raw number.
+
+    ``mode_offset`` is the driver's correction for firmware that reports packet 35 one too high.
+    """
     from rich.table import Table
 
     from firmware_protocol import format_value, packet_table
@@ -38,7 +41,10 @@ def sensor_table(
     table.add_column("value")
     table.add_column("raw", justify="right")
     for pid, spec in packet_table(model).items():
-        if pid in values:
+        if pid == 35 and pid in values and mode_offset and values[pid] > 0:
+            shown = format_value(model, pid, values[pid] - mode_offset) + f" (firmware reports {values[pid]})"
+            table.add_row(str(pid), spec.name, shown, str(values[pid]))
+        elif pid in values:
             table.add_row(str(pid), spec.name, format_value(model, pid, values[pid]), str(values[pid]))
         else:
             table.add_row(str(pid), spec.name, "-", "-")
@@ -58,14 +64,15 @@ def _watch(robot: Create, title: str, max_frames: int | None) -> None:
     frame = robot.read_frame()
     shown_at = frame.time_s
     count = 1
-    first = sensor_table(robot.model.value, frame.values, title, robot.stream_stats)
+    first = sensor_table(robot.model.value, frame.values, title, robot.stream_stats, robot.mode_offset)
     with Live(first, auto_refresh=False) as live:
         try:
             while max_frames is None or count < max_frames:
                 frame = robot.read_frame()
                 count += 1
                 if frame.time_s - shown_at >= 0.1 or count == max_frames:  # redraw at ~10 Hz
-                    live.update(sensor_table(robot.model.value, frame.values, title, robot.stream_stats))
+                    table = sensor_table(robot.model.value, frame.values, title, robot.stream_stats, robot.mode_offset)
+                    live.update(table)
                     live.refresh()
                     shown_at = frame.time_s
         except KeyboardInterrupt:
@@ -96,4 +103,5 @@ def sensors(
         if watch:
             _watch(robot, title, max_frames)
         else:
-            Console().print(sensor_table(model, robot.read_all(), title))
+            values = robot.read_all()
+            Console().print(sensor_table(model, values, title, mode_offset=robot.mode_offset))

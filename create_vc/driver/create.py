@@ -81,8 +81,8 @@ class Create:
     ``port`` is a device path or pyserial URL (opened with ``serial.serial_for_url`` at ``baud``, default
     the model's: 57600 on Create 1, 115200 on Create 2) or an open pyserial port, which the Create then
     owns, sets to that baud, and closes. ``clock`` defaults to the port's ``clock`` attribute (the
-    simulated port's time), else the monotonic wall clock; every wait goes through it. ``remainder`` says whether the Create 1
-    firmware drops ("drop", the default) or keeps the fractions of packets 19/20 between reads.
+    simulated port's time), else the monotonic wall clock; every wait goes through it. ``remainder``
+    says whether Create 1 firmware drops ("drop", the default) or keeps the fractions of packets 19/20.
     """
 
     def __init__(

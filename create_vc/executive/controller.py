@@ -23,12 +23,15 @@ STALL_TIMEOUT_S = 5.0
 
 @dataclass(frozen=True)
 class Command:
-    """What to send: ``drive`` (forward speed on a curvature), ``spin`` (wheel speed, + CCW) or ``stop``."""
+    """What to send: ``drive`` (forward speed on a curvature), ``spin`` (wheel speed, + CCW), ``stop``, or
+    ``wheels`` (explicit wheel speeds, from the speed-step dither)."""
 
     kind: str
     speed_mps: float = 0.0
     curvature_per_m: float = 0.0
     wheel_mps: float = 0.0
+    left_mps: float = 0.0
+    right_mps: float = 0.0
 
     @property
     def moving(self) -> bool:

@@ -28,6 +28,7 @@ from create_vc.driver.odometry import Pose2D
 from create_vc.braking import braking_distance
 from create_vc.errors import CreateVcError, DeviceError
 from create_vc.executive.controller import Command, LoopContext, LoopState, StepResult, step
+from create_vc.executive.dither import WheelDither
 from create_vc.executive.governor import SpeedLimits
 from create_vc.executive.monitor import StopReason, frame_fault, odometry_jump
 from create_vc.executive.reference import ReferencePath, wrap_angle
@@ -70,7 +71,7 @@ class RunResult:
     final_pose: tuple[float, float, float]
     final_s_m: float
     final_position_error_m: float  # odometry pose to the goal
-    travel_time_s: float  # from the first tracking step to the stop
+    travel_time_s: float  # from the first loop step (start turn included, as in the plan) to the stop
     plan_time_s: float
     max_lateral_error_m: float
     min_braking_margin_m: float  # min over tracking steps of clearance − d(commanded speed), odometry pose
@@ -109,6 +110,8 @@ def motion_request(command: Command, half_track_m: float) -> tuple[str, tuple[fl
     """The Create method and arguments for a controller command: drive, spin, drive_direct or stop."""
     if command.kind == "spin" and command.wheel_mps != 0.0:
         return "spin", (command.wheel_mps,)
+    if command.kind == "wheels":
+        return "drive_direct", (command.left_mps, command.right_mps)
     if command.kind != "drive" or command.speed_mps == 0.0:
         return "stop", ()
     v, kappa = command.speed_mps, command.curvature_per_m
@@ -134,7 +137,8 @@ def to_drive_command(command: Command, half_track_m: float) -> DriveCommand:
 class _Sender:
     """Sends commands through the Create only when they change or the refresh interval has passed."""
 
-    def __init__(self, create: Create, refresh_s: float, half_track_m: float) -> None:
+    def __init__(self, create: Create, refresh_s: float, half_track_m: float, speed_step_mps: float) -> None:
+        self.dither = WheelDither(speed_step_mps, half_track_m) if speed_step_mps > 0.0 else None
         self.create = create
         self.refresh_s = refresh_s
         self.half_track_m = half_track_m
@@ -143,6 +147,7 @@ class _Sender:
 
     def send(self, command: Command, now_s: float) -> tuple[DriveCommand, bool]:
         """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent)."""
+        command = self._quantize(command)
         name, args = motion_request(command, self.half_track_m)
         oi = _PURE[name](*args)  # type: ignore[operator]
         if oi == self.last and now_s - self.last_time < self.refresh_s:
@@ -151,8 +156,21 @@ class _Sender:
         self.last, self.last_time = sent, now_s
         return sent, True
 
+    def _quantize(self, command: Command) -> Command:
+        """On Create 2, a forward command becomes step-multiple wheel speeds (see dither.py)."""
+        if self.dither is None:
+            return command
+        if command.kind != "drive" or command.speed_mps <= 0.0:
+            self.dither.reset()
+            return command
+        left, right = self.dither.wheels(command.speed_mps, command.curvature_per_m)
+        mean = (left + right) / 2.0
+        if mean <= 0.0:
+            return Command("wheels", left_mps=left, right_mps=right) if left or right else Command("stop")
+        return Command("drive", speed_mps=mean, curvature_per_m=(right - left) / (2.0 * self.half_track_m * mean))
 
-def _start_pose(mission: Mission, ref: ReferencePath) -> Pose2D:
+
+def start_pose(mission: Mission, ref: ReferencePath) -> Pose2D:
     """Where the odometry starts: the mission's start; its heading, else the plan's first heading."""
     heading = mission.start.heading_rad
     if heading is None:
@@ -206,8 +224,8 @@ def execute(create: Create, ref: ReferencePath, mission: Mission, *, clearance_a
         else:
             create.safe()
         expected_mode = Mode.FULL if options.full else Mode.SAFE
-        create.odometry.reset(_start_pose(mission, ref))
-        sender = _Sender(create, options.refresh_s, limits.half_track_m)
+        create.odometry.reset(start_pose(mission, ref))
+        sender = _Sender(create, options.refresh_s, limits.half_track_m, limits.speed_step_mps)
         create.start_stream()
         log.write("event", t=create.clock.now(), event="start", mode=expected_mode.name.lower(),
                   start_pose=list(create.pose))
@@ -329,9 +347,9 @@ class _Tracker:
         self.cpu.append(cpu_s)
         self.v_meas = v_meas
         self.overrides = result.state.brake_overrides
+        if self.start_time is None:
+            self.start_time = now  # travel time counts from the first step, the start turn included
         if rec.get("phase") == "track":
-            if self.start_time is None:
-                self.start_time = now
             self.s = rec["s"]
             self.speed = rec["v_cmd"]
             self.max_lateral = max(self.max_lateral, abs(rec["lateral_error"]))

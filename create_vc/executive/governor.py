@@ -65,7 +65,8 @@ def rate_limited(previous_mps: float, target_mps: float, dt_s: float, limits: Sp
     down = limits.decel_mps2 * dt_s
     if previous_mps == 0.0:
         return max(-up, min(up, target_mps))
-    goal = 0.0 if previous_mps * target_mps < 0.0 else target_mps
+    crossing = (previous_mps > 0.0 > target_mps) or (previous_mps < 0.0 < target_mps)
+    goal = 0.0 if crossing else target_mps
     if abs(goal) > abs(previous_mps):
         return previous_mps + math.copysign(min(abs(goal) - abs(previous_mps), up), previous_mps)
     return previous_mps - math.copysign(min(abs(previous_mps) - abs(goal), down), previous_mps)

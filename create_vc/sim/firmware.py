@@ -21,7 +21,8 @@ Choices where the specs are silent (oi_facts.md §9), as real drivers rely on th
   spin) on a turn radius below one robot radius. Straight reversing or standing still on a cliff
   does not trigger it, so a host can back off a ledge. The reflex stops the motors and falls back
   to Passive. The charger condition is not simulated.
-- Drive: velocity clamped to ±500 mm/s; radius 32767/-32768 straight, -1 spin clockwise, 1 spin
+- Drive: velocity clamped to ±500 mm/s; radius 32767/-32768 straight (0 too: undefined, and
+  ``137 0 0 0 0`` is every driver's stop), -1 spin clockwise, 1 spin
   counter-clockwise (each wheel at the velocity), any other radius clamped to ±2000 mm; if a wheel
   would exceed 500 mm/s both are scaled down, keeping the radius. Drive sets 39/40 as sent and 41/42
   to the resulting wheel speeds; Drive Direct sets 41/42 and zeroes 39/40. Drive PWM (C2) maps ±255
@@ -188,6 +189,9 @@ class Firmware:
             v[i] = _CLIFF_FLOOR_SIGNAL
         v[24] = 25
         v[26] = int(self.config.battery_capacity_mah)
+        v[25] = min(int(self.config.battery_charge_mah), 65535)
+        v[23] = -int(self.config.idle_current_ma)
+        v[22] = self._voltage_mv(self.config.battery_charge_mah, -self.config.idle_current_ma)
         if self.c1:
             v[32] = 0x10  # device-detect/BRC input reads high (inactive) by default
 
@@ -215,9 +219,7 @@ class Firmware:
         self.current_ma = current
         charge = self.charge_mah + current * (TICK_S / 3600.0)
         self.charge_mah = charge = charge if charge > 0.0 else 0.0
-        capacity = self.config.battery_capacity_mah
-        fraction = charge / capacity if capacity > 0 else 0.0
-        v[22] = int(_VOLT_EMPTY_MV + (_VOLT_FULL_MV - _VOLT_EMPTY_MV) * min(fraction, 1.0) + 0.1 * current)
+        v[22] = self._voltage_mv(charge, current)
         v[23] = int(current)
         v[25] = int(charge) if charge < 65535 else 65535
         if not self.c1:
@@ -232,6 +234,11 @@ class Firmware:
             # Stasis: forward progress (both wheels forward, not turning much, not pushing a wall).
             v[58] = 1 if (left_mm > 10.0 and right_mm > 10.0 and abs(left_mm - right_mm) < 50.0
                           and not ph.in_contact) else 0
+
+    def _voltage_mv(self, charge_mah: float, current_ma: float) -> int:
+        capacity = self.config.battery_capacity_mah
+        fraction = min(charge_mah / capacity, 1.0) if capacity > 0 else 0.0
+        return int(_VOLT_EMPTY_MV + (_VOLT_FULL_MV - _VOLT_EMPTY_MV) * fraction + 0.1 * current_ma)
 
     def set_cliff(self, sensor: str, on: bool) -> None:
         """A cliff appears under (or leaves) one of the four cliff sensors."""
@@ -430,7 +437,7 @@ class Firmware:
         radius = _s16(data, 2)
         v = self.vals
         v[39], v[40] = velocity, radius
-        if radius in (-32768, 32767):
+        if radius in (-32768, 32767, 0):  # 0 is not defined by the specs: taken as straight
             left = right = float(velocity)
         elif radius == -1:
             left, right = float(velocity), float(-velocity)

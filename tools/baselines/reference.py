@@ -55,7 +55,7 @@ class Resolution:
     cell_m: float  # position bin for pruning
     headings: int  # heading bins for pruning
     curvatures_per_side: int  # J: curvatures κ = i/J · κ_max, i = −J..J
-    levels_per_step: int  # m: speed levels per full acceleration step (finer speeds than one step)
+    speed_bins_per_step: int  # speed bins (in v²) per full acceleration step, for pruning
     sample_m: float  # clearance sample spacing along primitives and shots
     shot_radius_m: float = 1.2  # try the analytic shot to the goal from states closer than this
 
@@ -63,9 +63,9 @@ class Resolution:
 #: Spacing of the heuristic's grid (m).
 HEURISTIC_GRID_M = 0.025
 
-COARSE = Resolution("coarse", step_m=0.2, cell_m=0.1, headings=24, curvatures_per_side=2, levels_per_step=2,
+COARSE = Resolution("coarse", step_m=0.2, cell_m=0.1, headings=24, curvatures_per_side=2, speed_bins_per_step=2,
                     sample_m=0.02)
-FINE = Resolution("fine", step_m=0.1, cell_m=0.05, headings=48, curvatures_per_side=3, levels_per_step=4,
+FINE = Resolution("fine", step_m=0.1, cell_m=0.05, headings=48, curvatures_per_side=3, speed_bins_per_step=4,
                   sample_m=0.01)
 
 
@@ -174,18 +174,11 @@ def reference_search(
     res = resolution
     L, h_s = res.step_m, res.sample_m
     acc, dec, tr = robot.accel_mps2, robot.decel_mps2, robot.reaction_time_s
-    vmax = robot.max_speed_mps
+    u_max = robot.max_speed_mps**2
+    du_acc, du_dec = 2.0 * acc * L, 2.0 * dec * L  # the most v² can rise or fall over one primitive
+    q_bin = min(du_acc, du_dec) / res.speed_bins_per_step  # speed bin width in v²
 
-    # Speed levels in u = v².
-    q = 2.0 * min(acc, dec) * L / res.levels_per_step
-    n_lev = int(math.floor(vmax * vmax / q + 1e-9))
-    u_levels = [k * q for k in range(n_lev + 1)]
-    if vmax * vmax - u_levels[-1] > 1e-9:
-        u_levels.append(vmax * vmax)
-    u = np.array(u_levels)
-    v_lev = np.sqrt(u)
-
-    # Primitive geometry: curvatures and samples.
+    # Primitive geometry: curvatures and sample positions.
     kappa_max = 1.0 / robot.min_turn_radius_m
     J = res.curvatures_per_side
     kappas = np.array([i / J * kappa_max for i in range(-J, J + 1)])
@@ -193,51 +186,45 @@ def reference_search(
     s_samp = np.linspace(0.0, L, n_int + 1)
     ds = L / n_int
     rel = np.stack([_arc_points(float(k), s_samp) for k in kappas])  # (C, n+1, 3)
-
-    # Transitions k -> j: braking distance at each interval's top speed, time, allowed curvatures.
-    trans: list[tuple[NDArray[np.intp], FloatArray, FloatArray, NDArray[np.bool_]]] = []
-    for k in range(len(u)):
-        js = [j for j in range(len(u))
-              if u[j] - u[k] <= 2 * acc * L + 1e-12 and u[k] - u[j] <= 2 * dec * L + 1e-12
-              and not (u[j] == 0.0 and u[k] == 0.0)]
-        uu = u[k] + (u[js, None] - u[k]) * (s_samp[None, :] / L)  # (nj, n+1)
-        top = np.sqrt(np.maximum(uu[:, :-1], uu[:, 1:]))
-        d_int = braking_distance(top, dec, tr)  # (nj, n_int)
-        t_prim = 2.0 * L / (v_lev[k] + v_lev[js])
-        vtop = np.maximum(v_lev[k], v_lev[js])
-        kap_ok = np.abs(kappas[None, :]) <= 1.0 / np.array([r_min(float(v), robot) for v in vtop])[:, None] + 1e-12
-        trans.append((np.array(js, dtype=np.intp), d_int, t_prim, kap_ok))
+    frac = s_samp[1:] / L  # (n,)
+    # Lateral acceleration caps v² on each curvature: v² ≤ a_lat/|κ| (r_min(v) = v²/a_lat).
+    if robot.max_lateral_accel_mps2 is not None:
+        u_curv = np.where(np.abs(kappas) > 1e-12, robot.max_lateral_accel_mps2 / np.maximum(np.abs(kappas), 1e-12),
+                          math.inf)
+    else:
+        u_curv = np.full(len(kappas), math.inf)
 
     goal = (mission.goal.x_m, mission.goal.y_m)
     heur = _Heuristic(ws, goal, spacing_m=HEURISTIC_GRID_M, weight=heuristic_weight)
     dth = 2.0 * math.pi / res.headings
     cell = res.cell_m
 
-    def bin_of(x: float, y: float, th: float, k: int) -> tuple[int, int, int, int]:
-        return (math.floor(x / cell), math.floor(y / cell), int(round(th / dth)) % res.headings, k)
+    def bin_of(x: float, y: float, th: float, u0: float) -> tuple[int, int, int, int]:
+        return (math.floor(x / cell), math.floor(y / cell), int(round(th / dth)) % res.headings,
+                int(u0 / q_bin + 1e-9))
 
-    # Node store (parallel lists): pose, speed level, parent, how reached.
+    # Node store (parallel lists): pose, v², parent, how reached.
     nx_: list[float] = []
     ny_: list[float] = []
     nth: list[float] = []
-    nk: list[int] = []
+    nu: list[float] = []
     npar: list[int] = []
     nhow: list[tuple[str, float]] = []  # ("start", 0) | ("arc", κ) | ("spin", sweep)
     best: dict[tuple[int, int, int, int], float] = {}
     heap: list[tuple[float, float, int]] = []
 
-    def push(x: float, y: float, th: float, k: int, g: float, parent: int, how: tuple[str, float],
+    def push(x: float, y: float, th: float, u0: float, g: float, parent: int, how: tuple[str, float],
              hval: float) -> None:
         if not math.isfinite(hval):
             return
-        b = bin_of(x, y, th, k)
+        b = bin_of(x, y, th, u0)
         if g >= best.get(b, math.inf) - 1e-9:
             return
         best[b] = g
         nx_.append(x)
         ny_.append(y)
         nth.append(th)
-        nk.append(k)
+        nu.append(u0)
         npar.append(parent)
         nhow.append(how)
         heapq.heappush(heap, (g + hval, g, len(nx_) - 1))
@@ -246,9 +233,9 @@ def reference_search(
     h0 = float(heur(np.array([[sx, sy]]))[0])
     if mission.start.heading_rad is None:
         for i in range(res.headings):
-            push(sx, sy, i * dth, 0, 0.0, -1, ("start", 0.0), h0)
+            push(sx, sy, i * dth, 0.0, 0.0, -1, ("start", 0.0), h0)
     else:
-        push(sx, sy, mission.start.heading_rad, 0, 0.0, -1, ("start", 0.0), h0)
+        push(sx, sy, mission.start.heading_rad, 0.0, 0.0, -1, ("start", 0.0), h0)
 
     shots: list[tuple[FloatArray, FloatArray, FloatArray]] = []  # (poses, v, t) of each goal shot
     shot_parent: list[int] = []
@@ -259,46 +246,58 @@ def reference_search(
         if i < 0:  # a goal shot: the cheapest complete solution
             goal_entry = -1 - i
             break
-        x, y, th, k = nx_[i], ny_[i], nth[i], nk[i]
-        if g > best.get(bin_of(x, y, th, k), math.inf) + 1e-9:
+        x, y, th, u0 = nx_[i], ny_[i], nth[i], nu[i]
+        if g > best.get(bin_of(x, y, th, u0), math.inf) + 1e-9:
             continue  # stale entry: a cheaper state took this bin
         expansions += 1
         if expansions > max_expansions:
             break
+        v0 = math.sqrt(u0)
         # Analytic shot to the goal.
-        if k > 0 and math.hypot(goal[0] - x, goal[1] - y) < res.shot_radius_m:
-            shot = _goal_shot(ws, robot, x, y, th, float(v_lev[k]), goal, h_s)
+        if u0 > 0.0 and math.hypot(goal[0] - x, goal[1] - y) < res.shot_radius_m:
+            shot = _goal_shot(ws, robot, x, y, th, v0, goal, h_s)
             if shot is not None:
                 t_shot = float(shot[2][-1])
                 if mission.goal.heading_rad is not None:
-                    end_th = float(shot[0][-1, 2])
-                    turn = math.remainder(mission.goal.heading_rad - end_th, 2 * math.pi)
+                    turn = math.remainder(mission.goal.heading_rad - float(shot[0][-1, 2]), 2 * math.pi)
                     t_shot += turn_duration_s(turn, robot)
                 shots.append(shot)
                 shot_parent.append(i)
                 heapq.heappush(heap, (g + t_shot, g + t_shot, -len(shots)))
         # Turns in place at rest.
-        if k == 0:
+        if u0 == 0.0:
             h_here = float(heur(np.array([[x, y]]))[0])
             for m in range(1, res.headings // 2 + 1):
                 sweep = m * dth
                 cost = turn_duration_s(sweep, robot)
                 for sgn in (1.0, -1.0):
-                    push(x, y, th + sgn * sweep, 0, g + cost, i, ("spin", sgn * sweep), h_here)
-        # Arc primitives.
+                    push(x, y, th + sgn * sweep, 0.0, g + cost, i, ("spin", sgn * sweep), h_here)
+        # Arc primitives: the highest end speed the braking rule allows on each arc, and slower ones.
         poses = _transform(rel, x, y, th)  # (C, n+1, 3)
         clr = ws.clearance(poses[:, :, :2].reshape(-1, 2)).reshape(len(kappas), n_int + 1)
-        lb = 0.5 * (clr[:, :-1] + clr[:, 1:] - ds)  # (C, n_int)
-        js, d_int, t_prim, kap_ok = trans[k]
-        feasible = np.all(lb[None, :, :] >= d_int[:, None, :], axis=2) & kap_ok  # (nj, C)
-        if not feasible.any():
+        lb = 0.5 * (clr[:, :-1] + clr[:, 1:] - ds)  # clearance lower bound per interval (C, n)
+        u_cap = np.where(lb > 0.0, stoppable_speed(lb, dec, tr) ** 2, -1.0)  # v² allowed per interval
+        u_cap = np.minimum(u_cap, u_curv[:, None])
+        w = np.minimum(np.concatenate((u_cap[:, :1], u_cap), axis=1), np.concatenate((u_cap, u_cap[:, -1:]), axis=1))
+        # u(s_j) = u0 + (u1 − u0)·s_j/L ≤ w_j for every sample j ≥ 1, and u0 ≤ w_0.
+        u1_max = np.min(u0 + (w[:, 1:] - u0) / frac[None, :], axis=1)
+        u1_max = np.minimum(np.minimum(u1_max, u0 + du_acc), u_max)
+        ok = (w[:, 0] >= u0 - 1e-12) & (u1_max >= max(0.0, u0 - du_dec) - 1e-12) & (u1_max > 0.0 if u0 == 0.0
+                                                                                    else True)
+        if not ok.any():
             continue
         ends = poses[:, -1, :]
         hv = heur(ends[:, :2])
-        for a, c in zip(*np.nonzero(feasible)):
+        for c in np.nonzero(ok)[0]:
+            top = float(u1_max[c])
+            cands = {top, max(0.0, u0 - du_dec), u0, max(0.0, u0 - 0.5 * du_dec), min(top, u0 + 0.5 * du_acc)}
             e = ends[c]
-            push(float(e[0]), float(e[1]), float(e[2]), int(js[a]), g + float(t_prim[a]), i,
-                 ("arc", float(kappas[c])), float(hv[c]))
+            for u1 in cands:
+                if u1 > top + 1e-12 or u1 < u0 - du_dec - 1e-12 or u1 < 0.0 or (u1 == 0.0 and u0 == 0.0):
+                    continue
+                t_prim = 2.0 * L / (v0 + math.sqrt(u1))
+                push(float(e[0]), float(e[1]), float(e[2]), u1, g + t_prim, i, ("arc", float(kappas[c])),
+                     float(hv[c]))
 
     elapsed = time.perf_counter() - t_wall
     if goal_entry < 0:
@@ -321,9 +320,9 @@ def reference_search(
             t_now += turn_duration_s(val, robot)
             rows.append(np.array([[t_now, nx_[cur], ny_[cur], nth[cur], 0.0]]))
             continue
-        u0, u1 = u[nk[prev]], u[nk[cur]]
+        ua, ub = nu[prev], nu[cur]
         pts = _transform(_arc_points(val, s_samp), nx_[prev], ny_[prev], nth[prev])
-        vv = np.sqrt(np.maximum(u0 + (u1 - u0) * s_samp / L, 0.0))
+        vv = np.sqrt(np.maximum(ua + (ub - ua) * s_samp / L, 0.0))
         tt = t_now + profile_times(s_samp, vv)
         rows.append(np.column_stack((tt, pts, vv))[1:])
         t_now = float(tt[-1])

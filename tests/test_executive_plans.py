@@ -1,4 +1,4 @@
-"""Synthetic plans in the plan-file dict form (DESIGN.md contract), for the executive's unit tests."""
+"""Synthetic plans in the plan-file dict form (DESIGN.md contract), shared by the executive tests."""
 
 from __future__ import annotations
 

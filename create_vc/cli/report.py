@@ -1,0 +1,25 @@
+"""`create-vc report`: summary figures of a run log, and a plot of planned against executed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from create_vc.cli.app import app
+
+
+@app.command()
+def report(
+    log: Path = typer.Argument(..., help="Run log (.jsonl) written by create-vc run --log."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Write a figure (PNG/PDF/SVG)."),  # noqa: UP007
+) -> None:
+    """Planned against executed path and speed (the paper's Fig. 17), travel time, errors, braking margin."""
+    from create_vc.executive.report import format_summary, load_run, plot_run
+
+    run_data = load_run(log)
+    typer.echo(format_summary(run_data))
+    if plot is not None:
+        plot_run(run_data, plot)
+        typer.echo(f"wrote {plot}")

@@ -1,0 +1,162 @@
+"""`create-vc upload`: compile a mission or plan into a Create 1 OI script, store it, verify it, play it."""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+from create_vc.cli.app import app
+from create_vc.errors import DeviceError, InputError
+
+#: The simulated motors' acceleration (create_vc.sim.physics default), used for --sim unless overridden.
+SIM_MOTOR_ACCEL_MPS2 = 1.5
+
+
+def _print_script(compiled: Any) -> None:
+    from create_vc.script import SCRIPT_CAPACITY_BYTES
+
+    typer.echo(f"script: {compiled.size_bytes} of {SCRIPT_CAPACITY_BYTES} bytes")
+    typer.echo("offset  bytes                 meaning")
+    for offset, raw, text in compiled.annotated():
+        typer.echo(f"{offset:6d}  {' '.join(str(b) for b in raw):<20}  {text}")
+
+
+def _print_summary(compiled: Any) -> None:
+    x, y, h = compiled.start_pose
+    p = compiled.predicted
+    gx, gy = compiled.goal
+    typer.echo(
+        f"start: place the robot at x={x:.3f} m, y={y:.3f} m, heading {math.degrees(h):.1f} deg "
+        "(the script has no localisation: it assumes exactly this pose)"
+    )
+    typer.echo(
+        f"time: plan {compiled.plan_time_s:.2f} s, script {p.duration_s:.2f} s predicted "
+        f"({compiled.time_cost_s:+.2f} s)"
+    )
+    typer.echo(
+        f"predicted end: ({p.end_pose[0]:.3f}, {p.end_pose[1]:.3f}), "
+        f"{math.hypot(p.end_pose[0] - gx, p.end_pose[1] - gy) * 100:.1f} cm from the goal; with the slowest "
+        f"assumed firmware: {math.hypot(compiled.slow_firmware.end_pose[0] - gx, compiled.slow_firmware.end_pose[1] - gy) * 100:.1f} cm"
+    )
+    for note in compiled.notes:
+        typer.echo(f"note: {note}")
+
+
+def _sim_port(mission: Any, start: tuple[float, float, float], realtime: bool) -> Any:
+    """A simulated Create 1 on the mission's world, started at the script's start pose."""
+    import serial
+    import yaml
+
+    from create_vc.mission import mission_to_dict
+
+    fd, path = tempfile.mkstemp(prefix="create-vc-upload-", suffix=".yaml")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            yaml.safe_dump(mission_to_dict(mission), stream)
+        x, y, h = start
+        url = f"createsim://?model=create1&mission={path}&start={x!r},{y!r},{math.degrees(h)!r}"
+        if realtime:
+            url += "&clock=realtime"
+        try:
+            return serial.serial_for_url(url, baudrate=57600, timeout=0.1)
+        except (serial.SerialException, ValueError) as error:
+            raise InputError(f"--sim: {error}") from None
+    finally:
+        os.unlink(path)
+
+
+def _open_device(device: str) -> Any:
+    import serial
+
+    try:
+        return serial.serial_for_url(device, baudrate=57600, timeout=0.1)
+    except (serial.SerialException, OSError, ValueError) as error:
+        raise DeviceError(f"cannot open {device}: {error}") from None
+
+
+@app.command()
+def upload(
+    mission_or_plan: Path = typer.Argument(..., help="Mission YAML (planned first) or plan JSON (used as is)."),
+    port: Optional[str] = typer.Option(None, "--port", help="Serial device of the Create 1."),  # noqa: UP007
+    sim: bool = typer.Option(False, "--sim", help="Upload to a simulated Create 1 on the mission's world."),
+    play: bool = typer.Option(False, "--play", help="Start the script after verifying it (Play Script, 153)."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Compile and print the script; no device."),
+    model: Optional[str] = typer.Option(None, "--model", help="Robot model: create1 (create2 has no scripts)."),  # noqa: UP007
+    firmware_accel: Optional[float] = typer.Option(  # noqa: UP007
+        None, "--firmware-accel", help="The robot's own wheel acceleration, m/s² (default 1.0; --sim: 1.5)."
+    ),
+    delay: float = typer.Option(0.0, "--delay", help="Seconds (up to 25.5) the script waits before moving."),
+    on_button: bool = typer.Option(False, "--on-button", help="The script waits for the Play button first."),
+    cost: str = typer.Option("exact", "--cost", help="Route cost when planning a mission: exact | paper."),
+) -> None:
+    """Store a mission as an OI script in a Create 1 (plan on a laptop, upload, unplug, press play)."""
+    from create_vc.cli.run import load_run_input
+    from create_vc.plan_file import plan_from_dict
+    from create_vc.script import FirmwareModel, ScriptOptions, compile_plan
+    from create_vc.script_upload import upload_script
+
+    if model is not None and model not in ("create1", "create2"):
+        raise InputError(f"--model: expected create1 or create2, got {model!r}")
+    if dry_run and (port is not None or sim or play):
+        raise InputError("--dry-run prints the script only: drop --port, --sim and --play")
+    if not dry_run and (port is None) == (not sim):
+        raise InputError("give exactly one of --port DEVICE, --sim or --dry-run")
+    if not 0.0 <= delay <= 25.5:
+        raise InputError(f"--delay: must be between 0 and 25.5 s, got {delay}")
+    mission, plan_data, _how = load_run_input(mission_or_plan, cost=cost)
+    robot_model = model or mission.robot.model
+    if robot_model != "create1":
+        raise InputError(
+            f"{mission_or_plan}: the robot is a {robot_model}: only the Create 1 stores OI scripts; "
+            "drive it with `create-vc run` instead"
+        )
+    plan = plan_from_dict(plan_data, str(mission_or_plan))
+    if model == "create1" and plan.mission.robot.model != "create1":
+        from dataclasses import replace
+
+        plan = replace(plan, mission=replace(plan.mission, robot=replace(plan.mission.robot, model="create1")))
+    accel = firmware_accel if firmware_accel is not None else (SIM_MOTOR_ACCEL_MPS2 if sim else 1.0)
+    try:
+        firmware = FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel))
+    except ValueError as error:
+        raise InputError(f"--firmware-accel: {error}") from None
+    options = ScriptOptions(firmware=firmware, start_delay_s=delay, wait_for_play_button=on_button)
+    compiled = compile_plan(plan, options)
+    _print_script(compiled)
+    _print_summary(compiled)
+    if dry_run:
+        return
+    device = "createsim" if sim else str(port)
+    serial_port = _sim_port(compiled.mission, compiled.start_pose, False) if sim else _open_device(device)
+    try:
+        result = upload_script(serial_port, compiled.body, play=play)
+        typer.echo(f"uploaded to {device}: {len(result.stored)} bytes stored, read back with Show Script: identical")
+        if not play:
+            typer.echo("not started: send Play Script (153) or run again with --play")
+            return
+        typer.echo("playing: the robot now drives on its own; a bump does not stop it (lift it to stop)")
+        if sim:
+            _report_sim(serial_port, compiled)
+    finally:
+        try:
+            serial_port.close()
+        except Exception:  # noqa: BLE001 - closing a port that already failed must not hide the error
+            pass
+
+
+def _report_sim(serial_port: Any, compiled: Any) -> None:
+    """Let the simulated robot play the script (no host bytes) and report where it really ended."""
+    from create_vc.script_upload import simulated_outcome
+
+    outcome = simulated_outcome(serial_port, compiled)
+    gx, gy = compiled.goal
+    typer.echo(
+        f"simulated: the robot stopped at ({outcome.x_m:.3f}, {outcome.y_m:.3f}) after {outcome.duration_s:.2f} s, "
+        f"{math.hypot(outcome.x_m - gx, outcome.y_m - gy) * 100:.1f} cm from the goal"
+        + (" (it touched an obstacle)" if outcome.touched else "")
+    )
