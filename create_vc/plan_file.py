@@ -112,7 +112,7 @@ def _jsonable(value: Any) -> Any:
 
 
 def write_atomic(
-    path: str | os.PathLike[str], write: Callable[[IO[bytes]], None], what: str = "file"
+    path: str | os.PathLike[str], write: Callable[[IO[bytes]], object], what: str = "file"
 ) -> None:
     """Write a file through ``write`` into a temp file beside it, then os.replace: never half-written."""
     target = Path(os.fspath(path))

@@ -4,7 +4,8 @@
 candidate routes by the travel time of the realized trajectory: every candidate gets a cheap estimate
 (the maximal profile on its raw polyline, 5 cm grid), the best few plus the paper route are realized
 in full (smoothing + maximal profile), and the fastest wins. Both costs use the same trajectory
-builder, and the paper route is always realized for ``exact``, so exact is never slower than paper.
+builder, and the paper and shortest routes are always realized for ``exact``, so exact is never
+slower than either.
 """
 
 from __future__ import annotations
@@ -13,10 +14,20 @@ import time
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numpy as np
+
+from create_vc.clearance_field import PathClearance
 from create_vc.errors import InputError, PlanningError
 from create_vc.mission import Mission
 from create_vc.roadmap import Roadmap
-from create_vc.trajectory import Certificate, Trajectory, build_trajectory, certify, estimate_travel_time
+from create_vc.trajectory import (
+    Certificate,
+    ClearanceField,
+    Trajectory,
+    build_trajectory,
+    certify,
+    estimate_travel_time,
+)
 from create_vc.vcgraph import Route, RouteSet, plan_routes
 from create_vc.workspace import Workspace
 
@@ -25,7 +36,7 @@ COSTS: tuple[str, ...] = ("exact", "paper")
 #: Candidate routes realized in full for ``exact`` (besides the paper route), by cheap estimate.
 FULL_CANDIDATES = 3
 #: Candidate routes asked of the vc-graph search.
-CANDIDATE_ROUTES = 20
+CANDIDATE_ROUTES = 8
 
 
 @dataclass(frozen=True)
@@ -52,7 +63,18 @@ class Plan:
 
     @property
     def narrowest_index(self) -> int:
-        return int(self.trajectory.clearance.argmin())
+        """Grid index of the narrowest passage: the lowest interior local minimum of the clearance.
+
+        The start and goal themselves are left out (they are often close to a wall but are not a
+        passage); with no interior minimum the global minimum is used.
+        """
+        c = self.trajectory.clearance
+        if c.size < 3:
+            return int(c.argmin())
+        s = self.trajectory.s
+        inside = (s[1:-1] > s[0]) & (s[1:-1] < s[-1])
+        inner = np.flatnonzero((c[1:-1] <= c[:-2]) & (c[1:-1] <= c[2:]) & inside) + 1
+        return int(inner[np.argmin(c[inner])]) if inner.size else int(c.argmin())
 
     @property
     def narrowest_clearance_m(self) -> float:
@@ -66,7 +88,7 @@ class Plan:
         return (float(x), float(y))
 
 
-def _realize(route: Route, mission: Mission, ws: Workspace) -> Trajectory:
+def _realize(route: Route, mission: Mission, ws: ClearanceField) -> Trajectory:
     return build_trajectory(
         route.polyline, ws, mission.robot, mission.start.heading_rad, mission.goal.heading_rad
     )
@@ -82,11 +104,12 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTE
     t1 = time.perf_counter()
     realized: dict[tuple[int, ...], Trajectory] = {}
     failures: list[str] = []
+    fast = PathClearance(ws)  # the builder's query engine; certification uses ws itself
 
     def realize(route: Route) -> Trajectory | None:
         if route.edges not in realized:
             try:
-                realized[route.edges] = _realize(route, mission, ws)
+                realized[route.edges] = _realize(route, mission, fast)
             except PlanningError as error:
                 failures.append(str(error))
                 return None
@@ -105,8 +128,9 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTE
             ),
         )
         pool = [routes.candidates[i] for _, i in estimates[:FULL_CANDIDATES]]
-        if all(r.edges != routes.paper.edges for r in pool):
-            pool.append(routes.paper)
+        for must in (routes.paper, routes.shortest):  # so exact ≤ paper and exact ≤ shortest
+            if all(r.edges != must.edges for r in pool):
+                pool.append(must)
         best: tuple[float, Route, Trajectory] | None = None
         for r in pool:
             t = realize(r)
@@ -124,7 +148,7 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTE
     assert tr is not None
     shortest = realize(routes.shortest)
     t2 = time.perf_counter()
-    certificate = certify(tr, ws, mission.robot)
+    certificate = certify(tr, ws, mission.robot, fast=fast)
     if not certificate.ok:
         raise PlanningError(
             f"{mission.source}: the planned trajectory fails certification: {certificate.violations[0]}"

@@ -60,7 +60,7 @@ def plot_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
     xy = tr.pose_at_s(s)[:, :2]
     v = tr.speed_at_s(s)
     segs = np.stack([xy[:-1], xy[1:]], axis=1)
-    lc = LineCollection(segs, cmap="viridis", linewidths=3.0, zorder=5)
+    lc = LineCollection(list(segs), cmap="viridis", linewidths=3.0, zorder=5)
     lc.set_array(0.5 * (v[:-1] + v[1:]))
     lc.set_clim(0.0, robot.max_speed_mps)
     ax.add_collection(lc)

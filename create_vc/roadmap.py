@@ -208,7 +208,7 @@ def _point_bisector(s1: FloatArray, s2: FloatArray, p0: FloatArray, p1: FloatArr
 class _RawEdge:
     a: int
     b: int
-    points: FloatArray
+    points: FloatArray  # (K, 3): x, y (translated) and the distance to the walls at each point
     parabolic: bool
     loop: bool = False  # a closed ring of degree-2 vertices: a and b are an arbitrary anchor
 
@@ -269,27 +269,56 @@ def _merge_chains(raw: list[_RawEdge], height: dict[int, float]) -> list[_RawEdg
 
 def _halfway(points: FloatArray) -> int:
     """Index of the interior polyline point nearest half the arc length."""
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points[:, :2], axis=0).T))])
     return int(np.clip(np.searchsorted(s, s[-1] / 2.0), 1, len(points) - 2))
 
 
-def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], distances: list[FloatArray],
-                     prominence: float) -> list[_RawEdge]:
+def _peaks(d: FloatArray, prominence: float) -> list[int]:
+    """Interior local maxima of a profile with at least ``prominence`` (middle index of a plateau).
+
+    Prominence of a peak: its height above the higher of the lowest points between it and the nearest
+    higher point on each side (or the profile's end). Written here because importing scipy.signal
+    costs about 2 s.
+    """
+    n = len(d)
+    found: list[int] = []
+    i = 1
+    while i < n - 1:
+        if d[i] > d[i - 1]:
+            j = i
+            while j + 1 < n and d[j + 1] == d[i]:
+                j += 1  # a plateau from i to j
+            if j + 1 < n and d[j + 1] < d[i]:
+                peak = (i + j) // 2
+                left = d[:i]
+                higher = np.flatnonzero(left > d[i])
+                left_base = float(left[higher[-1] + 1 :].min()) if len(higher) else float(left.min())
+                right = d[j + 1 :]
+                higher = np.flatnonzero(right > d[i])
+                right_base = float(right[: higher[0]].min()) if len(higher) else float(right.min())
+                if d[i] - max(left_base, right_base) >= prominence:
+                    found.append(peak)
+            i = j + 1
+        else:
+            i += 1
+    return found
+
+
+def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], prominence: float
+                     ) -> list[_RawEdge]:
     """Split edges at interior local maxima of their distance profile, so each edge has one saddle.
 
-    A maximum must stand ``prominence`` above the lower of the minima around it (scipy find_peaks;
-    on a plateau it takes the middle). A ring (``loop``) is cut at all its maxima, found on the ring
-    re-started at its clearance minimum; an edge from a node back to itself with a single maximum is
-    also cut half way round, so that every edge joins two distinct nodes.
+    A maximum must have a topographic prominence of ``prominence`` (see _peaks; on a plateau, its
+    middle point is taken). A ring (``loop``) is cut at all its maxima, found on the ring re-started at
+    its clearance minimum; an edge from a node back to itself with a single maximum is also cut half
+    way round, so that every edge joins two distinct nodes.
     """
-    from scipy.signal import find_peaks
-
     next_id = max(vertex_xy, default=-1) + 1
     out: list[_RawEdge] = []
 
     def new_node(p: FloatArray) -> int:
         nonlocal next_id
-        vertex_xy[next_id] = p
+        vertex_xy[next_id] = p[:2]
         next_id += 1
         return next_id - 1
 
@@ -299,13 +328,14 @@ def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], di
                                     strict=True):
             out.append(_RawEdge(u, v, points[k0 : k1 + 1], parabolic))
 
-    for e, d in zip(edges, distances, strict=True):
+    for e in edges:
+        d = e.points[:, 2]
         if e.loop and len(e.points) > 3:
             n = len(e.points) - 1  # points[0] and points[n] are the same anchor vertex
             m = int(np.argmin(d[:n]))
             ring = np.concatenate([e.points[m:n], e.points[: m + 1]])
-            ring_d = np.concatenate([d[m:n], d[: m + 1]])
-            peaks = list(find_peaks(ring_d, prominence=prominence)[0]) or [int(np.argmax(ring_d[1:-1])) + 1]
+            ring_d = ring[:, 2]
+            peaks = list(_peaks(ring_d, prominence)) or [int(np.argmax(ring_d[1:-1])) + 1]
             first, last = peaks[0], peaks[-1]
             wrap = np.concatenate([ring[last:n], ring[: first + 1]])
             if len(peaks) == 1:  # rotate to start at the only maximum, then cut half way round
@@ -317,7 +347,7 @@ def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], di
                 out.append(_RawEdge(u, v, ring[k0 : k1 + 1], e.parabolic))
             out.append(_RawEdge(ids[-1], ids[0], wrap, e.parabolic))
             continue
-        peaks = list(find_peaks(d, prominence=prominence)[0]) if len(d) > 2 else []
+        peaks = _peaks(d, prominence)
         if e.a == e.b and not peaks:
             peaks = [_halfway(e.points)]
         cut(e.points, e.a, e.b, peaks, e.parabolic)
@@ -379,7 +409,8 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
         middle = pts[len(pts) // 2] if len(pts) > 2 else 0.5 * (pts[0] + pts[-1])
         if not shapely.contains_xy(workspace.free_space, *(middle + origin)):
             continue  # inside an obstacle or outside the boundary
-        raw.append(_RawEdge(find(e.start), find(e.end), pts, not e.is_linear))
+        with_distance = np.column_stack([pts, _site_distance(site_a, pts)])
+        raw.append(_RawEdge(find(e.start), find(e.end), with_distance, not e.is_linear))
 
     raw = [r for r in raw if r.a != r.b or len(r.points) > 2]
     vertex_xy = {v: vertices[v] for r in raw for v in (r.a, r.b)}
@@ -388,17 +419,18 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
     merged = _merge_chains(raw, height)
     if not merged:
         return _lone_node(workspace, vertices, origin, factor)
-    profiles = [workspace.distance(m.points + origin) for m in merged]
-    merged = _split_at_maxima(merged, vertex_xy, profiles, _PEAK_PROMINENCE_M)
+    merged = _split_at_maxima(merged, vertex_xy, _PEAK_PROMINENCE_M)
     kept = sorted({v for m in merged for v in (m.a, m.b)})
     index = {v: k for k, v in enumerate(kept)}
     nodes = np.array([vertex_xy[v] for v in kept], dtype=float) + origin
     node_clearance = workspace.clearance(nodes)
     out: list[RoadmapEdge] = []
     for m in merged:
-        pts = m.points + origin
+        pts = m.points[:, :2] + origin
         pts[0], pts[-1] = nodes[index[m.a]], nodes[index[m.b]]
-        clearance = workspace.clearance(pts)
+        # On the GVD the nearest wall is the edge's own site, so the site distance is the distance to
+        # the walls (of the snapped input: within half a grid step of Workspace.distance).
+        clearance = m.points[:, 2] - workspace.inflation_m
         saddle = saddle_index(pts, clearance)
         length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
         out.append(RoadmapEdge(index[m.a], index[m.b], pts, clearance, length, saddle,

@@ -20,13 +20,25 @@ step from rest jumps at the firmware's rate). In those rest ramps only, E is the
 limit curve — the braking constraint v ≤ d⁻¹(c(q)) of the vc-method, capped by max_speed and the
 lateral-acceleration limit on arcs — profiled without the rest boundary conditions. So away from
 rest points the script is never faster than the plan, and near them it is never faster than the
-speed from which the robot can still stop within its clearance.
+speed from which the robot can still stop within its clearance. Everywhere E is also capped by that
+limit computed with ``path_allowance_m`` (3 cm) less clearance: an open-loop robot strays from the
+path, and the braking constraint should survive a few centimetres of it.
 
 Arcs are Drive with the radius in mm and Wait Distance along the arc (mm resolution, better than
 Wait Angle's 1°); their speed is capped so the outer wheel stays within 500 mm/s. Turns in place
 spin at ``spin_wheel_speed_mps`` with Wait Angle, then stop and settle (Drive 0, Wait Time). The
 last step of a leg commands the stop u²/(2·a) before the rest point (a = the nominal firmware
 acceleration), so the robot coasts to rest on it.
+
+Fitting.  A plan whose pieces need more than 100 bytes even at one step each is re-fitted: its corner
+polyline is simplified (Douglas-Peucker, chords kept in free space) with growing tolerance,
+re-filleted, re-profiled and re-certified by create_vc.trajectory, and the finest fit is compiled.
+
+Prediction.  ``predict`` replays the bytes on a model of the firmware (``_Engine``: wheels slew at
+the nominal rate each 15 ms tick, waits end on the first tick past their target, as the simulator
+does). The compiler uses it to correct each arc's wait and each spin's speed and angle so the
+heading comes out right (``_refine_turns``), and reports the predicted time, end pose and least
+braking margin, also for a firmware at the slowest assumed rate.
 
 Bumps.  While a wait runs the Create 1 ignores all input, so nothing in a script can react to a
 bump; Safe mode's reflexes (cliff, wheel drop) still stop the motors and drop to Passive, where the
@@ -37,8 +49,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import Any, Literal
+from dataclasses import dataclass, field, replace
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -95,7 +107,9 @@ class FirmwareModel:
     tick_s: float = 0.015
 
     def __post_init__(self) -> None:
-        if not (self.accel_mps2 > 0.0 and 0.0 < self.decel_bound_mps2 <= self.accel_mps2 and self.tick_s > 0.0):
+        if not (
+            self.accel_mps2 > 0.0 and 0.0 < self.decel_bound_mps2 <= self.accel_mps2 and self.tick_s > 0.0
+        ):
             raise ValueError("firmware model needs 0 < decel_bound <= accel and a positive tick")
 
 
@@ -105,12 +119,15 @@ class ScriptOptions:
 
     firmware: FirmwareModel = field(default_factory=FirmwareModel)
     #: Each wheel's speed in a turn in place (m/s): slow keeps the stop overshoot small and predictable.
-    spin_wheel_speed_mps: float = 0.1
+    spin_wheel_speed_mps: float = 0.05
     #: Wait this long (s, 0..25.5) after Play before moving, e.g. to unplug the cable and step back.
     start_delay_s: float = 0.0
     #: Start moving only when the robot's Play button is pressed (Wait Event 17).
     wait_for_play_button: bool = False
     capacity_bytes: int = SCRIPT_CAPACITY_BYTES
+    #: Clearance (m) kept in reserve for the open-loop robot straying from the path: the steps obey
+    #: the braking constraint with this much less clearance (at most half the clearance at any point).
+    path_allowance_m: float = 0.03
     #: Spacing of the grid the speed steps are placed on (m).
     grid_step_m: float = 0.005
 
@@ -230,18 +247,30 @@ def _backward_pass(s: FloatArray, envelope: FloatArray, decel_mps2: float) -> Fl
     """B(s) = sqrt(min over s' ≥ s of E(s')² + 2·decel·(s' − s)): braking at ``decel`` stays under E."""
     key = envelope**2 + 2.0 * decel_mps2 * s
     tail_min = np.minimum.accumulate(key[::-1])[::-1]
-    return np.sqrt(np.maximum(tail_min - 2.0 * decel_mps2 * s, 0.0))
+    # min() with E itself: the subtraction of 2·decel·s can round a hair above E where E is tiny.
+    return np.minimum(np.sqrt(np.maximum(tail_min - 2.0 * decel_mps2 * s, 0.0)), envelope)
 
 
-def _limit_curve(mission: Mission, segs: Sequence[LineSegment | ArcSegment], pts: FloatArray,
-                 seg_of: NDArray[np.intp], grid_step_m: float) -> FloatArray:
-    """The mission's speed limit on the grid: d⁻¹(clearance), max_speed, √(a_lat·R) on arcs, wheel cap."""
+def _limit_curve(
+    mission: Mission,
+    segs: Sequence[LineSegment | ArcSegment],
+    pts: FloatArray,
+    seg_of: NDArray[np.intp],
+    grid_step_m: float,
+    allowance_m: float = 0.0,
+) -> FloatArray:
+    """The mission's speed limit on the grid: d⁻¹(clearance), max_speed, √(a_lat·R) on arcs, wheel cap.
+
+    ``allowance_m`` is taken off the clearance first (at most half of it, so the limit stays positive
+    wherever the plan is free): room for the open-loop robot to stray from the planned path.
+    """
     from create_vc.workspace import Workspace
 
     robot = mission.robot
     ws = Workspace.from_mission(mission)
     # Clearance is 1-Lipschitz, so half a grid step below the sampled value bounds it between samples.
     c = ws.clearance(pts) - 0.5 * grid_step_m
+    c = c - np.minimum(allowance_m, 0.5 * np.maximum(c, 0.0))
     lim = np.where(c > 0.0, stoppable_speed(c, robot.decel_mps2, robot.reaction_time_s), 0.0)
     lim = np.minimum(lim, robot.max_speed_mps)
     for k, seg in enumerate(segs):
@@ -258,8 +287,9 @@ def _rest_ramp_envelope(s: FloatArray, v_plan: FloatArray, limit: FloatArray, mi
 
     robot = mission.robot
     try:
-        free = max_velocity_profile(s, limit, robot.accel_mps2, robot.decel_mps2,
-                                    v_start=float(limit[0]), v_end=float(limit[-1]))
+        free = max_velocity_profile(
+            s, limit, robot.accel_mps2, robot.decel_mps2, v_start=float(limit[0]), v_end=float(limit[-1])
+        )
     except PlanningError:
         return v_plan.copy()
     envelope = v_plan.copy()
@@ -275,8 +305,14 @@ def _rest_ramp_envelope(s: FloatArray, v_plan: FloatArray, limit: FloatArray, mi
     return np.maximum(envelope, 0.0)
 
 
-def _build_leg(plan: PlanFile, items: list[tuple[int, LineSegment | ArcSegment]], plan_s0: Mapping[int, float],
-               s_samples: FloatArray, v_samples: FloatArray, options: ScriptOptions) -> _Leg:
+def _build_leg(
+    plan: PlanFile,
+    items: list[tuple[int, LineSegment | ArcSegment]],
+    plan_s0: Mapping[int, float],
+    s_samples: FloatArray,
+    v_samples: FloatArray,
+    options: ScriptOptions,
+) -> _Leg:
     """Grid one leg and compute its envelope E and backward pass B (``plan_s0``: plan s of each segment)."""
     segs = tuple(seg for _, seg in items)
     s_parts: list[FloatArray] = []
@@ -306,8 +342,8 @@ def _build_leg(plan: PlanFile, items: list[tuple[int, LineSegment | ArcSegment]]
     seg_of = np.concatenate(seg_of_parts)
     v_plan = _interp_speed(np.concatenate(q_parts), s_samples, v_samples)
     h = float(np.max(np.diff(s)))
-    limit = _limit_curve(plan.mission, segs, pts, seg_of, h)
-    envelope = _rest_ramp_envelope(s, v_plan, limit, plan.mission)
+    limit = _limit_curve(plan.mission, segs, pts, seg_of, h, options.path_allowance_m)
+    envelope = np.minimum(_rest_ramp_envelope(s, v_plan, limit, plan.mission), limit)
     # Hard firmware caps apply everywhere (a junction takes the lower cap of its two segments).
     for k, seg in enumerate(segs):
         a, b = bounds[k]
@@ -349,7 +385,7 @@ def _staircase(s: FloatArray, backward: FloatArray, max_steps: int) -> _Stair:
     times: list[float] = []
     cuts: list[tuple[int, ...]] = []
     speeds: list[tuple[float, ...]] = []
-    for _ in range(max_steps):
+    for _ in range(min(max_steps, n - 1)):  # n grid points hold at most n - 1 steps
         total = dp[:, None] + cost
         arg = np.argmin(total, axis=0)
         dp = total[arg, np.arange(n)]
@@ -362,7 +398,7 @@ def _staircase(s: FloatArray, backward: FloatArray, max_steps: int) -> _Stair:
             path.append(j)
         path.reverse()
         cuts.append(tuple(path))
-        speeds.append(tuple(float(speed[a, b]) for a, b in zip(path[:-1], path[1:])))
+        speeds.append(tuple(float(speed[a, b]) for a, b in zip(path[:-1], path[1:], strict=True)))
     return _Stair(tuple(times), tuple(cuts), tuple(speeds))
 
 
@@ -531,7 +567,9 @@ def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> Compil
         if refit is None:
             continue
         try:
-            return _compile_fitting(refit, options, plan.travel_time_s, (tolerance, len(plan.segments), needed))
+            return _compile_fitting(
+                refit, options, plan.travel_time_s, (tolerance, len(plan.segments), needed)
+            )
         except _DoesNotFit as error:
             coarsest = min(coarsest, error.needed)
     raise PlanningError(
@@ -587,8 +625,9 @@ def refit_plan(plan: PlanFile, tolerance_m: float) -> PlanFile | None:
     )
 
 
-def _compile_fitting(plan: PlanFile, options: ScriptOptions, original_time_s: float,
-                     refit: tuple[float, int, int] | None) -> CompiledScript:
+def _compile_fitting(
+    plan: PlanFile, options: ScriptOptions, original_time_s: float, refit: tuple[float, int, int] | None
+) -> CompiledScript:
     """Compile ``plan`` as it is; _DoesNotFit if even one step per segment exceeds the capacity."""
     fw = options.firmware
     _check_geometry(plan)
@@ -609,7 +648,9 @@ def _compile_fitting(plan: PlanFile, options: ScriptOptions, original_time_s: fl
         plan_s0[i] = acc
         acc += seg.length_m
     legs: list[_Leg | TurnInPlace] = [
-        item if isinstance(item, TurnInPlace) else _build_leg(plan, item, plan_s0, s_samples, v_samples, options)
+        item
+        if isinstance(item, TurnInPlace)
+        else _build_leg(plan, item, plan_s0, s_samples, v_samples, options)
         for item in items
     ]
     max_per_seg = max(1, budget_steps - drive_count + 1)
@@ -635,15 +676,26 @@ def _compile_fitting(plan: PlanFile, options: ScriptOptions, original_time_s: fl
             top = max(st.speed_mps for st in leg_steps)
             tenths = _settle_tenths(top, fw)
             stop = leg_steps[-1]
-            leg_steps[-1] = Step("stop", 0.0, None, "time", tenths, stop.s_start_m, stop.s_end_m,
-                                 stop.raw + commands.wait_time(tenths))
+            leg_steps[-1] = Step(
+                "stop",
+                0.0,
+                None,
+                "time",
+                tenths,
+                stop.s_start_m,
+                stop.s_end_m,
+                stop.raw + commands.wait_time(tenths),
+            )
         steps.extend(leg_steps)
+    steps = _refine_turns(steps, header, plan, fw)
     body = header + b"".join(st.raw for st in steps)
     commands.script(body)  # validates: whole Create 1 commands, at most 100 bytes
 
     start = _start_pose(plan)
     predicted = predict(body, start, plan.mission, fw)
-    slow = predict(body, start, plan.mission, FirmwareModel(fw.decel_bound_mps2, fw.decel_bound_mps2, fw.tick_s))
+    slow = predict(
+        body, start, plan.mission, FirmwareModel(fw.decel_bound_mps2, fw.decel_bound_mps2, fw.tick_s)
+    )
     if predicted.min_clearance_m < 0.0:
         raise PlanningError(
             f"{plan.source}: the compiled script's predicted path touches an obstacle "
@@ -652,11 +704,15 @@ def _compile_fitting(plan: PlanFile, options: ScriptOptions, original_time_s: fl
     notes = [OPEN_LOOP_NOTE, BUMP_NOTE]
     if refit is not None:
         tolerance, n_before, bytes_before = refit
-        notes.insert(0, (
-            f"the plan's {n_before} pieces need {bytes_before} bytes; compiled a re-fit instead: route "
-            f"simplified to {tolerance * 100:.0f} cm, {len(plan.segments)} pieces, re-profiled and certified "
-            f"(plan time {original_time_s:.2f} s -> {plan.travel_time_s:.2f} s)"
-        ))
+        notes.insert(
+            0,
+            (
+                f"the plan's {n_before} pieces need {bytes_before} bytes; compiled a re-fit instead: route "
+                f"simplified to {tolerance * 100:.0f} cm, {len(plan.segments)} pieces, "
+                f"re-profiled and certified "
+                f"(plan time {original_time_s:.2f} s -> {plan.travel_time_s:.2f} s)"
+            ),
+        )
     return CompiledScript(
         body=body,
         steps=tuple(steps),
@@ -694,8 +750,11 @@ def _spin_steps(turn: TurnInPlace, options: ScriptOptions) -> list[Step]:
     ]
 
 
-def _transition_lead_m(before: tuple[float, int | None, float, float], after: tuple[float, int | None, float, float],
-                       fw: FirmwareModel) -> float:
+def _transition_lead_m(
+    before: tuple[float, int | None, float, float],
+    after: tuple[float, int | None, float, float],
+    fw: FirmwareModel,
+) -> float:
     """How early (m) to command a change of radius: half the distance the wheels take to reach it.
 
     The wheels ramp to the new speeds at the firmware's rate, so the curvature changes over a stretch
@@ -710,16 +769,17 @@ def _transition_lead_m(before: tuple[float, int | None, float, float], after: tu
     return 0.5 * ramp_s * 0.5 * (before[0] + after[0])
 
 
-def _leg_steps(leg: _Leg, stairs: Sequence[_Stair], allocation: Sequence[int], k0: int,
-               fw: FirmwareModel) -> list[Step]:
+def _leg_steps(
+    leg: _Leg, stairs: Sequence[_Stair], allocation: Sequence[int], k0: int, fw: FirmwareModel
+) -> list[Step]:
     """Drive steps of one leg from the allocated staircases (equal commands merged), then its stop."""
     pieces: list[tuple[float, int | None, float, float]] = []  # speed, radius_mm, s0, s1 (leg-local)
-    for j, (seg, (a, _b)) in enumerate(zip(leg.segments, leg.bounds)):
+    for j, (seg, (a, _b)) in enumerate(zip(leg.segments, leg.bounds, strict=True)):
         stair = stairs[k0 + j]
         m = allocation[k0 + j]
         cuts, speeds = stair.cuts[m - 1], stair.speeds[m - 1]
         radius = None if isinstance(seg, LineSegment) else round(_signed_radius_m(seg) * 1000.0)
-        for c0, c1, u in zip(cuts[:-1], cuts[1:], speeds):
+        for c0, c1, u in zip(cuts[:-1], cuts[1:], speeds, strict=True):
             s0, s1 = float(leg.s[a + c0]), float(leg.s[a + c1])
             if pieces and pieces[-1][0] == u and pieces[-1][1] == radius:
                 pieces[-1] = (u, radius, pieces[-1][2], s1)
@@ -739,8 +799,18 @@ def _leg_steps(leg: _Leg, stairs: Sequence[_Stair], allocation: Sequence[int], k
         wait_mm = max(0, round((goal_m - late) * 1000.0))
         overshoot = wait_mm / 1000.0 + late - goal_m
         drive_raw = commands.drive(u_mm, radius if radius is not None else commands.RADIUS_STRAIGHT)
-        out.append(Step("drive", u_mm / 1000.0, radius, "distance", wait_mm, leg.s0_m + s0, leg.s0_m + s1,
-                        drive_raw + commands.wait_distance(wait_mm)))
+        out.append(
+            Step(
+                "drive",
+                u_mm / 1000.0,
+                radius,
+                "distance",
+                wait_mm,
+                leg.s0_m + s0,
+                leg.s0_m + s1,
+                drive_raw + commands.wait_distance(wait_mm),
+            )
+        )
     end = out[-1].s_end_m
     out.append(Step("stop", 0.0, None, None, 0, end, end, commands.drive_straight(0)))
     return out
@@ -765,81 +835,270 @@ def _drive_targets(velocity_mm_s: int, radius_mm: int) -> tuple[float, float]:
     return max(-lim, min(lim, left)), max(-lim, min(lim, right))
 
 
-def predict(body: bytes, start: tuple[float, float, float], mission: Mission,
-            firmware: FirmwareModel, max_time_s: float = 600.0) -> Prediction:
-    """Replay a script on a model of the firmware: wheels slew at ``firmware.accel_mps2``, waits tick.
+class _Engine:
+    """The firmware model the compiler predicts with: wheels slew at ``accel`` per 15 ms tick, waits tick.
+
+    It mirrors the simulator (create_vc.sim.physics and firmware): each tick the wheel speeds move
+    toward their targets, the body moves on the exact arc of the mean wheel travel, and a wait is
+    checked after the motion, so it ends on the first tick at or past its target.
+    """
+
+    def __init__(
+        self, start: tuple[float, float, float], firmware: FirmwareModel, record: bool = True
+    ) -> None:
+        self.dt = firmware.tick_s
+        self.dv = firmware.accel_mps2 * firmware.tick_s
+        self.x, self.y, self.th = start
+        self.left = self.right = self.target_left = self.target_right = 0.0
+        self.t = 0.0
+        self.rows: list[tuple[float, float, float, float, float]] | None = (
+            [(0.0, self.x, self.y, self.th, 0.0)] if record else None
+        )
+
+    def copy(self) -> _Engine:
+        other = object.__new__(_Engine)
+        other.__dict__.update(self.__dict__)
+        other.rows = None
+        return other
+
+    def tick(self) -> tuple[float, float]:
+        """Advance one tick; (distance, heading change) moved."""
+        old_l, old_r = self.left, self.right
+        dv = self.dv
+        tl, tr = self.target_left, self.target_right
+        self.left = tl if abs(tl - old_l) <= dv else old_l + math.copysign(dv, tl - old_l)
+        self.right = tr if abs(tr - old_r) <= dv else old_r + math.copysign(dv, tr - old_r)
+        dl, dr = 0.5 * (old_l + self.left) * self.dt, 0.5 * (old_r + self.right) * self.dt
+        d, dth = 0.5 * (dl + dr), (dr - dl) / WHEEL_BASE_M
+        self.x += d * math.cos(self.th + 0.5 * dth)
+        self.y += d * math.sin(self.th + 0.5 * dth)
+        self.th += dth
+        self.t += self.dt
+        if self.rows is not None:
+            self.rows.append((self.t, self.x, self.y, self.th, 0.5 * (self.left + self.right)))
+        return d, dth
+
+    def command(self, opcode: int, data: bytes, max_time_s: float = 600.0) -> float:
+        """Run one command; returns the distance (m) moved while it ran (waits only)."""
+        moved = 0.0
+        if opcode == Opcode.DRIVE:
+            v = int.from_bytes(data[0:2], "big", signed=True)
+            r = int.from_bytes(data[2:4], "big", signed=True)
+            self.target_left, self.target_right = _drive_targets(v, r)
+        elif opcode == Opcode.DRIVE_DIRECT:
+            self.target_right = int.from_bytes(data[0:2], "big", signed=True) / 1000.0
+            self.target_left = int.from_bytes(data[2:4], "big", signed=True) / 1000.0
+        elif opcode == Opcode.WAIT_DISTANCE:
+            target = abs(int.from_bytes(data, "big", signed=True)) / 1000.0
+            while abs(moved) < target - 1e-12 and self.t < max_time_s:
+                moved += self.tick()[0]
+        elif opcode == Opcode.WAIT_ANGLE:
+            target = abs(math.radians(int.from_bytes(data, "big", signed=True)))
+            turned = 0.0
+            while abs(turned) < target - 1e-12 and self.t < max_time_s:
+                d, dth = self.tick()
+                moved += d
+                turned += dth
+        elif opcode == Opcode.WAIT_TIME:
+            end = self.t + data[0] / 10.0
+            while self.t < end - 1e-9:
+                moved += self.tick()[0]
+        # Safe, Wait Event and the rest do not move the robot in this model.
+        return moved
+
+    def run(self, raw: bytes) -> float:
+        moved = 0.0
+        for cmd in CommandParser(Model.CREATE1).feed(raw):
+            if not isinstance(cmd, UnknownOpcode):
+                moved += self.command(cmd.opcode, cmd.data)
+        return moved
+
+    def settle(self, max_time_s: float = 5.0) -> float:
+        """Tick until both wheels have reached their targets; the distance moved meanwhile."""
+        moved = 0.0
+        end = self.t + max_time_s
+        while (self.left != self.target_left or self.right != self.target_right) and self.t < end:
+            moved += self.tick()[0]
+        return moved
+
+
+def predict(
+    body: bytes,
+    start: tuple[float, float, float],
+    mission: Mission,
+    firmware: FirmwareModel,
+    max_time_s: float = 600.0,
+) -> Prediction:
+    """Replay a script on the firmware model (``_Engine``) from ``start``.
 
     Returns the timeline, its duration (until the wheels rest after the last command) and the least
     braking margin c(q) − d(v) and clearance along it, from the mission's workspace.
     """
     from create_vc.workspace import Workspace
 
-    parsed = [c for c in CommandParser(Model.CREATE1).feed(body) if not isinstance(c, UnknownOpcode)]
-    dt = firmware.tick_s
-    dv = firmware.accel_mps2 * dt
-    x, y, th = start
-    left = right = 0.0
-    tl = tr = 0.0
-    t = 0.0
-    rows: list[tuple[float, float, float, float, float]] = [(t, x, y, th, 0.0)]
-
-    def tick() -> tuple[float, float]:
-        nonlocal left, right, x, y, th, t
-        old_l, old_r = left, right
-        left = tl if abs(tl - left) <= dv else left + math.copysign(dv, tl - left)
-        right = tr if abs(tr - right) <= dv else right + math.copysign(dv, tr - right)
-        dl, dr = 0.5 * (old_l + left) * dt, 0.5 * (old_r + right) * dt
-        d, dth = 0.5 * (dl + dr), (dr - dl) / WHEEL_BASE_M
-        x += d * math.cos(th + 0.5 * dth)
-        y += d * math.sin(th + 0.5 * dth)
-        th += dth
-        t += dt
-        rows.append((t, x, y, th, 0.5 * (left + right)))
-        return d, dth
-
-    for cmd in parsed:
-        data = cmd.data
-        if cmd.opcode == Opcode.DRIVE:
-            v = int.from_bytes(data[0:2], "big", signed=True)
-            r = int.from_bytes(data[2:4], "big", signed=True)
-            tl, tr = _drive_targets(v, r)
-        elif cmd.opcode == Opcode.DRIVE_DIRECT:
-            tr = int.from_bytes(data[0:2], "big", signed=True) / 1000.0
-            tl = int.from_bytes(data[2:4], "big", signed=True) / 1000.0
-        elif cmd.opcode == Opcode.WAIT_DISTANCE:
-            target = int.from_bytes(data, "big", signed=True) / 1000.0
-            moved = 0.0
-            while abs(moved) < abs(target) - 1e-12 and t < max_time_s:
-                moved += tick()[0]
-        elif cmd.opcode == Opcode.WAIT_ANGLE:
-            target = math.radians(int.from_bytes(data, "big", signed=True))
-            turned = 0.0
-            while abs(turned) < abs(target) - 1e-12 and t < max_time_s:
-                turned += tick()[1]
-        elif cmd.opcode == Opcode.WAIT_TIME:
-            end = t + data[0] / 10.0
-            while t < end - 1e-9:
-                tick()
-        # Safe, Wait Event and the rest do not move the robot in this model.
-    while (abs(left) > 1e-9 or abs(right) > 1e-9 or abs(tl) > 1e-9 or abs(tr) > 1e-9) and t < max_time_s:
-        if abs(tl) > 1e-9 or abs(tr) > 1e-9:
-            break  # the script ends with the robot still moving: it keeps going (never compiled this way)
-        tick()
-    samples = np.array(rows, dtype=float)
+    engine = _Engine(start, firmware)
+    for cmd in CommandParser(Model.CREATE1).feed(body):
+        if not isinstance(cmd, UnknownOpcode):
+            engine.command(cmd.opcode, cmd.data, max_time_s)
+    if engine.target_left == 0.0 and engine.target_right == 0.0:
+        engine.settle()
+    assert engine.rows is not None
+    samples = np.array(engine.rows, dtype=float)
     ws = Workspace.from_mission(mission)
     clearance = ws.clearance(samples[:, 1:3])
-    margin = clearance - braking_distance(samples[:, 4], mission.robot.decel_mps2, mission.robot.reaction_time_s)
+    margin = clearance - braking_distance(
+        samples[:, 4], mission.robot.decel_mps2, mission.robot.reaction_time_s
+    )
+    th = engine.th
     return Prediction(
         samples=samples,
-        duration_s=t,
-        end_pose=(x, y, math.atan2(math.sin(th), math.cos(th))),
+        duration_s=engine.t,
+        end_pose=(engine.x, engine.y, math.atan2(math.sin(th), math.cos(th))),
         min_braking_margin_m=float(np.min(margin)),
         min_clearance_m=float(np.min(clearance)),
     )
 
 
-def plan_file_from_mapping(data: Mapping[str, Any], source: str) -> PlanFile:
-    """A PlanFile from plan JSON data (``plan_to_dict`` output), validated like a file on disk."""
-    from create_vc.plan_file import plan_from_dict
+# ------------------------------------------------------------------------------------- refinement
 
-    return plan_from_dict(dict(data), source)
+#: How far (mm or degrees) the refinement may move a turning step's wait from its analytic value.
+_REFINE_SPAN = 60
+
+
+def _step_bytes(step: Step) -> bytes:
+    """The command bytes of a step from its fields (its Drive, then its wait)."""
+    if step.kind == "spin":
+        drive = commands.spin(
+            round(step.speed_mps * 1000.0), clockwise=step.radius_mm == commands.RADIUS_SPIN_CW
+        )
+    else:
+        radius = step.radius_mm if step.radius_mm is not None else commands.RADIUS_STRAIGHT
+        drive = commands.drive(round(step.speed_mps * 1000.0), radius)
+    if step.wait == "distance":
+        return drive + commands.wait_distance(step.wait_value)
+    if step.wait == "angle":
+        return drive + commands.wait_angle(step.wait_value)
+    if step.wait == "time":
+        return drive + commands.wait_time(step.wait_value)
+    return drive
+
+
+def _with_wait(step: Step, value: int) -> Step:
+    """The step with another wait argument (and its bytes rebuilt)."""
+    changed = replace(step, wait_value=value)
+    return replace(changed, raw=_step_bytes(changed))
+
+
+def _segment_after(plan: PlanFile, s: float) -> LineSegment | ArcSegment | None:
+    """The plan's driving segment that starts at or just after path position ``s`` (None past the end)."""
+    acc = 0.0
+    for g in plan.segments:
+        if isinstance(g, TurnInPlace):
+            continue
+        if acc >= s - 1e-6:
+            return g
+        acc += g.length_m
+    return None
+
+
+def _exit_error(trial: _Engine, target: LineSegment | ArcSegment) -> float:
+    """How far off the robot would end the segment after an arc: cross-track error at its end (m).
+
+    For a line, the robot's offset from it plus the drift of going straight on to its end with the
+    current heading error; for an arc (two arcs in a row), the heading error times its length.
+    """
+    heading = float(target.heading_at(0.0)[0])
+    dth = math.remainder(trial.th - heading, 2.0 * math.pi)
+    if isinstance(target, ArcSegment):
+        return abs(dth) * target.length_m
+    sx, sy = target.start
+    ex, ey = target.end
+    cross = -(trial.x - sx) * math.sin(heading) + (trial.y - sy) * math.cos(heading)
+    along = (trial.x - sx) * math.cos(heading) + (trial.y - sy) * math.sin(heading)
+    left = max(math.hypot(ex - sx, ey - sy) - along, 0.0)
+    return abs(cross + left * math.sin(dth))
+
+
+def _settled_after(trial: _Engine, later: Sequence[Step]) -> float:
+    """Run the steps after a turning step until the wheels have settled; the distance moved meanwhile.
+
+    Each later step's Drive is applied and its wait run, but the replay stops as soon as both wheels
+    reach their targets (the heading then changes no more on a line), or at the next turning step.
+    """
+    moved = 0.0
+    for step in later:
+        raw = step.raw
+        trial.run(raw[:5])  # its Drive
+        if step.kind == "spin" or (step.kind == "drive" and step.radius_mm is not None):
+            return moved + trial.settle()
+        if step.wait != "distance":
+            return moved + trial.settle()
+        target = step.wait_value / 1000.0
+        gone = 0.0
+        while gone < target - 1e-12:
+            if trial.left == trial.target_left and trial.right == trial.target_right:
+                return moved + gone
+            gone += trial.tick()[0]
+        moved += gone
+    return moved + trial.settle()
+
+
+def _refine_turns(steps: list[Step], header: bytes, plan: PlanFile, fw: FirmwareModel) -> list[Step]:
+    """Correct each turning step on the firmware model so the heading comes out right.
+
+    The analytic leads assume symmetric wheel ramps; when a speed change coincides with a change of
+    radius the ramps are not symmetric and an arc ends up to a degree or two off. For each arc (Wait
+    Distance, integer mm within ``_REFINE_SPAN``) the wait is chosen that makes the heading right once
+    the wheels have settled on what follows. For each spin, Wait Angle has 1° resolution, so the spin
+    speed (30..70 mm/s) is chosen together with the angle: the stop overshoot grows with the speed,
+    which lands the heading between whole degrees. Steps are fixed in order and the rest replayed
+    from the corrected state; lines keep their analytic waits.
+    """
+    engine = _Engine(_start_pose(plan), fw, record=False)
+    engine.run(header)
+    out: list[Step] = []
+    turns = [g for g in plan.segments if isinstance(g, TurnInPlace) and abs(math.degrees(g.sweep_rad)) >= 0.5]
+    turn_index = 0
+    for k, step in enumerate(steps):
+        later = steps[k + 1 :]
+        if step.kind == "spin" and later:
+            turn = turns[turn_index]
+            turn_index += 1
+            goal = turn.start_heading_rad + turn.sweep_rad
+
+            def spin_error(candidate: Step, later: Sequence[Step] = later, goal: float = goal) -> float:
+                trial = engine.copy()
+                trial.run(candidate.raw)
+                trial.run(later[0].raw)  # the stop and its settle
+                trial.settle()
+                return abs(math.remainder(trial.th - goal, 2.0 * math.pi))
+
+            sign = 1 if step.wait_value >= 0 else -1
+            candidates = [step] + [
+                _with_wait(replace(step, speed_mps=v_mm / 1000.0), sign * deg)
+                for v_mm in range(30, 71, 2)
+                for deg in range(max(0, abs(step.wait_value) - 3), abs(step.wait_value) + 4)
+            ]
+            step = min(candidates, key=spin_error)
+        elif step.kind == "drive" and step.radius_mm is not None and later:
+            target = _segment_after(plan, step.s_end_m)
+            if target is not None:
+
+                def arc_error(
+                    value: int,
+                    step: Step = step,
+                    later: Sequence[Step] = later,
+                    target: LineSegment | ArcSegment = target,
+                ) -> float:
+                    trial = engine.copy()
+                    trial.run(_with_wait(step, value).raw)
+                    _settled_after(trial, later)
+                    return _exit_error(trial, target)
+
+                lo, hi = max(0, step.wait_value - _REFINE_SPAN), step.wait_value + _REFINE_SPAN
+                best = min(range(lo, hi + 1), key=arc_error)
+                if arc_error(best) < arc_error(step.wait_value):
+                    step = _with_wait(step, best)
+        engine.run(step.raw)
+        out.append(step)
+    return out

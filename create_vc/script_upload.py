@@ -107,7 +107,8 @@ def upload_script(port: Any, body: bytes, *, play: bool = False, clock: Any = No
         shared.flush()
         stored = show_script(shared, robot.clock)
         if stored != body:
-            first = next((i for i, (a, b) in enumerate(zip(stored, body)) if a != b), min(len(stored), len(body)))
+            same = (i for i, (a, b) in enumerate(zip(stored, body, strict=False)) if a != b)
+            first = next(same, min(len(stored), len(body)))
             raise DeviceError(
                 f"{robot.port_name}: the script read back differs from the one sent at byte {first} "
                 f"({len(stored)} bytes stored, {len(body)} sent); check the cable and baud, then upload again"

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from create_vc.braking import braking_distance, stoppable_speed
+from create_vc.clearance_field import PathClearance
 from create_vc.errors import PlanningError
 from create_vc.mission import Robot
 from create_vc.profile import max_velocity_profile, profile_times
@@ -486,11 +487,20 @@ def dedupe_polyline(points: ArrayLike, eps: float = 1e-9) -> FloatArray:
 def simplify_polyline(
     points: ArrayLike, field_: ClearanceField, tolerance_m: float = SIMPLIFY_TOLERANCE_M
 ) -> FloatArray:
-    """Douglas-Peucker that accepts a chord only if it is within tolerance and stays in free space."""
+    """Douglas-Peucker that accepts a chord only if it is within tolerance and stays in free space.
+
+    A chord is known free without a query when the vertices it replaces project monotonically onto it:
+    then every chord point is within d_max (the largest vertex offset) of the polyline, so its
+    clearance is at least min_k (c_k + c_{k+1} − len_k)/2 − d_max (clearance is 1-Lipschitz).
+    Otherwise the exact segment clearance decides.
+    """
     pts = dedupe_polyline(points)
     n = len(pts)
     if n <= 2:
         return pts
+    c = np.asarray(field_.clearance(pts), dtype=float)
+    seg_len = np.hypot(*np.diff(pts, axis=0).T)
+    seg_floor = 0.5 * (c[:-1] + c[1:] - seg_len)  # lower bound of the clearance on each polyline piece
     keep = np.zeros(n, dtype=bool)
     keep[0] = keep[-1] = True
     stack = [(0, n - 1)]
@@ -507,8 +517,14 @@ def simplify_polyline(
         else:
             d = np.abs(ab[0] * (mid[:, 1] - a[1]) - ab[1] * (mid[:, 0] - a[0])) / norm
         k = i + 1 + int(np.argmax(d))
-        if float(np.max(d)) <= tolerance_m and norm > 1e-12 and _chord_clearance(field_, a, b) > _MIN_FREE_M:
-            continue
+        d_max = float(np.max(d))
+        if d_max <= tolerance_m and norm > 1e-12:
+            proj = (pts[i : j + 1] - a) @ ab / norm
+            monotone = bool(np.all(np.diff(proj) >= 0.0))
+            if monotone and float(np.min(seg_floor[i:j])) - d_max > _MIN_FREE_M:
+                continue
+            if _chord_clearance(field_, a, b) > _MIN_FREE_M:
+                continue
         keep[k] = True
         stack.append((i, k))
         stack.append((k, j))
@@ -655,13 +671,22 @@ def fillet_route(
     c = _Corners([p.copy() for p in pts], [float(x) for x in r], [False] * len(pts))
     for _ in range(2 * len(pts) + 2):
         _fit_corners(c, min_radius_m, field_)
-        redo = False
-        for k in range(1, len(c.pts) - 1):
-            if c.stop[k]:
-                continue
+        corners = [k for k in range(1, len(c.pts) - 1) if not c.stop[k]]
+        if not corners:
+            break
+        # Probe every arc in one query; an arc is free if the interval bound (c_i + c_{i+1} − Δ)/2 is.
+        probes = []
+        for k in corners:
             arc, _, _ = _arc_at(c, k)
             n = max(2, math.ceil(arc.length_m / _PROBE_STEP_M) + 1)
-            if _probe(field_, arc.point_at(np.linspace(0.0, arc.length_m, n))) <= _MIN_FREE_M:
+            probes.append((arc.point_at(np.linspace(0.0, arc.length_m, n)), arc.length_m / (n - 1)))
+        clear = np.asarray(field_.clearance(np.concatenate([p for p, _ in probes])), dtype=float)
+        redo = False
+        offset = 0
+        for k, (p, step) in zip(corners, probes, strict=True):
+            ck = clear[offset : offset + len(p)]
+            offset += len(p)
+            if float(np.min(0.5 * (ck[:-1] + ck[1:] - step))) <= _MIN_FREE_M:
                 if c.radius[k] > min_radius_m:
                     c.radius[k] = min_radius_m
                 else:
@@ -759,16 +784,26 @@ def build_trajectory(
     goal_heading_rad: float | None = None,
     grid_step_m: float = GRID_STEP_M,
 ) -> Trajectory:
-    """The route ``polyline`` (start … goal) as lines + arcs + turns with its maximal profile."""
-    segs = build_geometry(polyline, workspace, robot, start_heading_rad, goal_heading_rad)
-    return _make_trajectory(segs, robot, workspace, grid_step_m)
+    """The route ``polyline`` (start … goal) as lines + arcs + turns with its maximal profile.
+
+    A Workspace is wrapped in a PathClearance (same values, chunked queries) unless already wrapped.
+    """
+    field_ = _fast_field(workspace)
+    segs = build_geometry(polyline, field_, robot, start_heading_rad, goal_heading_rad)
+    return _make_trajectory(segs, robot, field_, grid_step_m)
+
+
+def _fast_field(workspace: ClearanceField) -> ClearanceField:
+    if isinstance(workspace, PathClearance) or not hasattr(workspace, "wall_segments"):
+        return workspace
+    return PathClearance(workspace)
 
 
 def trajectory_from_segments(
     segments: list[Segment], workspace: ClearanceField, robot: Robot, grid_step_m: float = GRID_STEP_M
 ) -> Trajectory:
     """Profile a given geometry (e.g. loaded from a plan file) with the same rules as the planner."""
-    return _make_trajectory(list(segments), robot, workspace, grid_step_m)
+    return _make_trajectory(list(segments), robot, _fast_field(workspace), grid_step_m)
 
 
 def estimate_travel_time(
@@ -863,14 +898,25 @@ def r_min(speed_mps: ArrayLike, robot: Robot) -> FloatArray:
     return r
 
 
+#: Points of every certificate re-measured with the reference clearance (the workspace's own query).
+REFERENCE_CHECKS = 256
+
+
 def certify(
-    trajectory: Trajectory, workspace: ClearanceField, robot: Robot, dt_s: float = 0.05
+    trajectory: Trajectory,
+    workspace: ClearanceField,
+    robot: Robot,
+    dt_s: float = 0.05,
+    fast: ClearanceField | None = None,
 ) -> Certificate:
     """Check c(q) ≥ d(v), |a| within limits and curvature ≤ 1/r_min(v) against the real geometry.
 
     Braking is checked at every profile grid point (≤ 1 cm apart) and at the timed samples every
     ``dt_s`` (by default the plan file's 0.05 s samples, what the executive follows); between grid
     points the clearance bound (c_i + c_{i+1} − Δs)/2 ≥ max d(v) covers every point of the interval.
+    The bulk of the clearances comes from ``fast`` (a PathClearance over the workspace, built here if
+    not given); the worst points and a spread of others are re-measured with ``workspace.clearance``
+    itself, and any disagreement fails the certificate.
     """
     tr = trajectory
     violations: list[str] = []
@@ -882,7 +928,18 @@ def certify(
     pos_grid = tr.pose_at_s(tr.s)[:, :2]
     pts = np.vstack((pos_grid, timed[:, 1:3]))
     speeds = np.concatenate((tr.v, timed[:, 4]))
-    clearance = np.asarray(workspace.clearance(pts), dtype=float)
+    engine = fast if fast is not None else _fast_field(workspace)
+    clearance = np.asarray(engine.clearance(pts), dtype=float)
+    if engine is not workspace:
+        d_all = braking_distance(speeds, robot.decel_mps2, robot.reaction_time_s)
+        worst_few = np.argsort(clearance - d_all)[: REFERENCE_CHECKS // 2]
+        spread = np.linspace(0, len(pts) - 1, REFERENCE_CHECKS // 2).astype(int)
+        check = np.unique(np.concatenate((worst_few, spread)))
+        reference = np.asarray(workspace.clearance(pts[check]), dtype=float)
+        gap = float(np.max(np.abs(reference - clearance[check])))
+        if gap > 1e-9:
+            violations.append(f"the fast and the reference clearance disagree by {gap:.2e} m")
+        clearance[check] = np.minimum(clearance[check], reference)
     margin = clearance - braking_distance(speeds, robot.decel_mps2, robot.reaction_time_s)
     worst = int(np.argmin(margin))
     min_margin = float(margin[worst])

@@ -198,7 +198,8 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
     where = f"{label} ({pose.x_m:g}, {pose.y_m:g})"
     owners = [(i, k) for i, e in enumerate(builder.edges) for k in range(len(e.points))]
     points = [builder.edges[i].points[k] for i, k in owners]
-    lone = [n for n in range(len(builder.nodes)) if not any(n in (e.u, e.v) for e in builder.edges)]
+    used = {v for e in builder.edges for v in (e.u, e.v)}
+    lone = [n for n in range(len(builder.nodes)) if n not in used]
     points += [builder.nodes[n] for n in lone]
     owners += [(-1, n) for n in lone]
     if not points:
@@ -450,17 +451,18 @@ def shortest_route(vc: VcGraph) -> Route:
     return _path_to_route(vc, g, nodes, "length")
 
 
-def candidate_routes(vc: VcGraph, k: int = 20) -> list[Route]:
+def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
+                     shortest: Route | None = None) -> list[Route]:
     """Up to k distinct simple routes by increasing travel-time estimate, always incl. paper and shortest.
 
     Routes come from Yen's k-shortest simple paths (networkx.shortest_simple_paths) weighted by the
     estimate Σ ds/v_lim(s) per edge; the paper route and the shortest route are added if missing, so
     the list may hold k + 2 routes when k is small. Parallel roadmap edges are told apart by a
-    mid-edge vertex per edge.
+    mid-edge vertex per edge. ``paper`` and ``shortest`` may be passed in when already computed.
     """
     con = _require_connected(vc)
-    paper = search_paper(vc)
-    shortest = shortest_route(vc)
+    paper = paper if paper is not None else search_paper(vc)
+    shortest = shortest if shortest is not None else shortest_route(vc)
     g = nx.Graph()
     rm = vc.roadmap
     for i, e in enumerate(rm.edges):
@@ -496,5 +498,5 @@ def plan_routes(workspace: Workspace, start: Pose, goal: Pose, k: int = 20, max_
     vc = build_vcgraph(connected, workspace)
     paper = search_paper(vc)
     shortest = shortest_route(vc)
-    candidates = candidate_routes(vc, k)
+    candidates = candidate_routes(vc, k, paper, shortest)
     return RouteSet(base, vc, paper, shortest, candidates)

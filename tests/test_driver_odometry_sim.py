@@ -175,3 +175,24 @@ def test_create1_naive_summing_would_fail_the_same_turn() -> None:
         settle(robot)
         assert sim.truth.heading_rad > math.radians(40)
         assert robot.pose.heading_rad == pytest.approx(0.0, abs=math.radians(1.0))
+
+
+@pytest.mark.parametrize("model", ["create1", "create2"])
+def test_one_shot_odometry_reads_while_streaming_keep_the_pose(model: str) -> None:
+    """Queries of the odometry packets mid-stream (which reset 19/20 on the robot) lose no motion."""
+    ids = [19, 20, 35] if model == "create1" else [43, 44, 35]
+    port = sim_port(model)
+    sim = port.sim
+    with Create(port, model=model) as robot:
+        robot.full()
+        robot.start_stream()
+        settle(robot, 3)
+        robot.drive(0.25, 1.2)
+        for i in range(400):
+            robot.read_frame()
+            if i % 10 == 0:
+                robot.query(ids)
+        robot.stop()
+        settle(robot)
+        assert math.hypot(sim.truth.x_m, sim.truth.y_m) > 1.0
+        assert_pose_matches_truth(robot, sim, 0.01, math.radians(1.0))

@@ -28,7 +28,7 @@ def pty_sim() -> Iterator[str]:
     try:
         assert server.stdout is not None
         path = server.stdout.readline().strip()
-        assert path.startswith("/dev/"), f"unexpected first line {path!r}: {server.stderr.read() if server.stderr else ''}"
+        assert path.startswith("/dev/"), f"unexpected first line {path!r}"
         assert os.path.exists(path)
         yield path
     finally:

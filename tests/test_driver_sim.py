@@ -9,7 +9,7 @@ import pytest
 import serial
 
 from create_vc.driver import ConnectionLost, Create, ModeError, NoAnswer, StreamStalled
-from create_vc.errors import InputError
+from create_vc.errors import DeviceError, InputError
 from firmware_protocol.models import Mode
 
 
@@ -218,11 +218,13 @@ def test_disconnect_raises_connection_lost_within_three_periods() -> None:
     robot = Create(port)
     robot.connect()
     robot.start_stream()
-    with pytest.raises((ConnectionLost, StreamStalled)) as info:
+    last = None
+    with pytest.raises(ConnectionLost, match="disconnected"):
         while True:
-            robot.read_frame()
-    assert isinstance(info.value, ConnectionLost) or robot.clock.now() <= 0.5 + 0.045 + 1e-6
-    assert robot.clock.now() <= 0.5 + 0.045 + 0.015
+            last = robot.read_frame()
+    assert last is not None
+    assert robot.clock.now() - last.time_s <= 0.045
+    assert robot.clock.now() <= 0.5 + 0.045
     robot.close()  # must not raise on a dead port
     robot.close()
     assert sim.disconnected
@@ -257,3 +259,55 @@ def test_exception_exit_also_stops(tmp_path: object) -> None:
             raise RuntimeError("boom")
     sim.clock.sleep(0.5)  # the motors ramp down at their acceleration limit
     assert sim.truth.left_mps == 0.0 and sim.truth.right_mps == 0.0 and sim.mode == 1
+
+
+def test_slow_link_one_shot_reads_and_stream_start_still_work() -> None:
+    # 40 ms command latency (a sluggish USB adapter): more than two stream periods.
+    port = sim_port("create2", latency=0.04)
+    sim = port.sim
+    with Create(port) as robot:
+        robot.start_stream()
+        robot.read_frame()  # the first frame may come late without counting as a stall
+        for _ in range(5):
+            for _ in range(4):
+                robot.read_frame()
+            assert robot.query([35]) == {35: 1}
+        robot.stop_stream()
+        robot.clock.sleep(0.2)
+        assert robot.stream_stats.frames >= sim.stats.frames - 3
+        assert robot.stream_stats.corrupt_frames == 0
+
+
+def test_read_frame_needs_a_stream_and_an_open_port() -> None:
+    robot = Create(sim_port("create2"))
+    robot.connect()
+    with pytest.raises(RuntimeError, match="start_stream"):
+        robot.read_frame()
+    robot.close()
+    with pytest.raises(DeviceError, match="closed"):
+        robot.read_frame()
+
+
+@pytest.mark.parametrize(("model", "slot"), [("create1", 15), ("create2", 3)])
+def test_leds_songs_and_beep(model: str, slot: int) -> None:
+    port = sim_port(model)
+    log = record_writes(port)
+    with Create(port, model=model) as robot:
+        robot.safe()
+        log.clear()
+        if model == "create1":
+            robot.leds(play=True, advance=True, power_color=255, power_intensity=128)
+            assert log[-1] == bytes([139, 0b1010, 255, 128])
+        else:
+            robot.leds(dock=True, check_robot=True, power_color=0, power_intensity=255)
+            assert log[-1] == bytes([139, 0b1100, 0, 255])
+        with pytest.raises(ValueError, match="no LED"):
+            robot.leds(turbo=True)
+        robot.define_song(0, [(60, 0.25), (64, 0.5), (0, 1 / 64)])
+        assert log[-1] == bytes([140, 0, 3, 60, 16, 64, 32, 0, 1])
+        with pytest.raises(ValueError, match="duration"):
+            robot.define_song(0, [(60, 5.0)])
+        robot.beep()
+        assert log[-2:] == [bytes([140, slot, 1, 72, 8]), bytes([141, slot])]
+        robot.clock.sleep(0.05)
+        assert robot.query([36, 37]) == {36: slot, 37: 1}  # the robot is playing the beep

@@ -16,8 +16,15 @@ DT = 0.015
 HALF_TRACK = 0.1175
 
 
-def _simulate(ref: ReferencePath, pose, limits: SpeedLimits, gains: TrackingGains, clearance=lambda x, y: 10.0,
-              curvature_bias: float = 0.0, max_steps: int = 20000):
+def _simulate(
+    ref: ReferencePath,
+    pose,
+    limits: SpeedLimits,
+    gains: TrackingGains,
+    clearance=lambda x, y: 10.0,
+    curvature_bias: float = 0.0,
+    max_steps: int = 20000,
+):
     """Run the controller on a perfect unicycle; the actual curvature is the command plus a bias."""
     ctx = LoopContext(ref, limits, gains, clearance)
     state = ctx.initial_state(0.0)
@@ -61,7 +68,7 @@ def test_tracks_the_l_path_and_stops_at_the_goal(bias: float) -> None:
     history, final = _simulate(ref, (0.0, 0.02, 0.1), LIMITS, TrackingGains(), curvature_bias=bias)
     assert math.hypot(final[0] - GOAL[0], final[1] - GOAL[1]) < 0.006
     lateral = [abs(r.record["lateral_error"]) for _, _, r in history if r.record.get("phase") == "track"]
-    assert max(lateral[len(lateral) // 3:]) < 0.01  # the start offset is gone after the first third
+    assert max(lateral[len(lateral) // 3 :]) < 0.01  # the start offset is gone after the first third
 
 
 def test_speed_command_respects_accel_and_decel() -> None:
@@ -104,9 +111,13 @@ def test_braking_monitor_slows_the_robot_near_an_obstacle() -> None:
     ref = ReferencePath.from_plan_dict(l_plan())
     history, _ = _simulate(ref, (0.0, 0.0, 0.0), LIMITS, TrackingGains(), clearance=clearance)
     from create_vc.braking import stoppable_speed
+
     v_lim = float(stoppable_speed(0.05, 0.1, LIMITS.reaction_time_s + LIMITS.monitor_latency_s))
-    inside = [r.command.speed_mps for _, p, r in history if 0.4 <= p[0] <= 0.9 and p[1] < 0.2
-              and r.command.kind == "drive"]
+    inside = [
+        r.command.speed_mps
+        for _, p, r in history
+        if 0.4 <= p[0] <= 0.9 and p[1] < 0.2 and r.command.kind == "drive"
+    ]
     assert inside and max(inside) <= v_lim + 1e-9
 
 
@@ -117,3 +128,43 @@ def test_open_loop_drifts_and_closed_loop_does_not() -> None:
     err_closed = math.hypot(closed[0] - GOAL[0], closed[1] - GOAL[1])
     err_open = math.hypot(opened[0] - GOAL[0], opened[1] - GOAL[1])
     assert err_open > 5 * err_closed
+
+
+def test_a_turn_in_place_inside_the_plan_stops_turns_and_goes_on() -> None:
+    from test_executive_plans import trapezoid_samples
+
+    def point(s: float) -> tuple[float, float, float]:
+        return (s, 0.0, 0.0) if s <= 1.0 else (1.0, s - 1.0, math.pi / 2)
+
+    samples = trapezoid_samples(2.0, point, vmax=0.2)
+    segs = [
+        {"kind": "line", "start": [0, 0], "end": [1, 0]},
+        {"kind": "turn", "at": [1, 0], "start_heading": 0.0, "sweep": math.pi / 2},
+        {"kind": "line", "start": [1, 0], "end": [1, 1]},
+    ]
+    ref = ReferencePath(segs, samples)
+    history, final = _simulate(ref, (0.0, 0.0, 0.0), LIMITS, TrackingGains())
+    phases = [r.record["phase"] for _, _, r in history]
+    assert "turn" in phases
+    first_turn = phases.index("turn")
+    x, y, _ = history[first_turn][1]
+    assert math.hypot(x - 1.0, y) < 0.006  # stopped at the corner
+    assert math.hypot(final[0] - 1.0, final[1] - 1.0) < 0.006
+    # speed was ~0 entering the turn: the last drive command before it is within one decel step of zero
+    last_drive = [r.command.speed_mps for _, _, r in history[:first_turn] if r.command.kind == "drive"][-1]
+    assert last_drive <= LIMITS.decel_mps2 * DT + 1e-9
+
+
+def test_stall_is_a_fault() -> None:
+    ref = ReferencePath.from_plan_dict(l_plan())
+    ctx = LoopContext(ref, LIMITS, TrackingGains(), lambda x, y: -1.0)  # no safe speed anywhere
+    state = ctx.initial_state(0.0)
+    t = 0.0
+    for _ in range(2000):
+        result = step(state, t, (0.0, 0.0, 0.0), DT, ctx)
+        state, t = result.state, t + DT
+        if result.fault is not None:
+            assert result.fault.code == "stalled" and result.command.kind == "stop"
+            assert t > 5.0
+            return
+    raise AssertionError("no stall fault")

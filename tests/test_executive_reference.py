@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_executive_plans import l_path_point, l_plan
 
 from create_vc.errors import InputError
 from create_vc.executive.reference import ReferencePath, wrap_angle
-from test_executive_plans import l_path_point, l_plan
 
 LENGTH = 2.0 + math.pi / 4
 
@@ -38,8 +38,9 @@ def test_curvature_is_piecewise(ref: ReferencePath) -> None:
 
 @settings(max_examples=200, deadline=None)
 @given(s=st.floats(0.05, LENGTH - 0.05), offset=st.floats(-0.1, 0.1), dh=st.floats(-1.0, 1.0))
-def test_projection_recovers_progress_and_signed_errors(ref: ReferencePath, s: float, offset: float,
-                                                        dh: float) -> None:
+def test_projection_recovers_progress_and_signed_errors(
+    ref: ReferencePath, s: float, offset: float, dh: float
+) -> None:
     x, y, h = l_path_point(s)
     # move `offset` along the left normal
     px, py = x - math.sin(h) * offset, y + math.cos(h) * offset
@@ -52,9 +53,11 @@ def test_projection_recovers_progress_and_signed_errors(ref: ReferencePath, s: f
 def test_projection_window_never_jumps_across_the_path() -> None:
     # A hairpin: east 1 m, U-turn (r = 0.2), west 1 m. A point between the legs, near the outbound leg,
     # must stay on the outbound leg while the previous s is there, even though the return leg is as close.
-    segs = [{"kind": "line", "start": [0, 0], "end": [1, 0]},
-            {"kind": "arc", "center": [1, 0.2], "radius": 0.2, "start_angle": -math.pi / 2, "sweep": math.pi},
-            {"kind": "line", "start": [1, 0.4], "end": [0, 0.4]}]
+    segs = [
+        {"kind": "line", "start": [0, 0], "end": [1, 0]},
+        {"kind": "arc", "center": [1, 0.2], "radius": 0.2, "start_angle": -math.pi / 2, "sweep": math.pi},
+        {"kind": "line", "start": [1, 0.4], "end": [0, 0.4]},
+    ]
     samples = [[0, 0, 0, 0, 0], [10, 0, 0.4, math.pi, 0]]
     ref = ReferencePath(segs, samples)
     p = ref.project(0.3, 0.21, 0.0, s_prev_m=0.3)
@@ -77,20 +80,30 @@ def test_turn_segments_make_stops_and_start_heading() -> None:
     assert ref.start_heading() == pytest.approx(0.0)
     assert ref.turns[0].s_m == 0.0
     assert ref.stops() == [pytest.approx(LENGTH)]
-    mid = ReferencePath([{"kind": "line", "start": [0, 0], "end": [1, 0]},
-                         {"kind": "turn", "at": [1, 0], "start_heading": 0.0, "sweep": math.pi / 2},
-                         {"kind": "line", "start": [1, 0], "end": [1, 1]}],
-                        [[0, 0, 0, 0, 0], [20, 1, 1, math.pi / 2, 0]])
+    mid = ReferencePath(
+        [
+            {"kind": "line", "start": [0, 0], "end": [1, 0]},
+            {"kind": "turn", "at": [1, 0], "start_heading": 0.0, "sweep": math.pi / 2},
+            {"kind": "line", "start": [1, 0], "end": [1, 1]},
+        ],
+        [[0, 0, 0, 0, 0], [20, 1, 1, math.pi / 2, 0]],
+    )
     assert mid.stops() == [pytest.approx(1.0), pytest.approx(2.0)]
     assert mid.heading_after(1.0) == pytest.approx(math.pi / 2)
 
 
-@pytest.mark.parametrize("segments, samples", [
-    ([{"kind": "spiral"}], [[0, 0, 0, 0, 0], [1, 0, 0, 0, 0]]),
-    ([{"kind": "line", "start": [0, 0]}], [[0, 0, 0, 0, 0], [1, 0, 0, 0, 0]]),
-    ([{"kind": "arc", "center": [0, 0], "radius": -1, "start_angle": 0, "sweep": 1}], [[0, 0, 0, 0, 0]] * 2),
-    ([{"kind": "line", "start": [0, 0], "end": [1, 0]}], [[0, 0, 0, 0]]),
-])
+@pytest.mark.parametrize(
+    "segments, samples",
+    [
+        ([{"kind": "spiral"}], [[0, 0, 0, 0, 0], [1, 0, 0, 0, 0]]),
+        ([{"kind": "line", "start": [0, 0]}], [[0, 0, 0, 0, 0], [1, 0, 0, 0, 0]]),
+        (
+            [{"kind": "arc", "center": [0, 0], "radius": -1, "start_angle": 0, "sweep": 1}],
+            [[0, 0, 0, 0, 0]] * 2,
+        ),
+        ([{"kind": "line", "start": [0, 0], "end": [1, 0]}], [[0, 0, 0, 0]]),
+    ],
+)
 def test_malformed_plans_are_input_errors(segments: list, samples: list) -> None:
     with pytest.raises(InputError):
         ReferencePath(segments, samples)

@@ -5,8 +5,11 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sim_support import ask, open_sim, read_for, s16, wrap_delta
 
+from create_vc.sim import Simulator
 from firmware_protocol import commands, decode_reply, geometry, group_table, packet_table, reply_size
 
 MODE = bytes([142, 35])
@@ -37,7 +40,8 @@ def test_power_on_is_off_and_every_mode_transition(model: str) -> None:
     assert mode_of(port) == 1
     port.write(bytes([130]))  # Control = Safe
     assert mode_of(port) == 2
-    demos = [bytes([134]), bytes([135]), bytes([143]), bytes([136, 1]) if model == "create1" else bytes([136])]
+    demo_136 = bytes([136, 1]) if model == "create1" else bytes([136])
+    demos = [bytes([134]), bytes([135]), bytes([143]), demo_136]
     for demo in demos:
         port.write(bytes([132]) + demo)
         assert mode_of(port) == 1
@@ -95,7 +99,7 @@ def test_short_command_waits_for_its_missing_bytes_and_swallows_what_follows() -
     assert port.sim.truth.left_mps == 0.0
     port.write(bytes([142, 35]))  # taken as the left wheel's bytes (142 35 = -29149 -> clamped -500)
     assert read_for(port, 0.5) == b""
-    assert port.sim.truth.left_mps == pytest.approx(-0.5 * 0.5 / 0.5, abs=1e-9) or port.sim.truth.left_mps < 0
+    assert port.sim.truth.left_mps == pytest.approx(-0.5)
     assert port.sim.truth.right_mps == pytest.approx(0.1)
     assert mode_of(port) == 2  # the stream of commands is aligned again
 
@@ -378,3 +382,44 @@ def test_baud_command_moves_the_robot_and_a_wrong_host_baud_hears_nothing() -> N
     wrong.write(bytes([128]))
     assert mode_of(wrong) is None
     assert open_sim("create1", baud=19200, baudrate=19200).sim.firmware.baud == 19200
+
+
+# -- properties --------------------------------------------------------------------------------
+
+_SESSION = (
+    bytes([128, 131])
+    + commands.drive(200, 500)
+    + bytes([142, 19, 149, 3, 20, 35, 7])
+    + commands.drive_direct(-100, 150)
+    + bytes([148, 2, 43, 44, 142, 100])
+)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.integers(1, len(_SESSION) - 1), max_size=8, unique=True))
+def test_splitting_the_host_bytes_anywhere_changes_nothing(cuts: list[int]) -> None:
+    def run(pieces: list[bytes]) -> tuple[bytes, object]:
+        sim = Simulator("create2")
+        for piece in pieces:
+            sim.receive(piece)
+            sim.clock.sleep(0.0001)  # later writes, same 15 ms tick
+        sim.clock.sleep(1.0)
+        return sim.take_output(), sim.truth
+
+    bounds = [0, *sorted(cuts), len(_SESSION)]
+    pieces = [_SESSION[a:b] for a, b in zip(bounds, bounds[1:], strict=False)]
+    whole = run([_SESSION] + [b""] * (len(pieces) - 1))
+    split = run(pieces)
+    assert split[0] == whole[0]
+    assert split[1] == whole[1]
+
+
+def test_create1_at_115200_loses_bytes_sent_closer_than_200_us() -> None:
+    port = open_sim("create1", baud=115200, baudrate=115200)
+    port.write(bytes([128, 142, 35]))  # back to back: 87 µs apart
+    assert read_for(port, 0.1) == b""
+    assert port.sim.stats.lost_pacing >= 1
+    for byte in (128, 142, 35):  # paced
+        port.write(bytes([byte]))
+        port.clock.sleep(0.0002)
+    assert port.read(1) == bytes([1])

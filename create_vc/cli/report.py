@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Optional
-
 import typer
 
 from create_vc.cli.app import app
@@ -12,8 +9,8 @@ from create_vc.cli.app import app
 
 @app.command()
 def report(
-    log: Path = typer.Argument(..., help="Run log (.jsonl) written by create-vc run --log."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Write a figure (PNG/PDF/SVG)."),  # noqa: UP007
+    log: str = typer.Argument(..., help="Run log (.jsonl) written by create-vc run --log."),
+    plot: str | None = typer.Option(None, "--plot", help="Write a figure (PNG/PDF/SVG)."),
 ) -> None:
     """Planned against executed path and speed (the paper's Fig. 17), travel time, errors, braking margin."""
     from create_vc.executive.report import format_summary, load_run, plot_run

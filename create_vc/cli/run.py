@@ -8,7 +8,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import typer
 
@@ -50,14 +50,18 @@ def load_run_input(path: Path, cost: str = "exact") -> tuple[Any, dict[str, Any]
     return mission, plan_to_dict(plan), "planned now"
 
 
-def sim_url(mission: Any, mission_path: str, model: str, start_heading_rad: float, realtime: bool,
-            sim_opts: str) -> str:
+def sim_url(
+    mission: Any, mission_path: str, model: str, start_heading_rad: float, realtime: bool, sim_opts: str
+) -> str:
     """The createsim:// URL of a dry run: the mission's world, the start pose the executive assumes."""
     from create_vc.sim.config import SimConfig
 
     start = mission.start
-    parts = [f"model={model}", f"mission={mission_path}",
-             f"start={start.x_m!r},{start.y_m!r},{math.degrees(start_heading_rad)!r}"]
+    parts = [
+        f"model={model}",
+        f"mission={mission_path}",
+        f"start={start.x_m!r},{start.y_m!r},{math.degrees(start_heading_rad)!r}",
+    ]
     if realtime:
         parts.append("clock=realtime")
     extra = sim_opts.strip().lstrip("?&")
@@ -69,7 +73,9 @@ def sim_url(mission: Any, mission_path: str, model: str, start_heading_rad: floa
         keys = {kv.split("=", 1)[0] for kv in extra.split("&")}
         for fixed in ("model", "mission", "clock"):
             if fixed in keys:
-                raise InputError(f"--sim-opts: {fixed!r} is set by create-vc run itself; use --model/--realtime")
+                raise InputError(
+                    f"--sim-opts: {fixed!r} is set by create-vc run itself; use --model/--realtime"
+                )
         if "start" in keys:
             parts = [p for p in parts if not p.startswith("start=")]
         parts.append(extra)
@@ -96,8 +102,10 @@ class _Progress:
     def __call__(self, p: dict[str, Any]) -> None:
         if self.quiet:
             return
-        text = (f"{p['phase']:>5}  {p['s']:.2f}/{p['length']:.2f} m  {p['speed']:.2f} m/s "
-                f"(measured {p['v_meas']:.2f})  ETA {p['eta']:.1f} s")
+        text = (
+            f"{p['phase']:>5}  {p['s']:.2f}/{p['length']:.2f} m  {p['speed']:.2f} m/s "
+            f"(measured {p['v_meas']:.2f})  ETA {p['eta']:.1f} s"
+        )
         if self._status is not None:
             now = time.monotonic()
             if now - self._last_wall >= 0.1:
@@ -121,17 +129,22 @@ class _Progress:
 
 @app.command()
 def run(
-    mission_or_plan: Path = typer.Argument(..., help="Mission (.yaml, planned first) or plan file (.json)."),
-    port: Optional[str] = typer.Option(None, "--port", help="Serial device of the robot, e.g. /dev/ttyUSB0."),  # noqa: UP007
+    mission_or_plan: str = typer.Argument(..., help="Mission (.yaml, planned first) or plan file (.json)."),
+    port: str | None = typer.Option(None, "--port", help="Serial device of the robot, e.g. /dev/ttyUSB0."),
     sim: bool = typer.Option(False, "--sim", help="Dry run on the simulated robot (createsim://)."),
-    model: Optional[str] = typer.Option(None, "--model", help="create1 | create2 (default: the mission's)."),  # noqa: UP007
-    log: Optional[Path] = typer.Option(None, "--log", help="Write a JSONL log, one line per step."),  # noqa: UP007
-    realtime: bool = typer.Option(False, "--realtime", help="Simulator at wall-clock speed (default lockstep)."),
+    model: str | None = typer.Option(None, "--model", help="create1 | create2 (default: the mission's)."),
+    log: str | None = typer.Option(None, "--log", help="Write a JSONL log, one line per step."),
+    realtime: bool = typer.Option(
+        False, "--realtime", help="Simulator at wall-clock speed (default lockstep)."
+    ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress line."),
     full: bool = typer.Option(False, "--full", help="Full mode instead of Safe: firmware safety stops OFF."),
-    sim_opts: str = typer.Option("", "--sim-opts", help='Simulator switches, e.g. "gain_left=1.03&slip=0.01".'),
-    wheel_scale: Optional[str] = typer.Option(  # noqa: UP007
-        None, "--wheel-scale", help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel."),
+    sim_opts: str = typer.Option(
+        "", "--sim-opts", help='Simulator switches, e.g. "gain_left=1.03&slip=0.01".'
+    ),
+    wheel_scale: str | None = typer.Option(
+        None, "--wheel-scale", help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel."
+    ),
     no_correction: bool = typer.Option(False, "--no-correction", help="Open loop (no tracking feedback)."),
 ) -> None:
     """Drive a plan on the robot: Safe mode, align, track with the braking monitor, stop at the goal."""
@@ -142,18 +155,22 @@ def run(
     if not sim and (realtime or sim_opts):
         raise InputError("--realtime and --sim-opts apply to --sim only")
     left_scale, right_scale = _parse_scale(wheel_scale)
+    source = Path(mission_or_plan)
+    log_path = Path(log) if log is not None else None
 
     from create_vc.executive import ReferencePath, RunOptions, TrackingGains, execute
     from create_vc.executive.executive import start_pose
     from create_vc.executive.telemetry import RunLog
     from create_vc.workspace import Workspace
 
-    mission, plan, how = load_run_input(mission_or_plan)
-    ref = ReferencePath.from_plan_dict(plan, source=str(mission_or_plan))
+    mission, plan, how = load_run_input(source)
+    ref = ReferencePath.from_plan_dict(plan, source=str(source))
     robot_model = model or mission.robot.model
     if robot_model != mission.robot.model:
-        print(f"create-vc: warning: driving a {robot_model} with a plan for a {mission.robot.model}",
-              file=sys.stderr)
+        print(
+            f"create-vc: warning: driving a {robot_model} with a plan for a {mission.robot.model}",
+            file=sys.stderr,
+        )
     clearance_at = Workspace.from_mission(mission).clearance_at
     options = RunOptions(full=full, gains=TrackingGains(enabled=not no_correction))
 
@@ -162,25 +179,50 @@ def run(
     serial_port: Any = None
     device = port
     if sim:
-        serial_port = _open_sim(mission, robot_model, start_pose(mission, ref).heading_rad, realtime, sim_opts)
+        serial_port = _open_sim(
+            mission, robot_model, start_pose(mission, ref).heading_rad, realtime, sim_opts
+        )
         device = "createsim"
-    if log is not None and log.parent and not log.parent.exists():
-        raise InputError(f"--log {log}: the folder {log.parent} does not exist")
-    create = Create(serial_port if serial_port is not None else device, robot_model,
-                    left_scale=left_scale, right_scale=right_scale)
+    if log_path is not None and not log_path.parent.exists():
+        raise InputError(f"--log {log_path}: the folder {log_path.parent} does not exist")
+    create = Create(
+        serial_port if serial_port is not None else device,
+        robot_model,
+        left_scale=left_scale,
+        right_scale=right_scale,
+    )
     progress = _Progress(quiet)
     try:
-        with RunLog(log) as run_log:
-            run_log.write("header", format="create-vc/run@1", mission=mission.name, source=str(mission_or_plan),
-                          plan=how, model=robot_model, device=device, full=full, correction=not no_correction,
-                          length=ref.length_m, plan_time=ref.travel_time_s,
-                          goal=[mission.goal.x_m, mission.goal.y_m], decel=mission.robot.decel_mps2,
-                          reaction_time=mission.robot.reaction_time_s,
-                          boundary=[list(p) for p in mission.world.boundary],
-                          obstacles=[[list(p) for p in o] for o in mission.world.obstacles],
-                          samples=[[round(float(v), 5) for v in row] for row in plan["samples"]])
-            result = execute(create, ref, mission, clearance_at=clearance_at, options=options, log=run_log,
-                             progress=progress, warn=progress.warn)
+        with RunLog(log_path) as run_log:
+            run_log.write(
+                "header",
+                format="create-vc/run@1",
+                mission=mission.name,
+                source=str(source),
+                plan=how,
+                model=robot_model,
+                device=device,
+                full=full,
+                correction=not no_correction,
+                length=ref.length_m,
+                plan_time=ref.travel_time_s,
+                goal=[mission.goal.x_m, mission.goal.y_m],
+                decel=mission.robot.decel_mps2,
+                reaction_time=mission.robot.reaction_time_s,
+                boundary=[list(p) for p in mission.world.boundary],
+                obstacles=[[list(p) for p in o] for o in mission.world.obstacles],
+                samples=[[round(float(v), 5) for v in row] for row in plan["samples"]],
+            )
+            result = execute(
+                create,
+                ref,
+                mission,
+                clearance_at=clearance_at,
+                options=options,
+                log=run_log,
+                progress=progress,
+                warn=progress.warn,
+            )
             truth_line = None
             if serial_port is not None:
                 truth_line = _write_truth(run_log, serial_port.sim, mission)
@@ -222,5 +264,7 @@ def _write_truth(run_log: Any, simulator: Any, mission: Any) -> str:
     rows = [[t.time_s, t.x_m, t.y_m, t.heading_rad, (t.left_mps + t.right_mps) / 2.0] for t in trace[::4]]
     truth = simulator.truth
     error = math.hypot(truth.x_m - mission.goal.x_m, truth.y_m - mission.goal.y_m)
-    run_log.write("truth", trace=rows, final=[truth.x_m, truth.y_m, truth.heading_rad], final_position_error=error)
+    run_log.write(
+        "truth", trace=rows, final=[truth.x_m, truth.y_m, truth.heading_rad], final_position_error=error
+    )
     return f"simulator ground truth: final position error {error * 1000:.1f} mm"

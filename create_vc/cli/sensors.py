@@ -71,8 +71,8 @@ def _watch(robot: Create, title: str, max_frames: int | None) -> None:
                 frame = robot.read_frame()
                 count += 1
                 if frame.time_s - shown_at >= 0.1 or count == max_frames:  # redraw at ~10 Hz
-                    table = sensor_table(robot.model.value, frame.values, title, robot.stream_stats, robot.mode_offset)
-                    live.update(table)
+                    stats, offset = robot.stream_stats, robot.mode_offset
+                    live.update(sensor_table(robot.model.value, frame.values, title, stats, offset))
                     live.refresh()
                     shown_at = frame.time_s
         except KeyboardInterrupt:

@@ -30,6 +30,7 @@ def _print_summary(compiled: Any) -> None:
     x, y, h = compiled.start_pose
     p = compiled.predicted
     gx, gy = compiled.goal
+    slow = compiled.slow_firmware.end_pose
     typer.echo(
         f"start: place the robot at x={x:.3f} m, y={y:.3f} m, heading {math.degrees(h):.1f} deg "
         "(the script has no localisation: it assumes exactly this pose)"
@@ -41,7 +42,7 @@ def _print_summary(compiled: Any) -> None:
     typer.echo(
         f"predicted end: ({p.end_pose[0]:.3f}, {p.end_pose[1]:.3f}), "
         f"{math.hypot(p.end_pose[0] - gx, p.end_pose[1] - gy) * 100:.1f} cm from the goal; with the slowest "
-        f"assumed firmware: {math.hypot(compiled.slow_firmware.end_pose[0] - gx, compiled.slow_firmware.end_pose[1] - gy) * 100:.1f} cm"
+        f"assumed firmware: {math.hypot(slow[0] - gx, slow[1] - gy) * 100:.1f} cm"
     )
     for note in compiled.notes:
         typer.echo(f"note: {note}")
@@ -81,13 +82,17 @@ def _open_device(device: str) -> Any:
 
 @app.command()
 def upload(
-    mission_or_plan: Path = typer.Argument(..., help="Mission YAML (planned first) or plan JSON (used as is)."),
-    port: Optional[str] = typer.Option(None, "--port", help="Serial device of the Create 1."),  # noqa: UP007
+    mission_or_plan: Path = typer.Argument(  # noqa: B008
+        ..., help="Mission YAML (planned first) or plan JSON (used as is)."
+    ),
+    port: Optional[str] = typer.Option(None, "--port", help="Serial device of the Create 1."),  # noqa: UP007, UP045
     sim: bool = typer.Option(False, "--sim", help="Upload to a simulated Create 1 on the mission's world."),
-    play: bool = typer.Option(False, "--play", help="Start the script after verifying it (Play Script, 153)."),
+    play: bool = typer.Option(
+        False, "--play", help="Start the script after verifying it (Play Script, 153)."
+    ),
     dry_run: bool = typer.Option(False, "--dry-run", help="Compile and print the script; no device."),
-    model: Optional[str] = typer.Option(None, "--model", help="Robot model: create1 (create2 has no scripts)."),  # noqa: UP007
-    firmware_accel: Optional[float] = typer.Option(  # noqa: UP007
+    model: str | None = typer.Option(None, "--model", help="Robot model: create1 (create2 has no scripts)."),  # noqa: UP007, UP045
+    firmware_accel: Optional[float] = typer.Option(  # noqa: UP007, UP045
         None, "--firmware-accel", help="The robot's own wheel acceleration, m/s² (default 1.0; --sim: 1.5)."
     ),
     delay: float = typer.Option(0.0, "--delay", help="Seconds (up to 25.5) the script waits before moving."),
@@ -119,7 +124,9 @@ def upload(
     if model == "create1" and plan.mission.robot.model != "create1":
         from dataclasses import replace
 
-        plan = replace(plan, mission=replace(plan.mission, robot=replace(plan.mission.robot, model="create1")))
+        plan = replace(
+            plan, mission=replace(plan.mission, robot=replace(plan.mission.robot, model="create1"))
+        )
     accel = firmware_accel if firmware_accel is not None else (SIM_MOTOR_ACCEL_MPS2 if sim else 1.0)
     try:
         firmware = FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel))
@@ -135,7 +142,9 @@ def upload(
     serial_port = _sim_port(compiled.mission, compiled.start_pose, False) if sim else _open_device(device)
     try:
         result = upload_script(serial_port, compiled.body, play=play)
-        typer.echo(f"uploaded to {device}: {len(result.stored)} bytes stored, read back with Show Script: identical")
+        typer.echo(
+            f"uploaded to {device}: {len(result.stored)} bytes stored, read back with Show Script: identical"
+        )
         if not play:
             typer.echo("not started: send Play Script (153) or run again with --play")
             return
@@ -156,7 +165,8 @@ def _report_sim(serial_port: Any, compiled: Any) -> None:
     outcome = simulated_outcome(serial_port, compiled)
     gx, gy = compiled.goal
     typer.echo(
-        f"simulated: the robot stopped at ({outcome.x_m:.3f}, {outcome.y_m:.3f}) after {outcome.duration_s:.2f} s, "
+        f"simulated: the robot stopped at ({outcome.x_m:.3f}, {outcome.y_m:.3f}) "
+        f"after {outcome.duration_s:.2f} s, "
         f"{math.hypot(outcome.x_m - gx, outcome.y_m - gy) * 100:.1f} cm from the goal"
         + (" (it touched an obstacle)" if outcome.touched else "")
     )

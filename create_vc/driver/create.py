@@ -37,7 +37,7 @@ from firmware_protocol import commands
 from firmware_protocol.models import DEFAULT_BAUD, Mode, Model, as_model, baud_code
 from firmware_protocol.packets import is_valid_id, reply_size
 from firmware_protocol.sensors import decode_query, decode_reply
-from firmware_protocol.stream import ParserStats, StreamFrame, StreamParser, frame_size
+from firmware_protocol.stream import ParserStats, StreamParser, frame_size
 
 #: The OI's stream period (both specs: the robot updates its data every 15 ms).
 STREAM_PERIOD_S = 0.015
@@ -135,11 +135,13 @@ class Create:
         self._stream_ids: tuple[int, ...] = ()
         self._frame_bytes = 0
         self._streaming = False
-        self._pending: deque[tuple[float, StreamFrame]] = deque()
+        self._pending: deque[SensorFrame] = deque()
         self._last_frame_s = 0.0
+        self._stall_grace_s = 0.0  # extra wait for the first frame after a Stream or Resume request
         self._old_stats = ParserStats()
         # Odometry bookkeeping: clock time of the last reading fed to it.
         self._odometry_time_s: float | None = None
+        self._frames_consecutive = False  # the last odometry reading was a frame of the running stream
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -193,21 +195,23 @@ class Create:
         self._closed = True
         self._streaming = False
         port = self._port
-        for data in (STOP.encode(), commands.pause_resume(False), commands.start()):
+        try:
+            for data in (STOP.encode(), commands.pause_resume(False), commands.start()):
+                try:
+                    port.write(data)
+                except Exception:  # noqa: BLE001 - a dead port must not stop the remaining steps
+                    pass
             try:
-                port.write(data)
-            except Exception:  # noqa: BLE001 - a dead port must not stop the remaining steps
+                port.flush()
+                # Give the robot (or the lockstep simulator's time) a moment to act before the port goes.
+                self.clock.sleep(MODE_SETTLE_S)
+            except Exception:  # noqa: BLE001
                 pass
-        try:
-            port.flush()
-            # Give the robot (or the simulator's lockstep time) a moment to act before the port goes away.
-            self.clock.sleep(MODE_SETTLE_S)
-        except Exception:  # noqa: BLE001
-            pass
-        try:
-            port.close()
-        except Exception:  # noqa: BLE001
-            pass
+        finally:  # even if a second Ctrl-C lands here
+            try:
+                port.close()
+            except Exception:  # noqa: BLE001
+                pass
 
     # --- modes -------------------------------------------------------------------------------------
 
@@ -382,7 +386,7 @@ class Create:
         finally:
             if paused:
                 self._write(commands.pause_resume(True))
-                self._last_frame_s = self.clock.now()
+                self._restart_stall_clock()
         if len(data) < size:
             raise DeviceError(
                 f"short reply from the robot on {self.port_name} to {what}: {len(data)} of {size} bytes "
@@ -391,12 +395,20 @@ class Create:
         return data
 
     def _pause_for_query(self) -> None:
-        """Pause the stream and hand the frames still in flight to the parser before flushing."""
+        """Pause the stream and hand the frames still in flight to the parser, until the line is quiet.
+
+        The OI acts on the pause within one cycle and a frame already started still has to arrive, so
+        the line must stay silent for a period plus a frame's transmit time; with a slow link (USB
+        latency) that takes longer, up to ``timeout_s``.
+        """
         self._write(commands.pause_resume(False))
-        # The OI acts on the pause within one cycle; a frame already started still has to arrive.
-        self.clock.sleep(STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud + 0.005)
-        waiting = self._in_waiting()
-        if waiting:
+        quiet_s = STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud + 0.005
+        give_up = self.clock.now() + self.timeout_s + quiet_s
+        while True:
+            self.clock.sleep(quiet_s)
+            waiting = self._in_waiting()
+            if not waiting or self.clock.now() > give_up:
+                break
             self._parse(self._read(waiting, 0.0))
         self._flush_input()
 
@@ -426,7 +438,7 @@ class Create:
         self._frame_bytes = size
         self._streaming = True
         self._pending.clear()
-        self._last_frame_s = self.clock.now()
+        self._restart_stall_clock()
 
     def stop_stream(self) -> None:
         """Pause the stream (150 0); frames not yet read are discarded."""
@@ -462,13 +474,16 @@ class Create:
 
     def read_frame(self) -> SensorFrame:
         """The next valid stream frame; StreamStalled after 3 periods (45 ms) without one, ConnectionLost on
-        a port failure. Updates ``odometry`` when the frame carries its packets.
+        a port failure. ``odometry`` is updated from every frame as it is parsed (so never behind this one).
 
         After a StreamStalled the stall clock restarts, so a caller that keeps waiting gets 3 more periods.
+        The first frame after start_stream() or a one-shot read's resume may take ``timeout_s`` longer
+        (the request has to reach the robot first).
         """
+        self._check_open()
         if not self._streaming or self._parser is None:
             raise RuntimeError("read_frame() needs a running stream: call start_stream() first")
-        deadline = self._last_frame_s + STALL_PERIODS * STREAM_PERIOD_S
+        deadline = self._last_frame_s + STALL_PERIODS * STREAM_PERIOD_S + self._stall_grace_s
         while not self._pending:
             remaining = deadline - self.clock.now()
             # Always look at what is already buffered, even past the deadline: a late caller is no stall.
@@ -477,17 +492,12 @@ class Create:
                 self._parse(data)
             if not self._pending and self.clock.now() >= deadline:
                 self._last_frame_s = self.clock.now()
+                self._stall_grace_s = 0.0
                 raise StreamStalled(
                     f"no valid sensor frame from the robot on {self.port_name} for "
                     f"{STALL_PERIODS * STREAM_PERIOD_S * 1000:.0f} ms ({STALL_PERIODS} stream periods)"
                 )
-        time_s, frame = self._pending.popleft()
-        values = frame.values
-        if 35 in values:
-            self._modes.decode(values[35])  # a raw 4 latches the +1 correction
-        sensor_frame = SensorFrame(time_s=time_s, values=values, mode_offset=self._modes.offset)
-        self._absorb(values, time_s)
-        return sensor_frame
+        return self._pending.popleft()
 
     def _wanted_bytes(self) -> int:
         waiting = self._in_waiting()
@@ -498,13 +508,29 @@ class Create:
         return missing if missing > 0 else 1
 
     def _parse(self, data: bytes) -> None:
+        """Feed stream bytes to the parser; queue each valid frame and apply it to the odometry at once.
+
+        Odometry sees frames in arrival order, before any one-shot read that follows them, so readings
+        of 19/20 and the encoders reach it in the order the robot took them.
+        """
         if self._parser is None:
             return
         frames = self._parser.feed(data)
         if frames:
             now = self.clock.now()
-            self._pending.extend((now, frame) for frame in frames)
+            for frame in frames:
+                values = frame.values
+                if 35 in values:
+                    self._modes.decode(values[35])  # a raw 4 latches the +1 correction
+                self._pending.append(SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset))
+                self._absorb(values, now)
             self._last_frame_s = now
+            self._stall_grace_s = 0.0
+
+    def _restart_stall_clock(self) -> None:
+        self._frames_consecutive = False  # the next frame follows a pause, not a 15 ms cycle
+        self._last_frame_s = self.clock.now()
+        self._stall_grace_s = self.timeout_s
 
     def _retire_parser(self) -> None:
         if self._parser is not None:
@@ -520,16 +546,26 @@ class Create:
         return self.odometry.pose
 
     def _absorb(self, values: dict[int, int], time_s: float | None = None) -> dict[int, int]:
-        """Feed a reading to the odometry (every read of 19/20 resets them on the robot, so none is lost)."""
+        """Feed a reading to the odometry (every read of 19/20 resets them on the robot, so none is lost).
+
+        Consecutive stream frames are one OI cycle apart on the robot, so their interval is taken as
+        exactly 15 ms whatever their arrival jitter or batching on the host; any other reading (a
+        one-shot read, the first frame after a (re)start) uses the clock time since the last reading.
+        """
+        stream_frame = time_s is not None
         now = self.clock.now() if time_s is None else time_s
         if 35 in values:
             mode = self._modes.decode(values[35])
             if mode in (Mode.OFF, Mode.PASSIVE):
                 self.odometry.command(0.0, 0.0)  # the firmware stops the wheels in Passive
         if Odometry.uses(values):
-            dt = 0.0 if self._odometry_time_s is None else now - self._odometry_time_s
+            if stream_frame and self._frames_consecutive:
+                dt = STREAM_PERIOD_S
+            else:
+                dt = 0.0 if self._odometry_time_s is None else max(now - self._odometry_time_s, 0.0)
             self.odometry.update(values, dt)
             self._odometry_time_s = now
+            self._frames_consecutive = stream_frame
         return values
 
     # --- port I/O ----------------------------------------------------------------------------------

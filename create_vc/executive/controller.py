@@ -12,11 +12,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from create_vc.executive.governor import SpeedLimits, govern_speed, spin_speed
+from create_vc.executive.governor import WHEEL_MAX_MPS, SpeedLimits, govern_speed, spin_speed
 from create_vc.executive.monitor import StopReason
 from create_vc.executive.reference import ReferencePath, wrap_angle
 from create_vc.executive.tracking import TrackingGains, curvature_command
 
+#: Outer-wheel speed kept free for the steering correction when capping the plan on tight curves (m/s).
+WHEEL_HEADROOM_MPS = 0.03
 #: No progress for this long while tracking (or turning) means the robot cannot go on safely.
 STALL_TIMEOUT_S = 5.0
 
@@ -35,7 +37,9 @@ class Command:
 
     @property
     def moving(self) -> bool:
-        return (self.kind == "drive" and self.speed_mps != 0.0) or (self.kind == "spin" and self.wheel_mps != 0.0)
+        return (self.kind == "drive" and self.speed_mps != 0.0) or (
+            self.kind == "spin" and self.wheel_mps != 0.0
+        )
 
 
 STOP = Command("stop")
@@ -53,7 +57,9 @@ class LoopState:
     target_heading_rad: float = 0.0
     progress_time_s: float = 0.0  # last time progress was made (stall detection)
     progress_mark: float = 0.0  # s or |heading error| at that time
+    travelled_m: float = 0.0  # distance driven so far (odometry), for the dead-reckoning margin
     brake_overrides: int = 0
+    turn_mps: float = 0.0  # last commanded half wheel-speed difference v·κ·b/2
 
 
 @dataclass(frozen=True)
@@ -68,17 +74,28 @@ class StepResult:
 class LoopContext:
     """The fixed inputs of every step: the reference, the limits, the gains, the clearance query."""
 
-    def __init__(self, ref: ReferencePath, limits: SpeedLimits, gains: TrackingGains,
-                 clearance_at: Callable[[float, float], float]) -> None:
+    def __init__(
+        self,
+        ref: ReferencePath,
+        limits: SpeedLimits,
+        gains: TrackingGains,
+        clearance_at: Callable[[float, float], float],
+    ) -> None:
         self.ref = ref
         self.limits = limits
         self.gains = gains
         self.clearance_at = clearance_at
         self.stops = ref.stops()
+        # Leave headroom for the tracking correction on top of the reference curve's outer wheel speed.
+        ref.set_wheel_limit(WHEEL_MAX_MPS - WHEEL_HEADROOM_MPS, limits.half_track_m, limits.decel_mps2)
 
     def initial_state(self, time_s: float) -> LoopState:
-        return LoopState(phase="align", target_heading_rad=self.ref.start_heading(), progress_time_s=time_s,
-                         progress_mark=math.inf)
+        return LoopState(
+            phase="align",
+            target_heading_rad=self.ref.start_heading(),
+            progress_time_s=time_s,
+            progress_mark=math.inf,
+        )
 
 
 def _stalled(state: LoopState, time_s: float, mark: float, improving: bool) -> tuple[LoopState, bool]:
@@ -87,8 +104,9 @@ def _stalled(state: LoopState, time_s: float, mark: float, improving: bool) -> t
     return state, time_s - state.progress_time_s > STALL_TIMEOUT_S
 
 
-def step(state: LoopState, time_s: float, pose: tuple[float, float, float], dt_s: float,
-         ctx: LoopContext) -> StepResult:
+def step(
+    state: LoopState, time_s: float, pose: tuple[float, float, float], dt_s: float, ctx: LoopContext
+) -> StepResult:
     """Advance the loop by one sensor frame. ``pose`` is the odometry (x, y, heading)."""
     x, y, heading = pose
     limits = ctx.limits
@@ -101,14 +119,32 @@ def step(state: LoopState, time_s: float, pose: tuple[float, float, float], dt_s
         w = spin_speed(state.wheel_mps, error, dt_s, limits)
         record.update(heading_error=-error, w_cmd=w, s=state.s_m)
         mark = abs(error)
-        state, stalled = _stalled(state, time_s, min(mark, state.progress_mark), mark < state.progress_mark - 1e-3)
-        if abs(error) <= limits.spin_tolerance_rad and abs(state.wheel_mps) <= limits.decel_mps2 * dt_s + 1e-12:
-            nxt = replace(state, phase="track", wheel_mps=0.0, speed_mps=0.0, progress_time_s=time_s,
-                          progress_mark=state.s_m)
-            return StepResult(nxt, STOP, record, (f"{state.phase} done, heading error {math.degrees(error):.2f}°",))
+        state, stalled = _stalled(
+            state, time_s, min(mark, state.progress_mark), mark < state.progress_mark - 1e-3
+        )
+        if (
+            abs(error) <= limits.spin_tolerance_rad
+            and abs(state.wheel_mps) <= limits.decel_mps2 * dt_s + 1e-12
+        ):
+            nxt = replace(
+                state,
+                phase="track",
+                wheel_mps=0.0,
+                speed_mps=0.0,
+                turn_mps=0.0,
+                progress_time_s=time_s,
+                progress_mark=state.s_m,
+            )
+            return StepResult(
+                nxt, STOP, record, (f"{state.phase} done, heading error {math.degrees(error):.2f}°",)
+            )
         if stalled:
-            return StepResult(replace(state, wheel_mps=0.0), STOP, record,
-                              fault=StopReason("stalled", "turn in place made no progress for 5 s"))
+            return StepResult(
+                replace(state, wheel_mps=0.0),
+                STOP,
+                record,
+                fault=StopReason("stalled", "turn in place made no progress for 5 s"),
+            )
         return StepResult(replace(state, wheel_mps=w), Command("spin", wheel_mps=w), record)
 
     # phase == "track"
@@ -117,33 +153,81 @@ def step(state: LoopState, time_s: float, pose: tuple[float, float, float], dt_s
     s_start = ctx.stops[state.leg - 1] if state.leg > 0 else 0.0
     ahead = max(0.1, 4.0 * state.speed_mps * dt_s + 0.05)
     proj = ref.project(x, y, heading, state.s_m, back_m=0.05, ahead_m=ahead, s_min_m=s_start, s_max_m=s_stop)
-    clearance = ctx.clearance_at(x, y)
-    kappa = curvature_command(proj.curvature_per_m, proj.lateral_error_m, proj.heading_error_rad, ctx.gains)
+    # Dead reckoning drifts with distance: the monitor assumes the true pose may be this much closer to
+    # a wall than the odometry says (slip, wheel-size error left after calibration).
+    travelled = state.travelled_m + max(proj.s_m - state.s_m, 0.0)
+    drift = min(limits.odometry_drift_per_m * travelled, limits.odometry_drift_cap_m)
+    clearance = ctx.clearance_at(x, y) - drift
+    # Curvature feedforward averaged over a window as long as the ramp the wheel-difference rate limit
+    # needs for the largest curvature step (an S-bend between two tightest arcs, 2/r_min), so the ramp is
+    # centred on each joint.
+    window = (
+        2.0 * limits.half_track_m * state.speed_mps**2 / (limits.wheel_accel_mps2 * limits.min_turn_radius_m)
+    )
+    kappa_ref = proj.curvature_per_m
+    if window > 1e-3:
+        kappa_ref = ref.mean_curvature(proj.s_m - window / 2.0, proj.s_m + window / 2.0)
+    kappa = curvature_command(kappa_ref, proj.lateral_error_m, proj.heading_error_rad, ctx.gains)
     remaining = s_stop - proj.s_m
-    v_plan = ref.speed_at(proj.s_m)
+    v_plan = min(ref.speed_at(proj.s_m), ref.wheel_cap_at(proj.s_m))
     decision = govern_speed(state.speed_mps, v_plan, remaining, clearance, kappa, dt_s, limits)
     v = decision.speed_mps
-    record.update(s=proj.s_m, ref=[proj.x_m, proj.y_m, proj.heading_rad, proj.curvature_per_m],
-                  lateral_error=proj.lateral_error_m, heading_error=proj.heading_error_rad,
-                  clearance=clearance, v_plan=v_plan, v_safe=decision.safe_speed_mps, v_cmd=v,
-                  kappa_cmd=kappa, limit=decision.limit)
+    # Rate-limit the wheel-speed difference: a curvature step (line into arc) becomes a short ramp the
+    # motors can follow, so the wheels do what the odometry's command-based prediction assumes (Create 1).
+    turn = v * kappa * limits.half_track_m
+    max_change = limits.wheel_accel_mps2 * dt_s
+    turn = min(max(turn, state.turn_mps - max_change), state.turn_mps + max_change)
+    if v > 0.0:
+        kappa = turn / (v * limits.half_track_m)
+    else:
+        turn = 0.0
+    record.update(
+        s=proj.s_m,
+        ref=[proj.x_m, proj.y_m, proj.heading_rad, proj.curvature_per_m],
+        lateral_error=proj.lateral_error_m,
+        heading_error=proj.heading_error_rad,
+        clearance=clearance,
+        v_plan=v_plan,
+        v_safe=decision.safe_speed_mps,
+        v_cmd=v,
+        kappa_cmd=kappa,
+        limit=decision.limit,
+    )
     events: tuple[str, ...] = ()
     overrides = state.brake_overrides
     previous_speed = state.speed_mps
     if decision.brake_override:
         overrides += 1
         events = (f"braking monitor cut the speed to {v:.3f} m/s (clearance {clearance:.3f} m)",)
-    state = replace(state, s_m=proj.s_m, speed_mps=v, brake_overrides=overrides)
+    state = replace(
+        state, s_m=proj.s_m, speed_mps=v, brake_overrides=overrides, turn_mps=turn, travelled_m=travelled
+    )
     if remaining <= limits.stop_tolerance_m and previous_speed <= limits.decel_mps2 * dt_s + 1e-12:
         # Arrived at the stop: the last step down to 0 is within decel·dt.
         record["v_cmd"] = 0.0
         if state.leg + 1 >= len(ctx.stops):
-            return StepResult(replace(state, phase="done", speed_mps=0.0), STOP, record, (*events, "goal reached"))
-        nxt = replace(state, phase="turn", leg=state.leg + 1, speed_mps=0.0, wheel_mps=0.0,
-                      target_heading_rad=ref.heading_after(s_stop), progress_time_s=time_s, progress_mark=math.inf)
+            return StepResult(
+                replace(state, phase="done", speed_mps=0.0), STOP, record, (*events, "goal reached")
+            )
+        nxt = replace(
+            state,
+            phase="turn",
+            leg=state.leg + 1,
+            speed_mps=0.0,
+            wheel_mps=0.0,
+            turn_mps=0.0,
+            target_heading_rad=ref.heading_after(s_stop),
+            progress_time_s=time_s,
+            progress_mark=math.inf,
+        )
         return StepResult(nxt, STOP, record, (*events, f"stop at s = {s_stop:.3f} m for a turn in place"))
     state, stalled = _stalled(state, time_s, proj.s_m, proj.s_m > state.progress_mark + 1e-3)
     if stalled:
-        return StepResult(replace(state, speed_mps=0.0), STOP, record, events,
-                          StopReason("stalled", f"no progress for 5 s (safe speed {decision.safe_speed_mps:.3f} m/s)"))
+        return StepResult(
+            replace(state, speed_mps=0.0),
+            STOP,
+            record,
+            events,
+            StopReason("stalled", f"no progress for 5 s (safe speed {decision.safe_speed_mps:.3f} m/s)"),
+        )
     return StepResult(state, Command("drive", speed_mps=v, curvature_per_m=kappa), record, events)

@@ -4,8 +4,9 @@ Create 2's speed controller rounds each wheel to a multiple of ~28.5 mm/s (C2 sp
 0.2 m/s that quantizes curvature to 0.6 /m: a small steering correction rounds to "straight" and the
 lateral error grows until it crosses a step (a ~2 cm limit cycle). Instead the executive picks, each
 frame, wheel speeds that are exact step multiples whose difference, accumulated over frames, equals the
-requested one (first-order sigma-delta), while the mean stays within half a step of the commanded speed,
-as plain rounding would (and, second in priority, averages the commanded speed too). The braking monitor's half-step reserve therefore still covers it.
+requested one (first-order sigma-delta), while the mean is never more than half a step above the
+commanded speed, as with plain rounding (and, second in priority, averages the commanded speed too). The braking
+monitor's half-step reserve therefore still covers it.
 """
 
 from __future__ import annotations
@@ -36,7 +37,8 @@ class WheelDither:
         for ql in (math.floor(left / s) * s, math.ceil(left / s) * s):
             for qr in (math.floor(right / s) * s, math.ceil(right / s) * s):
                 mean_error = (ql + qr) / 2.0 - speed_mps
-                if abs(mean_error) > s / 2.0 + 1e-12:
+                # never more than half a step fast (the monitor's reserve); up to a step slow is safe
+                if mean_error > s / 2.0 + 1e-12 or mean_error < -s - 1e-12:
                     continue
                 cost = abs((qr - ql) - diff) + 0.5 * abs((ql + qr) / 2.0 - mean_target)
                 if best is None or cost < best[0]:

@@ -19,19 +19,19 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from create_vc.braking import braking_distance
 from create_vc.driver.create import Create
 from create_vc.driver.errors import ConnectionLost, StreamStalled
 from create_vc.driver.frames import SensorFrame
-from create_vc.driver.motion import DriveCommand, drive_command, drive_direct_command, spin_command
 from create_vc.driver.motion import STOP as STOP_COMMAND
+from create_vc.driver.motion import DriveCommand, drive_command, drive_direct_command, spin_command
 from create_vc.driver.odometry import Pose2D
-from create_vc.braking import braking_distance
 from create_vc.errors import CreateVcError, DeviceError
 from create_vc.executive.controller import Command, LoopContext, LoopState, StepResult, step
 from create_vc.executive.dither import WheelDither
 from create_vc.executive.governor import SpeedLimits
 from create_vc.executive.monitor import StopReason, frame_fault, odometry_jump
-from create_vc.executive.reference import ReferencePath, wrap_angle
+from create_vc.executive.reference import ReferencePath
 from create_vc.executive.telemetry import FORMAT, RunLog
 from create_vc.executive.tracking import TrackingGains
 from create_vc.mission import Mission
@@ -90,9 +90,11 @@ class RunResult:
         x, y, h = self.final_pose
         where = f"at x={x:.3f} y={y:.3f} heading={math.degrees(h):.1f}° s={self.final_s_m:.3f} m"
         if self.ok:
-            return (f"goal reached in {self.travel_time_s:.2f} s (plan {self.plan_time_s:.2f} s), final position "
-                    f"error {self.final_position_error_m * 1000:.1f} mm (odometry), max lateral error "
-                    f"{self.max_lateral_error_m * 1000:.1f} mm")
+            return (
+                f"goal reached in {self.travel_time_s:.2f} s (plan {self.plan_time_s:.2f} s), final position "
+                f"error {self.final_position_error_m * 1000:.1f} mm (odometry), max lateral error "
+                f"{self.max_lateral_error_m * 1000:.1f} mm"
+            )
         return f"run stopped: {self.reason} {where}"
 
 
@@ -101,9 +103,15 @@ def speed_limits(mission: Mission) -> SpeedLimits:
     robot = mission.robot
     geo = geometry(robot.model)
     step = 0.0285 if robot.model == "create2" else 0.0
-    return SpeedLimits(max_speed_mps=robot.max_speed_mps, accel_mps2=robot.accel_mps2,
-                       decel_mps2=robot.decel_mps2, reaction_time_s=robot.reaction_time_s,
-                       half_track_m=geo.wheel_base_m / 2.0, speed_step_mps=step)
+    return SpeedLimits(
+        max_speed_mps=robot.max_speed_mps,
+        accel_mps2=robot.accel_mps2,
+        decel_mps2=robot.decel_mps2,
+        reaction_time_s=robot.reaction_time_s,
+        half_track_m=geo.wheel_base_m / 2.0,
+        speed_step_mps=step,
+        min_turn_radius_m=robot.min_turn_radius_m,
+    )
 
 
 def motion_request(command: Command, half_track_m: float) -> tuple[str, tuple[float, ...]]:
@@ -124,8 +132,12 @@ def motion_request(command: Command, half_track_m: float) -> tuple[str, tuple[fl
     return "drive_direct", (v * (1.0 - kappa * half_track_m), v * (1.0 + kappa * half_track_m))
 
 
-_PURE = {"drive": drive_command, "spin": spin_command, "drive_direct": drive_direct_command,
-         "stop": lambda: STOP_COMMAND}
+_PURE = {
+    "drive": drive_command,
+    "spin": spin_command,
+    "drive_direct": drive_direct_command,
+    "stop": lambda: STOP_COMMAND,
+}
 
 
 def to_drive_command(command: Command, half_track_m: float) -> DriveCommand:
@@ -144,15 +156,19 @@ class _Sender:
         self.half_track_m = half_track_m
         self.last: DriveCommand | None = None
         self.last_time = -math.inf
+        self.io_s = 0.0  # time the last send spent in the driver and port (excluded from step CPU)
 
     def send(self, command: Command, now_s: float) -> tuple[DriveCommand, bool]:
         """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent)."""
         command = self._quantize(command)
         name, args = motion_request(command, self.half_track_m)
         oi = _PURE[name](*args)  # type: ignore[operator]
+        self.io_s = 0.0
         if oi == self.last and now_s - self.last_time < self.refresh_s:
             return oi, False
+        t0 = time.thread_time()
         sent = getattr(self.create, name)(*args)
+        self.io_s = time.thread_time() - t0
         self.last, self.last_time = sent, now_s
         return sent, True
 
@@ -167,7 +183,9 @@ class _Sender:
         mean = (left + right) / 2.0
         if mean <= 0.0:
             return Command("wheels", left_mps=left, right_mps=right) if left or right else Command("stop")
-        return Command("drive", speed_mps=mean, curvature_per_m=(right - left) / (2.0 * self.half_track_m * mean))
+        return Command(
+            "drive", speed_mps=mean, curvature_per_m=(right - left) / (2.0 * self.half_track_m * mean)
+        )
 
 
 def start_pose(mission: Mission, ref: ReferencePath) -> Pose2D:
@@ -185,24 +203,40 @@ def _check_battery(create: Create, log: RunLog) -> list[str]:
     warnings: list[str] = []
     if capacity > 0:
         fraction = charge / capacity
-        log.write("event", t=create.clock.now(), event="battery", charge_mah=charge, capacity_mah=capacity,
-                  voltage_v=values.get(22, 0) / 1000.0)
+        log.write(
+            "event",
+            t=create.clock.now(),
+            event="battery",
+            charge_mah=charge,
+            capacity_mah=capacity,
+            voltage_v=values.get(22, 0) / 1000.0,
+        )
         if fraction < MIN_BATTERY:
-            raise DeviceError(f"battery on {create.port_name} at {fraction:.0%} ({charge} of {capacity} mAh); "
-                              f"charge it before a run")
+            raise DeviceError(
+                f"battery on {create.port_name} at {fraction:.0%} ({charge} of {capacity} mAh); "
+                f"charge it before a run"
+            )
         if fraction < WARN_BATTERY:
             warnings.append(f"battery low: {fraction:.0%} ({charge} of {capacity} mAh)")
     return warnings
 
 
-def execute(create: Create, ref: ReferencePath, mission: Mission, *, clearance_at: Callable[[float, float], float],
-            options: RunOptions | None = None, log: RunLog | None = None,
-            progress: Callable[[dict[str, Any]], None] | None = None,
-            warn: Callable[[str], None] | None = None) -> RunResult:
+def execute(
+    create: Create,
+    ref: ReferencePath,
+    mission: Mission,
+    *,
+    clearance_at: Callable[[float, float], float],
+    options: RunOptions | None = None,
+    log: RunLog | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+    warn: Callable[[str], None] | None = None,
+) -> RunResult:
     """Run the plan on ``create`` (not yet connected; this owns the session and closes it).
 
-    Returns a RunResult; never raises for a safety stop. DeviceError (exit 3) if the robot cannot be
-    reached or refuses the mode; ConnectionLost mid-run becomes a result with exit code 3.
+    Returns a RunResult; never raises once the loop runs: a fault, Ctrl-C or any exception in the loop
+    stops the wheels and becomes a result with exit code 1 (a lost connection: 3). Before the loop, a robot
+    that does not answer, refuses the mode or has a flat battery raises DeviceError (exit 3).
     """
     options = options or RunOptions()
     log = log or RunLog(None)
@@ -211,6 +245,8 @@ def execute(create: Create, ref: ReferencePath, mission: Mission, *, clearance_a
     ctx = LoopContext(ref, limits, options.gains, clearance_at)
     warnings: list[str] = []
     tracker = _Tracker(ref, mission, limits)
+    result: RunResult
+    in_loop = False
     try:
         create.connect()
         for w in _check_battery(create, log):
@@ -227,10 +263,17 @@ def execute(create: Create, ref: ReferencePath, mission: Mission, *, clearance_a
         create.odometry.reset(start_pose(mission, ref))
         sender = _Sender(create, options.refresh_s, limits.half_track_m, limits.speed_step_mps)
         create.start_stream()
-        log.write("event", t=create.clock.now(), event="start", mode=expected_mode.name.lower(),
-                  start_pose=list(create.pose))
-        result = _loop(create, ctx, expected_mode, sender, tracker, log, progress)
-        if result is None:  # goal reached
+        log.write(
+            "event",
+            t=create.clock.now(),
+            event="start",
+            mode=expected_mode.name.lower(),
+            start_pose=list(create.pose),
+        )
+        in_loop = True
+        outcome = _loop(create, ctx, expected_mode, sender, tracker, log, progress)
+        in_loop = False
+        if outcome is None:  # goal reached
             if options.song:
                 try:
                     create.define_song(GOAL_SONG_SLOT, GOAL_SONG)
@@ -241,14 +284,23 @@ def execute(create: Create, ref: ReferencePath, mission: Mission, *, clearance_a
             result = tracker.result(0, "goal reached", None, create.pose, warnings)
         else:
             _safe_stop(create)
-            result = tracker.result(result[0], result[1].detail, result[1].code, create.pose, warnings)
+            result = tracker.result(outcome[0], outcome[1].detail, outcome[1].code, create.pose, warnings)
     except ConnectionLost as error:
         _safe_stop(create)
-        result = tracker.result(3, f"{error} (the robot may still be moving: switch it off)", "connection",
-                                create.pose, warnings)
+        result = tracker.result(
+            3, f"{error} (the robot may still be moving: switch it off)", "connection", create.pose, warnings
+        )
     except KeyboardInterrupt:
         _safe_stop(create)
         result = tracker.result(1, "interrupted (Ctrl-C)", "interrupted", create.pose, warnings)
+    except Exception as error:
+        _safe_stop(create)
+        if not in_loop:
+            raise  # connect, mode or battery failures: DeviceError (exit 3) from the driver
+        text = " ".join(str(error).split()) or "no message"
+        result = tracker.result(
+            1, f"unexpected error ({type(error).__name__}: {text})", "exception", create.pose, warnings
+        )
     except BaseException:
         _safe_stop(create)
         raise
@@ -267,9 +319,16 @@ def _safe_stop(create: Create) -> None:
         pass
 
 
-def _loop(create: Create, ctx: LoopContext, expected_mode: Mode, sender: _Sender, tracker: _Tracker,
-          log: RunLog, progress: Callable[[dict[str, Any]], None] | None) -> tuple[int, StopReason] | None:
-    """The stream-clocked loop. Returns None at the goal, else (exit code, reason) after stopping the wheels."""
+def _loop(
+    create: Create,
+    ctx: LoopContext,
+    expected_mode: Mode,
+    sender: _Sender,
+    tracker: _Tracker,
+    log: RunLog,
+    progress: Callable[[dict[str, Any]], None] | None,
+) -> tuple[int, StopReason] | None:
+    """The stream-clocked loop: None at the goal, else (exit code, reason) once the wheels are stopped."""
     state: LoopState | None = None
     previous_time: float | None = None
     previous_pose: tuple[float, float, float] | None = None
@@ -280,7 +339,7 @@ def _loop(create: Create, ctx: LoopContext, expected_mode: Mode, sender: _Sender
             create.stop()
             tracker.note_stop_step(create.clock.now())
             return 1, StopReason("stream", f"lost sensor stream: {error}")
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         now = frame.time_s
         pose = tuple(create.pose)
         assert len(pose) == 3
@@ -291,14 +350,22 @@ def _loop(create: Create, ctx: LoopContext, expected_mode: Mode, sender: _Sender
         if fault is not None:
             create.stop()  # at once, before anything else
             tracker.note_stop_step(now)
-            log.write("event", t=now, event="fault", code=fault.code, detail=fault.detail, pose=list(pose),
-                      s=tracker.s)
+            log.write(
+                "event",
+                t=now,
+                event="fault",
+                code=fault.code,
+                detail=fault.detail,
+                pose=list(pose),
+                s=tracker.s,
+            )
             return 1, fault
         if state is None:
             state = ctx.initial_state(now)
         result: StepResult = step(state, now, pose, dt, ctx)  # type: ignore[arg-type]
         command, sent = sender.send(result.command, now)
-        tracker.observe(result, now, time.perf_counter() - t0, create.odometry.velocity.v_mps)
+        # The step's own compute time: everything from the frame to the command, less the port write.
+        tracker.observe(result, now, time.thread_time() - t0 - sender.io_s, create.odometry.velocity.v_mps)
         record = result.record
         record["cmd"] = _command_fields(command)
         record["sent"] = sent
@@ -365,11 +432,19 @@ class _Tracker:
     def progress(self) -> dict[str, Any]:
         remaining = max(self.ref.length_m - self.s, 0.0)
         eta = max(self.ref.travel_time_s - self.ref.plan_time_at(self.s), 0.0)
-        return {"phase": self.phase, "s": self.s, "length": self.ref.length_m, "remaining": remaining,
-                "speed": self.speed, "v_meas": self.v_meas, "eta": eta}
+        return {
+            "phase": self.phase,
+            "s": self.s,
+            "length": self.ref.length_m,
+            "remaining": remaining,
+            "speed": self.speed,
+            "v_meas": self.v_meas,
+            "eta": eta,
+        }
 
-    def result(self, code: int, reason: str, stop_code: str | None, pose: Any,
-               warnings: list[str]) -> RunResult:
+    def result(
+        self, code: int, reason: str, stop_code: str | None, pose: Any, warnings: list[str]
+    ) -> RunResult:
         cpu = sorted(self.cpu) or [0.0]
         p99 = cpu[min(len(cpu) - 1, int(math.ceil(0.99 * len(cpu))) - 1)]
         goal = self.mission.goal
@@ -378,18 +453,39 @@ class _Tracker:
         if self.start_time is not None:
             travel = (self.end_time if self.end_time is not None else self.start_time) - self.start_time
         return RunResult(
-            exit_code=code, reason=reason, stop_code=stop_code, final_pose=(x, y, h), final_s_m=self.s,
-            final_position_error_m=math.hypot(x - goal.x_m, y - goal.y_m), travel_time_s=travel,
-            plan_time_s=self.ref.travel_time_s, max_lateral_error_m=self.max_lateral,
+            exit_code=code,
+            reason=reason,
+            stop_code=stop_code,
+            final_pose=(x, y, h),
+            final_s_m=self.s,
+            final_position_error_m=math.hypot(x - goal.x_m, y - goal.y_m),
+            travel_time_s=travel,
+            plan_time_s=self.ref.travel_time_s,
+            max_lateral_error_m=self.max_lateral,
             min_braking_margin_m=self.min_margin if math.isfinite(self.min_margin) else 0.0,
-            steps=len(self.cpu), step_cpu_median_s=statistics.median(cpu), step_cpu_p99_s=p99,
-            brake_overrides=self.overrides, warnings=tuple(warnings))
+            steps=len(self.cpu),
+            step_cpu_median_s=statistics.median(cpu),
+            step_cpu_p99_s=p99,
+            brake_overrides=self.overrides,
+            warnings=tuple(warnings),
+        )
 
     def summary(self, result: RunResult) -> dict[str, Any]:
-        return {"format": FORMAT, "exit_code": result.exit_code, "reason": result.reason,
-                "stop_code": result.stop_code, "final_pose": list(result.final_pose), "final_s": result.final_s_m,
-                "final_position_error": result.final_position_error_m, "travel_time": result.travel_time_s,
-                "plan_time": result.plan_time_s, "max_lateral_error": result.max_lateral_error_m,
-                "min_braking_margin": result.min_braking_margin_m, "steps": result.steps,
-                "step_cpu_median": result.step_cpu_median_s, "step_cpu_p99": result.step_cpu_p99_s,
-                "brake_overrides": result.brake_overrides, "warnings": list(result.warnings)}
+        return {
+            "format": FORMAT,
+            "exit_code": result.exit_code,
+            "reason": result.reason,
+            "stop_code": result.stop_code,
+            "final_pose": list(result.final_pose),
+            "final_s": result.final_s_m,
+            "final_position_error": result.final_position_error_m,
+            "travel_time": result.travel_time_s,
+            "plan_time": result.plan_time_s,
+            "max_lateral_error": result.max_lateral_error_m,
+            "min_braking_margin": result.min_braking_margin_m,
+            "steps": result.steps,
+            "step_cpu_median": result.step_cpu_median_s,
+            "step_cpu_p99": result.step_cpu_p99_s,
+            "brake_overrides": result.brake_overrides,
+            "warnings": list(result.warnings),
+        }

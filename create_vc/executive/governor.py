@@ -33,8 +33,15 @@ class SpeedLimits:
     # Create 2's speed controller rounds each wheel to ~28.5 mm/s steps (C2 spec, oi_facts §2.2), so the
     # wheels may run up to half a step faster than commanded: the monitor keeps that half step in reserve.
     speed_step_mps: float = 0.0
+    # Odometry error the braking monitor allows for, per metre driven (capped): 0.1 % of the distance.
+    odometry_drift_per_m: float = 0.001
+    odometry_drift_cap_m: float = 0.05
     stop_tolerance_m: float = 0.003  # arrived at a stop when this close and (nearly) at rest
     stop_decel_fraction: float = 0.8
+    # Change of the wheel-speed difference per second while tracking (each wheel ± this): a curvature step
+    # becomes a ramp the motors follow, well inside their ~1.5 m/s² (simulator default).
+    wheel_accel_mps2: float = 0.5
+    min_turn_radius_m: float = 0.3  # the plan's tightest arcs, for the curvature feedforward window
     spin_speed_mps: float = 0.12  # wheel speed cap for turns in place
     spin_tolerance_rad: float = 0.01
 
@@ -52,7 +59,9 @@ class SpeedDecision:
 
 def safe_speed(clearance_m: float, limits: SpeedLimits) -> float:
     """The braking monitor's limit on the command: d⁻¹(c) with the loop's latency, less half a speed step."""
-    v = float(stoppable_speed(clearance_m, limits.decel_mps2, limits.reaction_time_s + limits.monitor_latency_s))
+    v = float(
+        stoppable_speed(clearance_m, limits.decel_mps2, limits.reaction_time_s + limits.monitor_latency_s)
+    )
     return max(v - limits.speed_step_mps / 2.0, 0.0)
 
 
@@ -72,8 +81,15 @@ def rate_limited(previous_mps: float, target_mps: float, dt_s: float, limits: Sp
     return previous_mps - math.copysign(min(abs(previous_mps) - abs(goal), down), previous_mps)
 
 
-def govern_speed(previous_mps: float, plan_speed_mps: float, remaining_m: float, clearance_m: float,
-                 curvature_per_m: float, dt_s: float, limits: SpeedLimits) -> SpeedDecision:
+def govern_speed(
+    previous_mps: float,
+    plan_speed_mps: float,
+    remaining_m: float,
+    clearance_m: float,
+    curvature_per_m: float,
+    dt_s: float,
+    limits: SpeedLimits,
+) -> SpeedDecision:
     """The forward speed for this step (≥ 0) given the plan, the distance to the next stop, the clearance."""
     v_safe = safe_speed(clearance_m, limits)
     candidates = [(limits.max_speed_mps, "max")]
@@ -87,8 +103,9 @@ def govern_speed(previous_mps: float, plan_speed_mps: float, remaining_m: float,
     # with a reserve, so a robot running slightly ahead of its command (Create 2 speed steps, latency)
     # can still be brought back onto it within decel.
     stop_decel = limits.stop_decel_fraction * limits.decel_mps2
-    candidates.append((float(stoppable_speed(max(remaining_m - limits.stop_tolerance_m / 2, 0.0), stop_decel)),
-                       "stop"))
+    candidates.append(
+        (float(stoppable_speed(max(remaining_m - limits.stop_tolerance_m / 2, 0.0), stop_decel)), "stop")
+    )
     candidates.append((WHEEL_MAX_MPS / (1.0 + abs(curvature_per_m) * limits.half_track_m), "wheel"))
     candidates.append((v_safe, "brake"))
     target, limit = min(candidates, key=lambda c: c[0])

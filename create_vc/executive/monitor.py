@@ -31,7 +31,11 @@ def frame_fault(frame: Any, expected_mode: Any) -> StopReason | None:
     """A bump, wheel drop, cliff or unexpected OI mode in one sensor frame (driver SensorFrame)."""
     bumps = frame.bumps
     if bumps.any_bump:
-        side = "left and right" if bumps.bump_left and bumps.bump_right else ("left" if bumps.bump_left else "right")
+        side = (
+            "left and right"
+            if bumps.bump_left and bumps.bump_right
+            else ("left" if bumps.bump_left else "right")
+        )
         return StopReason("bump", f"bump ({side} bumper)")
     if frame.wheel_drop:
         return StopReason("wheel_drop", "wheel drop")
@@ -40,12 +44,18 @@ def frame_fault(frame: Any, expected_mode: Any) -> StopReason | None:
     mode = frame.mode
     if 35 in frame.values and mode != expected_mode:
         name = getattr(mode, "name", None) or f"invalid report {frame.values.get(35)}"
-        return StopReason("mode", f"unexpected OI mode {name} (expected {getattr(expected_mode, 'name', expected_mode)})")
+        return StopReason(
+            "mode", f"unexpected OI mode {name} (expected {getattr(expected_mode, 'name', expected_mode)})"
+        )
     return None
 
 
-def odometry_jump(previous: tuple[float, float, float], current: tuple[float, float, float],
-                  dt_s: float, wheel_base_m: float) -> StopReason | None:
+def odometry_jump(
+    previous: tuple[float, float, float],
+    current: tuple[float, float, float],
+    dt_s: float,
+    wheel_base_m: float,
+) -> StopReason | None:
     """An odometry step no real wheel motion can make in ``dt_s``: corrupt encoder data or a lost frame run.
 
     The bound is twice what the firmware's 0.5 m/s wheels could do in the interval, plus 1 cm / 0.05 rad.
@@ -56,6 +66,8 @@ def odometry_jump(previous: tuple[float, float, float], current: tuple[float, fl
     max_move = 2.0 * _WHEEL_MAX_MPS * dt + 0.01
     max_turn = 2.0 * (2.0 * _WHEEL_MAX_MPS / wheel_base_m) * dt + 0.05
     if moved > max_move or turned > max_turn:
-        return StopReason("odometry_jump",
-                          f"odometry jump ({moved * 1000:.0f} mm, {math.degrees(turned):.0f}° in {dt * 1000:.0f} ms)")
+        return StopReason(
+            "odometry_jump",
+            f"odometry jump ({moved * 1000:.0f} mm, {math.degrees(turned):.0f}° in {dt * 1000:.0f} ms)",
+        )
     return None

@@ -50,8 +50,12 @@ class Piece:
         turn = 1.0 if self.sweep_rad >= 0.0 else -1.0
         phi = self.start_angle_rad + turn * sigma_m / self.radius_m
         cx, cy = self.start
-        return (cx + self.radius_m * math.cos(phi), cy + self.radius_m * math.sin(phi),
-                wrap_angle(phi + turn * math.pi / 2.0), turn / self.radius_m)
+        return (
+            cx + self.radius_m * math.cos(phi),
+            cy + self.radius_m * math.sin(phi),
+            wrap_angle(phi + turn * math.pi / 2.0),
+            turn / self.radius_m,
+        )
 
 
 @dataclass(frozen=True)
@@ -107,8 +111,12 @@ def _xy(value: Any) -> tuple[float, float]:
 class ReferencePath:
     """Lines and arcs laid end to end by arc length, the plan's speed by progress, and the turns in place."""
 
-    def __init__(self, segments: Iterable[Any], samples: NDArray[np.float64] | Sequence[Sequence[float]],
-                 source: str = "plan") -> None:
+    def __init__(
+        self,
+        segments: Iterable[Any],
+        samples: NDArray[np.float64] | Sequence[Sequence[float]],
+        source: str = "plan",
+    ) -> None:
         self.source = source
         pieces: list[Piece] = []
         turns: list[Turn] = []
@@ -129,8 +137,18 @@ class ReferencePath:
                         raise InputError(f"{source}: segments[{i}]: arc radius must be > 0 and sweep finite")
                     length = radius * abs(sweep)
                     if length > 1e-9:
-                        pieces.append(Piece("arc", s, length, _xy(_get(seg, "center")), (0.0, 0.0), radius,
-                                            float(_get(seg, "start_angle_rad", "start_angle")), sweep))
+                        pieces.append(
+                            Piece(
+                                "arc",
+                                s,
+                                length,
+                                _xy(_get(seg, "center")),
+                                (0.0, 0.0),
+                                radius,
+                                float(_get(seg, "start_angle_rad", "start_angle")),
+                                sweep,
+                            )
+                        )
                         s += length
                 elif kind == "turn":
                     h0 = float(_get(seg, "start_heading_rad", "start_heading"))
@@ -139,7 +157,9 @@ class ReferencePath:
                 else:
                     raise InputError(f"{source}: segments[{i}]: unknown kind {kind!r} (line, arc or turn)")
         except (KeyError, TypeError, ValueError) as error:
-            raise InputError(f"{source}: segments: malformed segment ({error}); re-plan the mission") from None
+            raise InputError(
+                f"{source}: segments: malformed segment ({error}); re-plan the mission"
+            ) from None
         self.pieces: tuple[Piece, ...] = tuple(pieces)
         self.turns: tuple[Turn, ...] = tuple(turns)
         self.length_m = s
@@ -185,17 +205,41 @@ class ReferencePath:
         p = self.pieces[i]
         return p.at(min(s - p.s0_m, p.length_m))
 
-    def project(self, x_m: float, y_m: float, heading_rad: float, s_prev_m: float,
-                back_m: float = 0.05, ahead_m: float = 0.25,
-                s_min_m: float = 0.0, s_max_m: float | None = None) -> Projection:
+    def mean_curvature(self, s0_m: float, s1_m: float) -> float:
+        """Mean curvature over [s0, s1] (clamped to the path): the heading change divided by the length."""
+        s0, s1 = max(min(s0_m, s1_m), 0.0), min(max(s0_m, s1_m), self.length_m)
+        if s1 - s0 < 1e-9:
+            return self.at(s0)[3]
+        i0 = max(int(np.searchsorted(self._piece_s0, s0, side="right")) - 1, 0)
+        total = 0.0
+        for p in self.pieces[i0:]:
+            if p.s0_m >= s1:
+                break
+            if p.kind == "arc":
+                overlap = min(s1, p.s0_m + p.length_m) - max(s0, p.s0_m)
+                if overlap > 0.0:
+                    total += math.copysign(overlap / p.radius_m, p.sweep_rad)
+        return total / (s1 - s0)
+
+    def project(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_rad: float,
+        s_prev_m: float,
+        back_m: float = 0.05,
+        ahead_m: float = 0.25,
+        s_min_m: float = 0.0,
+        s_max_m: float | None = None,
+    ) -> Projection:
         """Project a pose on the path within [s_prev − back, s_prev + ahead] ∩ [s_min, s_max]."""
         s_hi = self.length_m if s_max_m is None else min(s_max_m, self.length_m)
         lo_s = max(s_min_m, s_prev_m - back_m)
         hi_s = min(s_hi, s_prev_m + ahead_m)
         i0 = max(int(np.searchsorted(self._s, lo_s, side="right")) - 1, 0)
         i1 = min(int(np.searchsorted(self._s, hi_s, side="left")) + 1, len(self._s))
-        a = self._xy[i0:i1 - 1]
-        b = self._xy[i0 + 1:i1]
+        a = self._xy[i0 : i1 - 1]
+        b = self._xy[i0 + 1 : i1]
         if len(a) == 0:
             s = min(max(s_prev_m, lo_s), hi_s)
         else:
@@ -217,7 +261,9 @@ class ReferencePath:
 
     def _build_speed(self, samples: NDArray[np.float64]) -> None:
         if samples.ndim != 2 or samples.shape[1] != 5 or len(samples) < 2 or not np.all(np.isfinite(samples)):
-            raise InputError(f"{self.source}: samples must be a list of at least 2 finite [t, x, y, heading, v]")
+            raise InputError(
+                f"{self.source}: samples must be a list of at least 2 finite [t, x, y, heading, v]"
+            )
         # Progress of each sample: project them in order, each from the previous one's s, so the plan's own
         # speeds are found by the same projection the loop uses.
         s_samples = np.empty(len(samples))
@@ -230,6 +276,32 @@ class ReferencePath:
         self._speed_v = np.abs(samples[:, 4])
         self._speed_t = samples[:, 0]
         self.travel_time_s = float(samples[-1, 0] - samples[0, 0])
+
+    def set_wheel_limit(self, wheel_max_mps: float, half_track_m: float, decel_mps2: float) -> None:
+        """Cap the speed profile where a curve needs an outer wheel above ``wheel_max_mps``, braking into it.
+
+        On an arc of curvature κ the outer wheel turns at v(1 + |κ|·b/2); the firmware clamps each wheel to
+        0.5 m/s, which would bend the path. The cap v_w(s) = wheel_max/(1 + |κ(s)|·b/2) gets a backward
+        pass at ``decel_mps2`` so the robot is already slow enough when it reaches the curve.
+        """
+        if not len(self._s):
+            return
+        kappa = np.zeros(len(self._s))
+        for p in self.pieces:
+            if p.kind == "arc":
+                # both ends inclusive, so a dense point at a joint sees the sharper side
+                mask = (self._s >= p.s0_m - 1e-9) & (self._s <= p.s0_m + p.length_m + 1e-9)
+                kappa[mask] = np.maximum(kappa[mask], 1.0 / p.radius_m)
+        cap = wheel_max_mps / (1.0 + kappa * half_track_m)
+        ds = np.diff(self._s)
+        for i in range(len(cap) - 2, -1, -1):
+            cap[i] = min(cap[i], math.sqrt(cap[i + 1] ** 2 + 2.0 * decel_mps2 * ds[i]))
+        self._wheel_cap = cap
+
+    def wheel_cap_at(self, s_m: float) -> float:
+        """The wheel-limit speed cap at progress ``s_m`` (inf until set_wheel_limit is called)."""
+        cap = getattr(self, "_wheel_cap", None)
+        return math.inf if cap is None else float(np.interp(s_m, self._s, cap))
 
     def speed_at(self, s_m: float) -> float:
         """The plan's speed in m/s at progress ``s_m`` (linear between samples)."""
@@ -244,7 +316,7 @@ class ReferencePath:
         return self.at(0.0)[2]
 
     def stops(self) -> list[float]:
-        """Progress values where the robot must be at rest: each turn in place after the start, and the goal."""
+        """Progress values where the robot must be at rest: each inner turn in place, and the goal."""
         inner = sorted({round(t.s_m, 9) for t in self.turns if 1e-6 < t.s_m < self.length_m - 1e-6})
         return [*inner, self.length_m]
 

@@ -57,13 +57,17 @@ def load_run(path: str | os.PathLike[str]) -> RunData:
         except json.JSONDecodeError as error:
             if number == len(lines) and not line.endswith("\n"):
                 break  # a last line cut off by a crash: keep what came before
-            raise InputError(f"{source}: line {number}: not JSON ({error.msg}); expected a create-vc run log") from None
+            raise InputError(
+                f"{source}: line {number}: not JSON ({error.msg}); expected a create-vc run log"
+            ) from None
         if not isinstance(row, dict) or "kind" not in row:
             raise InputError(f"{source}: line {number}: expected an object with a 'kind'")
         kind = row["kind"]
         if kind == "header":
             if row.get("format") != FORMAT:
-                raise InputError(f"{source}: line {number}: format {row.get('format')!r}, expected {FORMAT!r}")
+                raise InputError(
+                    f"{source}: line {number}: format {row.get('format')!r}, expected {FORMAT!r}"
+                )
             header = row
         elif header is None:
             raise InputError(f"{source}: line {number}: no header line first; not a create-vc run log")
@@ -92,10 +96,10 @@ def _polyline_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
     len2 = np.maximum((d * d).sum(axis=1), 1e-18)
     out = np.empty(len(points))
     for i in range(0, len(points), 256):
-        p = points[i:i + 256, None, :]
+        p = points[i : i + 256, None, :]
         t = np.clip(((p - a) * d).sum(axis=2) / len2, 0.0, 1.0)
         foot = a + t[..., None] * d
-        out[i:i + 256] = np.sqrt(((p - foot) ** 2).sum(axis=2)).min(axis=1)
+        out[i : i + 256] = np.sqrt(((p - foot) ** 2).sum(axis=2)).min(axis=1)
     return out
 
 
@@ -105,17 +109,26 @@ def figures(run: RunData) -> dict[str, Any]:
     track = run.track_steps
     goal = h.get("goal")
     last = run.steps[-1]
-    out: dict[str, Any] = {"mission": h.get("mission"), "model": h.get("model"), "plan_time": h.get("plan_time")}
+    out: dict[str, Any] = {
+        "mission": h.get("mission"),
+        "model": h.get("model"),
+        "plan_time": h.get("plan_time"),
+    }
     out["result"] = run.summary.get("reason") if run.summary else "no summary line (the run was cut short)"
     out["exit_code"] = run.summary.get("exit_code") if run.summary else None
     if track:
-        out["travel_time"] = run.steps[-1]["t"] - run.steps[0]["t"]  # from the first step, start turn included
+        out["travel_time"] = (
+            run.steps[-1]["t"] - run.steps[0]["t"]
+        )  # from the first step, start turn included
         out["max_lateral_error"] = max(abs(s.get("lateral_error", 0.0)) for s in track)
         out["final_lateral_error"] = abs(track[-1].get("lateral_error", 0.0))
         decel, reaction = h.get("decel"), h.get("reaction_time", 0.0)
         if decel:
-            margins = [s["clearance"] - float(braking_distance(s["v_cmd"], decel, reaction or 0.0))
-                       for s in track if s.get("clearance") is not None]
+            margins = [
+                s["clearance"] - float(braking_distance(s["v_cmd"], decel, reaction or 0.0))
+                for s in track
+                if s.get("clearance") is not None
+            ]
             out["min_braking_margin"] = min(margins) if margins else None
     if goal:
         x, y = last["pose"][0], last["pose"][1]
@@ -140,14 +153,21 @@ def format_summary(run: RunData) -> str:
     lines = [f"run of {f['mission']} ({f['model']}): {f['result']}"]
     if "travel_time" in f:
         plan = f.get("plan_time")
-        lines.append(f"travel time            {f['travel_time']:.2f} s" + (f" (plan {plan:.2f} s)" if plan else ""))
+        lines.append(
+            f"travel time            {f['travel_time']:.2f} s" + (f" (plan {plan:.2f} s)" if plan else "")
+        )
     lines.append(f"max tracking error     {mm('max_lateral_error')}")
-    lines.append(f"final tracking error   {mm('final_lateral_error')} lateral, {mm('final_position_error')} to the goal"
-                 " (odometry)")
+    lines.append(
+        f"final tracking error   {mm('final_lateral_error')} lateral, "
+        f"{mm('final_position_error')} to the goal"
+        " (odometry)"
+    )
     lines.append(f"min braking margin     {mm('min_braking_margin')}  (clearance − d(commanded speed))")
     if "truth_final_position_error" in f:
-        lines.append(f"simulator truth        final position error {mm('truth_final_position_error')}, "
-                     f"max distance from the planned path {mm('truth_max_path_error')}")
+        lines.append(
+            f"simulator truth        final position error {mm('truth_final_position_error')}, "
+            f"max distance from the planned path {mm('truth_max_path_error')}"
+        )
     return "\n".join(lines)
 
 
@@ -190,9 +210,17 @@ def plot_run(run: RunData, path: str | os.PathLike[str]) -> None:
         t0 = track[0]["t"]
         t = np.array([s["t"] - t0 for s in track])
         ax_speed.plot(t, [s["v_cmd"] for s in track], color="tab:orange", label="commanded")
-        ax_speed.plot(t, [s.get("v_meas", 0.0) for s in track], color="tab:red", lw=0.8, label="measured (odometry)")
-        ax_speed.plot(t, [s.get("v_safe", np.nan) for s in track], ":", color="0.4", lw=0.8,
-                      label="braking monitor limit")
+        ax_speed.plot(
+            t, [s.get("v_meas", 0.0) for s in track], color="tab:red", lw=0.8, label="measured (odometry)"
+        )
+        ax_speed.plot(
+            t,
+            [s.get("v_safe", np.nan) for s in track],
+            ":",
+            color="0.4",
+            lw=0.8,
+            label="braking monitor limit",
+        )
     ax_speed.set_ylim(0.0, max(0.05, 1.15 * (float(samples[:, 4].max()) if len(samples) else 0.5)))
     ax_speed.set_xlabel("time since the start of tracking (s)")
     ax_speed.set_ylabel("speed (m/s)")

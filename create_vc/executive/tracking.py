@@ -44,8 +44,9 @@ def _sinc(x: float) -> float:
     return 1.0 if abs(x) < 1e-6 else math.sin(x) / x
 
 
-def curvature_command(kappa_ref: float, lateral_error_m: float, heading_error_rad: float,
-                      gains: TrackingGains) -> float:
+def curvature_command(
+    kappa_ref: float, lateral_error_m: float, heading_error_rad: float, gains: TrackingGains
+) -> float:
     """The commanded curvature (1/m, + = left) for forward motion along the path."""
     if not gains.enabled:
         return kappa_ref

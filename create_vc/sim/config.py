@@ -34,7 +34,8 @@ may repeat, any other key may appear once; unknown keys are errors because they 
 ``wheel_drop_at``  ``t[:wheel]`` wheel left|right|caster (caster: create1 only; default left) drops at t s.
 ``mode_offset``    ``0`` | ``1``: add 1 to packet 35, like some Roomba 6xx (default 0).
 ``battery_capacity`` mAh (default 3000). ``battery_charge``: mAh at power-on (default 2700).
-``timeout_cap``    s of simulated time a lockstep read with ``timeout=None`` waits at most (default 10).
+``timeout_cap``    s a read with ``timeout=None`` waits at most (default 10; simulated s in lockstep),
+                   so a silent robot never hangs a test.
 ``tx_buffer``      bytes of the robot's transmit buffer; a stream that outgrows the baud fills it and
                    frames come late, then truncated (corrupt). Default 256.
 =================  ==================================================================================

@@ -44,14 +44,21 @@ Choices where the specs are silent (oi_facts.md §9), as real drivers rely on th
   (so a script without waits loops once per tick instead of hanging); a 153 from the host while a
   script runs restarts it. A trailing incomplete command in a script is dropped.
 - Create 1 Play while a song plays is ignored (C1); on Create 2 a Play restarts with the new song.
+  Songs are only timed (packets 36/37), not heard; the beep of Start from Off is not modelled.
+- Streams keep going during waits; a running script survives mode changes except the change to Off.
 - Power (133, C2): mode Passive, wheels stop, stream paused; the simulated robot stays awake.
 - Stop (173, C2) and Reset (7): mode Off, stream cleared. Reset also restores the default baud and
   prints its banner: "Soft reset!" after 15 ms, a 0xFE byte at 1 s, a welcome line at 3 s, the firmware
   version at 4 s, then a battery line each second until Start.
 - Baud (129): the new rate applies to every byte after the command; host bytes arriving in the next
-  100 ms are lost. Codes above 11 are ignored.
+  100 ms are lost. Codes above 11 are ignored. A Create 1 at 115200 loses every host byte that starts
+  less than 200 µs after the last one it took (C1: "characters may be lost"), counted in ``lost_pacing``.
 - Battery: the current is -(idle + k·mean |wheel speed|) mA, the charge falls by it, the voltage
   follows the charge (13.0 V empty to 16.5 V full, minus 0.1 Ω·current); temperature stays 25 °C.
+- Not modelled (their packets read their idle values): the wall and light-bump sensors (8, 27,
+  45-51), IR (17, 52, 53), virtual wall, overcurrents, dirt, charging and the dock, LEDs, brushes,
+  cargo-bay I/O, the 5-minute Passive sleep of Create 2, the Create 1 demos and Create 2 cleaning
+  (their commands only change the mode to Passive).
 """
 
 from __future__ import annotations
@@ -85,7 +92,8 @@ _CONST = 256  # vals[_CONST + c] == c: constant bytes (header, n, ids) fetched b
 _CLIFF_INDEX = {"left": 0, "front_left": 1, "front_right": 2, "right": 3}
 _CLIFF_FLOOR_SIGNAL = 2600  # cliff signal over a floor (0..4095); near 0 over a drop
 _MODE_CHANGERS_PASSIVE = (134, 135, 136, 143)
-_VOLT_EMPTY_MV, _VOLT_FULL_MV = 13000.0, 16500.0
+_VOLT_EMPTY_MV, _VOLT_SPAN_MV = 13000.0, 3500.0  # 13.0 V empty .. 16.5 V full
+_TICK_HOURS = TICK_S / 3600.0
 
 
 def _s16(data: bytes, offset: int) -> int:
@@ -109,6 +117,7 @@ class Stats:
         self.ignored_passive = 0
         self.ignored_waiting = 0
         self.ignored_baud = 0
+        self.lost_pacing = 0
         self.bad_requests = 0
         self.frames = 0
         self.replies = 0
@@ -150,10 +159,16 @@ class Firmware:
         self._parser = CommandParser(model)
         self.mode = Mode.OFF
         self._cmd_left = self._cmd_right = 0.0  # commanded wheel speeds, mm/s
+        self._idle_ma = -config.idle_current_ma
+        self._motion_ma = config.motion_current_ma_per_mps
+        self._inv_capacity = 1.0 / config.battery_capacity_mah
+        self._drop_bits = 0
+        self._moving = False
         self.vals: list[int] = [0] * 512
         for c in range(256):
             self.vals[_CONST + c] = c
         self._init_sensors()
+        self.vals[35] = int(self.mode) + config.mode_report_offset
         self._dist_mm = 0.0
         self._angle_deg = 0.0
         self._enc_left = self._enc_right = 0.0
@@ -196,49 +211,48 @@ class Firmware:
             v[32] = 0x10  # device-detect/BRC input reads high (inactive) by default
 
     def _refresh(self, now: float) -> None:
-        """Update every packet that can change, once per tick."""
+        """Update every packet that can change, once per tick (the hot path: plain floats and ints)."""
         v = self.vals
         ph = self.physics
-        drops = self.drops
-        bits = (ph.bump_right and 1 or 0) | (ph.bump_left and 2 or 0)
-        if drops["right"]:
-            bits |= 4
-        if drops["left"]:
-            bits |= 8
-        if drops["caster"] and self.c1:
-            bits |= 16
-        v[7] = bits
-        v[35] = int(self.mode) + self.config.mode_report_offset
-        v[37] = 1 if now < self._song_until else 0
+        v[7] = self._drop_bits | (1 if ph.bump_right else 0) | (2 if ph.bump_left else 0)
+        if self._song_until >= 0.0 and now >= self._song_until:
+            v[37] = 0
+            self._song_until = -1.0
         if self._buttons_until >= 0.0 and now >= self._buttons_until:
             v[18] = 0
             self._buttons_until = -1.0
         # Battery: current from the motion, charge integrates it, voltage follows the charge.
-        mean_speed = 0.5 * (abs(ph.left_mps) + abs(ph.right_mps))
-        current = -(self.config.idle_current_ma + self.config.motion_current_ma_per_mps * mean_speed)
+        left, right = ph.left_mps, ph.right_mps
+        current = self._idle_ma - self._motion_ma * 0.5 * (abs(left) + abs(right))
         self.current_ma = current
-        charge = self.charge_mah + current * (TICK_S / 3600.0)
-        self.charge_mah = charge = charge if charge > 0.0 else 0.0
-        v[22] = self._voltage_mv(charge, current)
+        charge = self.charge_mah + current * _TICK_HOURS
+        if charge < 0.0:
+            charge = 0.0
+        self.charge_mah = charge
+        fraction = charge * self._inv_capacity
+        v[22] = int(_VOLT_EMPTY_MV + _VOLT_SPAN_MV * (fraction if fraction < 1.0 else 1.0) + 0.1 * current)
         v[23] = int(current)
         v[25] = int(charge) if charge < 65535 else 65535
-        if not self.c1:
-            left_mm = ph.left_mps * 1000.0
-            right_mm = ph.right_mps * 1000.0
-            v[54] = int(60.0 + 0.8 * abs(left_mm)) if left_mm else 0
-            v[55] = int(60.0 + 0.8 * abs(right_mm)) if right_mm else 0
-            enc = int(math.floor(self._enc_left))
-            v[43] = ((enc + 32768) & 0xFFFF) - 32768
-            enc = int(math.floor(self._enc_right))
-            v[44] = ((enc + 32768) & 0xFFFF) - 32768
-            # Stasis: forward progress (both wheels forward, not turning much, not pushing a wall).
-            v[58] = 1 if (left_mm > 10.0 and right_mm > 10.0 and abs(left_mm - right_mm) < 50.0
-                          and not ph.in_contact) else 0
+        if self._moving or left or right:
+            self._moving = bool(left or right)
+            if not self.c1:
+                self._refresh_create2(left * 1000.0, right * 1000.0)
+
+    def _refresh_create2(self, left_mm: float, right_mm: float) -> None:
+        v = self.vals
+        v[54] = int(60.0 + 0.8 * abs(left_mm)) if left_mm else 0
+        v[55] = int(60.0 + 0.8 * abs(right_mm)) if right_mm else 0
+        enc = int(math.floor(self._enc_left))
+        v[43] = ((enc + 32768) & 0xFFFF) - 32768
+        enc = int(math.floor(self._enc_right))
+        v[44] = ((enc + 32768) & 0xFFFF) - 32768
+        # Stasis: forward progress (both wheels forward, not turning much, not pushing a wall).
+        forward = left_mm > 10.0 and right_mm > 10.0 and abs(left_mm - right_mm) < 50.0
+        v[58] = 1 if forward and not self.physics.in_contact else 0
 
     def _voltage_mv(self, charge_mah: float, current_ma: float) -> int:
-        capacity = self.config.battery_capacity_mah
-        fraction = min(charge_mah / capacity, 1.0) if capacity > 0 else 0.0
-        return int(_VOLT_EMPTY_MV + (_VOLT_FULL_MV - _VOLT_EMPTY_MV) * fraction + 0.1 * current_ma)
+        fraction = min(charge_mah * self._inv_capacity, 1.0)
+        return int(_VOLT_EMPTY_MV + _VOLT_SPAN_MV * fraction + 0.1 * current_ma)
 
     def set_cliff(self, sensor: str, on: bool) -> None:
         """A cliff appears under (or leaves) one of the four cliff sensors."""
@@ -252,6 +266,9 @@ class Firmware:
         self.drops[wheel] = on
         drops = self.drops
         self.physics.lifted = drops["left"] or drops["right"] or (self.c1 and drops["caster"])
+        self._drop_bits = (4 if drops["right"] else 0) | (8 if drops["left"] else 0)
+        if self.c1 and drops["caster"]:
+            self._drop_bits |= 16
 
     # -- requests -------------------------------------------------------------------------------
 

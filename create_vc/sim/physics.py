@@ -89,8 +89,10 @@ class Physics:
 
     def step(self, dt: float) -> tuple[float, float]:
         """Advance ``dt`` seconds; return each wheel's own travel (what its encoder sees), m."""
-        dv = self.motor_accel_mps2 * dt
         old_left, old_right = self.left_mps, self.right_mps
+        if not (old_left or old_right or self.target_left or self.target_right):
+            return 0.0, 0.0  # standing still
+        dv = self.motor_accel_mps2 * dt
         new_left, new_right = self.target_left, self.target_right
         if new_left - old_left > dv:
             new_left = old_left + dv

@@ -30,6 +30,9 @@ from firmware_protocol import DEFAULT_BAUD, Model, as_model, geometry
 
 Point = tuple[float, float]
 
+#: Create 1 at 115200 baud needs this gap between character onsets (C1 spec).
+CREATE1_FAST_GAP_S = 200e-6
+
 #: The Linux tty layer buffers this many received bytes; more are lost until the host reads.
 HOST_BUFFER_BYTES = 4095
 
@@ -100,6 +103,7 @@ class Simulator:
         self._next_tick = self._tick_index * TICK_S
         self._input: deque[tuple[float, int]] = deque()
         self._in_free_s = 0.0
+        self._last_onset_s = -1.0
         self._events: list[tuple[float, int, Event]] = []
         self._event_seq = 0
         self._trace: list[tuple] = []
@@ -165,9 +169,20 @@ class Simulator:
         t = self._in_free_s if self._in_free_s > now else now
         latency = self.config.latency_s
         append = self._input.append
-        for byte in data:
-            t += bt
-            append((t + latency, byte))
+        if self.model is Model.CREATE1 and self.firmware.baud == 115200:
+            # C1: at 115200 the onsets of consecutive characters must be >= 200 µs apart, "or characters
+            # may be lost"; here a character that comes sooner after the last one taken is always lost.
+            for byte in data:
+                t += bt
+                if t - self._last_onset_s < CREATE1_FAST_GAP_S + bt - 1e-12:
+                    self.stats.lost_pacing += 1
+                    continue
+                self._last_onset_s = t - bt
+                append((t + latency, byte))
+        else:
+            for byte in data:
+                t += bt
+                append((t + latency, byte))
         self._in_free_s = t
 
     def take_output(self) -> bytes:
@@ -268,7 +283,7 @@ def build_simulator(config: SimConfig, clock: LockstepClock | RealtimeClock | No
     radius = 0.17
     model = config.model
     if config.mission:
-        from create_vc.mission import load_mission  # type: ignore[attr-defined]
+        from create_vc.mission import load_mission
 
         mission = load_mission(config.mission)
         world = mission.world

@@ -63,10 +63,12 @@ class Resolution:
 #: Spacing of the heuristic's grid (m).
 HEURISTIC_GRID_M = 0.025
 
-COARSE = Resolution("coarse", step_m=0.2, cell_m=0.1, headings=24, curvatures_per_side=2, speed_bins_per_step=2,
-                    sample_m=0.02)
-FINE = Resolution("fine", step_m=0.1, cell_m=0.05, headings=48, curvatures_per_side=3, speed_bins_per_step=4,
-                  sample_m=0.01)
+COARSE = Resolution(
+    "coarse", step_m=0.2, cell_m=0.1, headings=16, curvatures_per_side=2, speed_bins_per_step=2, sample_m=0.02
+)
+FINE = Resolution(
+    "fine", step_m=0.1, cell_m=0.05, headings=32, curvatures_per_side=2, speed_bins_per_step=2, sample_m=0.01
+)
 
 
 @dataclass(frozen=True)
@@ -126,7 +128,9 @@ class _Heuristic:
         nx = int(math.ceil((maxx - minx) / spacing_m)) + 1
         ny = int(math.ceil((maxy - miny) / spacing_m)) + 1
         self.shape = (nx, ny)
-        gx, gy = np.meshgrid(minx + spacing_m * np.arange(nx), miny + spacing_m * np.arange(ny), indexing="ij")
+        gx, gy = np.meshgrid(
+            minx + spacing_m * np.arange(nx), miny + spacing_m * np.arange(ny), indexing="ij"
+        )
         clr = ws.clearance(np.column_stack((gx.ravel(), gy.ravel()))).reshape(nx, ny)
         idx = np.arange(nx * ny).reshape(nx, ny)
         rows, cols, costs = [], [], []
@@ -139,14 +143,18 @@ class _Heuristic:
             yb = slice(max(0, dy), ny - max(0, -dy) if dy < 0 else ny)
             ca, cb = clr[xa, ya], clr[xb, yb]
             best = 0.5 * (ca + cb + length)  # highest clearance anywhere on the edge (1-Lipschitz)
-            v_up = np.minimum(stoppable_speed(best, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
+            v_up = np.minimum(
+                stoppable_speed(best, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps
+            )
             ok = best > 0.0
             rows.append(idx[xa, ya][ok])
             cols.append(idx[xb, yb][ok])
             costs.append(length / v_up[ok])
         r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
-        graph = coo_matrix((np.concatenate((w, w)), (np.concatenate((r, c)), np.concatenate((c, r)))),
-                           shape=(nx * ny, nx * ny)).tocsr()
+        graph = coo_matrix(
+            (np.concatenate((w, w)), (np.concatenate((r, c)), np.concatenate((c, r)))),
+            shape=(nx * ny, nx * ny),
+        ).tocsr()
         gi = self._index(np.array([goal]))[0]
         dist = dijkstra(graph, indices=int(gi))
         self.table = weight * dist.reshape(nx, ny)
@@ -189,8 +197,9 @@ def reference_search(
     frac = s_samp[1:] / L  # (n,)
     # Lateral acceleration caps v² on each curvature: v² ≤ a_lat/|κ| (r_min(v) = v²/a_lat).
     if robot.max_lateral_accel_mps2 is not None:
-        u_curv = np.where(np.abs(kappas) > 1e-12, robot.max_lateral_accel_mps2 / np.maximum(np.abs(kappas), 1e-12),
-                          math.inf)
+        u_curv = np.where(
+            np.abs(kappas) > 1e-12, robot.max_lateral_accel_mps2 / np.maximum(np.abs(kappas), 1e-12), math.inf
+        )
     else:
         u_curv = np.full(len(kappas), math.inf)
 
@@ -200,8 +209,12 @@ def reference_search(
     cell = res.cell_m
 
     def bin_of(x: float, y: float, th: float, u0: float) -> tuple[int, int, int, int]:
-        return (math.floor(x / cell), math.floor(y / cell), int(round(th / dth)) % res.headings,
-                int(u0 / q_bin + 1e-9))
+        return (
+            math.floor(x / cell),
+            math.floor(y / cell),
+            int(round(th / dth)) % res.headings,
+            int(u0 / q_bin + 1e-9),
+        )
 
     # Node store (parallel lists): pose, v², parent, how reached.
     nx_: list[float] = []
@@ -213,8 +226,9 @@ def reference_search(
     best: dict[tuple[int, int, int, int], float] = {}
     heap: list[tuple[float, float, int]] = []
 
-    def push(x: float, y: float, th: float, u0: float, g: float, parent: int, how: tuple[str, float],
-             hval: float) -> None:
+    def push(
+        x: float, y: float, th: float, u0: float, g: float, parent: int, how: tuple[str, float], hval: float
+    ) -> None:
         if not math.isfinite(hval):
             return
         b = bin_of(x, y, th, u0)
@@ -278,12 +292,17 @@ def reference_search(
         lb = 0.5 * (clr[:, :-1] + clr[:, 1:] - ds)  # clearance lower bound per interval (C, n)
         u_cap = np.where(lb > 0.0, stoppable_speed(lb, dec, tr) ** 2, -1.0)  # v² allowed per interval
         u_cap = np.minimum(u_cap, u_curv[:, None])
-        w = np.minimum(np.concatenate((u_cap[:, :1], u_cap), axis=1), np.concatenate((u_cap, u_cap[:, -1:]), axis=1))
+        w = np.minimum(
+            np.concatenate((u_cap[:, :1], u_cap), axis=1), np.concatenate((u_cap, u_cap[:, -1:]), axis=1)
+        )
         # u(s_j) = u0 + (u1 − u0)·s_j/L ≤ w_j for every sample j ≥ 1, and u0 ≤ w_0.
         u1_max = np.min(u0 + (w[:, 1:] - u0) / frac[None, :], axis=1)
         u1_max = np.minimum(np.minimum(u1_max, u0 + du_acc), u_max)
-        ok = (w[:, 0] >= u0 - 1e-12) & (u1_max >= max(0.0, u0 - du_dec) - 1e-12) & (u1_max > 0.0 if u0 == 0.0
-                                                                                    else True)
+        ok = (
+            (w[:, 0] >= u0 - 1e-12)
+            & (u1_max >= max(0.0, u0 - du_dec) - 1e-12)
+            & (u1_max > 0.0 if u0 == 0.0 else True)
+        )
         if not ok.any():
             continue
         ends = poses[:, -1, :]
@@ -296,12 +315,22 @@ def reference_search(
                 if u1 > top + 1e-12 or u1 < u0 - du_dec - 1e-12 or u1 < 0.0 or (u1 == 0.0 and u0 == 0.0):
                     continue
                 t_prim = 2.0 * L / (v0 + math.sqrt(u1))
-                push(float(e[0]), float(e[1]), float(e[2]), u1, g + t_prim, i, ("arc", float(kappas[c])),
-                     float(hv[c]))
+                push(
+                    float(e[0]),
+                    float(e[1]),
+                    float(e[2]),
+                    u1,
+                    g + t_prim,
+                    i,
+                    ("arc", float(kappas[c])),
+                    float(hv[c]),
+                )
 
     elapsed = time.perf_counter() - t_wall
     if goal_entry < 0:
-        return ReferenceResult(False, math.inf, math.nan, np.zeros((0, 5)), expansions, elapsed, res, math.nan)
+        return ReferenceResult(
+            False, math.inf, math.nan, np.zeros((0, 5)), expansions, elapsed, res, math.nan
+        )
 
     # Reconstruct: chain of nodes from the start, then the shot.
     chain = []
@@ -314,7 +343,7 @@ def reference_search(
     t_now = 0.0
     first = chain[0]
     rows.append(np.array([[0.0, nx_[first], ny_[first], nth[first], 0.0]]))
-    for prev, cur in zip(chain[:-1], chain[1:]):
+    for prev, cur in zip(chain[:-1], chain[1:], strict=True):
         kind, val = nhow[cur]
         if kind == "spin":
             t_now += turn_duration_s(val, robot)
@@ -336,11 +365,19 @@ def reference_search(
     samples = np.concatenate(rows)
     length = float(np.sum(np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2]))))
     margin = float(np.min(ws.clearance(samples[:, 1:3]) - braking_distance(samples[:, 4], dec, tr)))
-    return ReferenceResult(True, t_now, length, samples, expansions, time.perf_counter() - t_wall, res, margin)
+    return ReferenceResult(
+        True, t_now, length, samples, expansions, time.perf_counter() - t_wall, res, margin
+    )
 
 
 def _goal_shot(
-    ws: Workspace, robot: Robot, x: float, y: float, th: float, v0: float, goal: tuple[float, float],
+    ws: Workspace,
+    robot: Robot,
+    x: float,
+    y: float,
+    th: float,
+    v0: float,
+    goal: tuple[float, float],
     h_s: float,
 ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
     """The arc tangent to (x, y, th) through the goal with the maximal profile from v0 to rest, or None."""
@@ -369,8 +406,9 @@ def _goal_shot(
         lim = np.minimum(lim, math.sqrt(robot.max_lateral_accel_mps2 / abs(kappa)))
     lim[-1] = max(lim[-1], 0.0)
     try:
-        v = max_velocity_profile(s_arr, lim, robot.accel_mps2, robot.decel_mps2, v_start=min(v0, lim[0] + 1e-12),
-                                 v_end=0.0)
+        v = max_velocity_profile(
+            s_arr, lim, robot.accel_mps2, robot.decel_mps2, v_start=min(v0, lim[0] + 1e-12), v_end=0.0
+        )
     except PlanningError:
         return None
     if v0 > lim[0] + 1e-9:

@@ -1,0 +1,91 @@
+"""`create-vc plan`: summary, plan file and figure, and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from create_vc.plan_file import load_plan
+
+MISSION = {
+    "name": "one-box",
+    "robot": {
+        "model": "create2",
+        "radius": 0.17,
+        "max_speed": 0.5,
+        "accel": 0.1,
+        "decel": 0.1,
+        "min_turn_radius": 0.3,
+    },
+    "world": {
+        "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
+        "obstacles": [[[1, 1], [1.6, 1], [1.6, 2], [1, 2]]],
+    },
+    "start": {"x": 0.4, "y": 0.4, "heading": 0},
+    "goal": {"x": 3.6, "y": 2.6},
+}
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "create_vc", *args], capture_output=True, text=True, timeout=120, check=False
+    )
+
+
+@pytest.fixture()
+def mission_file(tmp_path: Path) -> Path:
+    path = tmp_path / "one-box.yaml"
+    path.write_text(yaml.safe_dump(MISSION))
+    return path
+
+
+def test_plan_writes_the_plan_and_the_figure(mission_file: Path, tmp_path: Path) -> None:
+    out, png = tmp_path / "plan.json", tmp_path / "plan.png"
+    result = _run("plan", str(mission_file), "--out", str(out), "--plot", str(png), "--cost", "paper")
+    assert result.returncode == 0, result.stderr
+    assert "planned route" in result.stdout and "shortest route" in result.stdout
+    assert "narrowest" in result.stdout and "certificate   : ok" in result.stdout
+    plan = load_plan(out)
+    assert plan.mission.name == "one-box" and plan.certificate["ok"] is True
+    assert plan.raw["cost"] == "paper"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one-box.yaml", "plan.json", "plan.png"]
+
+
+def test_bad_mission_is_one_line_exit_2(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    data = dict(MISSION, robot=dict(MISSION["robot"], radius=-1))
+    bad.write_text(yaml.safe_dump(data))
+    out = tmp_path / "plan.json"
+    result = _run("plan", str(bad), "--out", str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("create-vc: error:") and "bad.yaml" in lines[0]
+    assert "Traceback" not in result.stderr
+    assert not out.exists()
+
+
+def test_unreachable_goal_is_one_line_exit_2(tmp_path: Path) -> None:
+    walled = dict(MISSION)
+    walled["world"] = {
+        "boundary": MISSION["world"]["boundary"],
+        "obstacles": [[[2.0, 0.0], [2.2, 0.0], [2.2, 3.0], [2.0, 3.0]]],
+    }
+    path = tmp_path / "walled.yaml"
+    path.write_text(yaml.safe_dump(walled))
+    result = _run("plan", str(path), "--out", str(tmp_path / "p.json"))
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_unknown_cost_and_missing_file_exit_2(mission_file: Path, tmp_path: Path) -> None:
+    result = _run("plan", str(mission_file), "--cost", "cheapest")
+    assert result.returncode == 2 and "--cost" in result.stderr
+    result = _run("plan", str(tmp_path / "nope.yaml"))
+    assert result.returncode == 2 and "nope.yaml" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1

@@ -1,0 +1,183 @@
+"""The plan → Create 1 script compiler: byte layout, speed envelope, fitting, and its own prediction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from create_vc.errors import PlanningError
+from create_vc.mission import Mission, Pose, Robot, World
+from create_vc.plan_file import PlanFile, plan_from_dict, plan_to_dict
+from create_vc.planner import plan_mission
+from create_vc.script import (
+    FirmwareModel,
+    ScriptOptions,
+    _backward_pass,
+    _staircase,
+    compile_plan,
+)
+from create_vc.workspace import Workspace
+from firmware_protocol import CommandParser
+from firmware_protocol.opcodes import Opcode
+
+SIM_FIRMWARE = FirmwareModel(accel_mps2=1.5, decel_bound_mps2=0.5)
+
+
+def _mission(
+    obstacles: tuple = (),
+    start: Pose | None = None,
+    goal: Pose | None = None,
+    model: str = "create1",
+    **robot: float,
+) -> Mission:
+    return Mission(
+        robot=Robot(model=model, accel_mps2=robot.get("accel", 0.1), decel_mps2=robot.get("decel", 0.1)),  # type: ignore[arg-type]
+        world=World(boundary=((0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)), obstacles=obstacles),
+        start=start or Pose(0.5, 1.5, 0.0),
+        goal=goal or Pose(3.5, 1.5),
+        name="t",
+        source="test.yaml",
+    )
+
+
+def _plan(mission: Mission) -> PlanFile:
+    return plan_from_dict(plan_to_dict(plan_mission(mission)), mission.source)
+
+
+@pytest.fixture(scope="module")
+def straight() -> PlanFile:
+    return _plan(_mission())
+
+
+@pytest.fixture(scope="module")
+def detour() -> PlanFile:
+    box = ((1.5, 1.0), (2.5, 1.0), (2.5, 2.0), (1.5, 2.0))
+    return _plan(_mission((box,), start=Pose(0.5, 0.5, math.pi / 2), goal=Pose(3.5, 2.5)))
+
+
+def _commands(body: bytes) -> list:
+    parser = CommandParser("create1")
+    out = parser.feed(body)
+    assert not parser.pending
+    return out
+
+
+def test_straight_line_layout(straight: PlanFile) -> None:
+    script = compile_plan(straight, ScriptOptions(firmware=SIM_FIRMWARE))
+    cmds = _commands(script.body)
+    assert cmds[0].opcode == Opcode.SAFE
+    # Drive/Wait Distance pairs, then the final Drive 0.
+    assert [c.opcode for c in cmds[1:-1]] == [Opcode.DRIVE, Opcode.WAIT_DISTANCE] * ((len(cmds) - 2) // 2)
+    assert cmds[-1].raw == bytes([137, 0, 0, 128, 0])
+    waits = [int.from_bytes(c.data, "big", signed=True) for c in cmds if c.opcode == Opcode.WAIT_DISTANCE]
+    speeds = [int.from_bytes(c.data[:2], "big", signed=True) for c in cmds if c.opcode == Opcode.DRIVE]
+    # The waits plus the final coast (v²/2a) and the tick lateness add up to the line's 3 m.
+    last = speeds[-2] / 1000.0
+    coast = last * last / (2 * SIM_FIRMWARE.accel_mps2)
+    late = sum(0.5 * u / 1000.0 * SIM_FIRMWARE.tick_s for u in speeds[:-1])
+    assert sum(waits) / 1000.0 + late + coast == pytest.approx(3.0, abs=0.005)
+    assert script.predicted.end_pose[0] == pytest.approx(3.5, abs=0.01)
+    assert len(script.body) <= 100
+    assert script.upload_bytes()[:2] == bytes([152, len(script.body)])
+
+
+def test_commanded_speed_never_above_the_plan_away_from_rest(detour: PlanFile) -> None:
+    script = compile_plan(detour, ScriptOptions(firmware=SIM_FIRMWARE))
+    plan = script.plan
+    xy = plan.samples[:, 1:3]
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    v = plan.samples[:, 4]
+    ws = Workspace.from_mission(plan.mission)
+    v_lim = ws.speed_limit(xy)
+    drives = [stp for stp in script.steps if stp.kind == "drive"]
+    assert drives
+    for stp in drives:
+        inside = (s >= stp.s_start_m - 1e-9) & (s <= stp.s_end_m + 1e-9)
+        # Everywhere: within the braking limit of the mission (the vc-method's constraint).
+        assert stp.speed_mps <= np.min(v_lim[inside]) + 1e-3
+        # Where the plan is not on a ramp from/to rest, within the plan's own speed.
+        cruising = inside & (v >= stp.speed_mps - 1e-9)
+        ramp = inside & ~cruising
+        if np.any(ramp):
+            # Only next to the rest points: within the first/last stretch the plan needs to reach this speed.
+            ramp_s = s[ramp]
+            reach = stp.speed_mps**2 / (2 * plan.mission.robot.accel_mps2) + 0.05
+            assert np.all((ramp_s <= reach) | (ramp_s >= s[-1] - reach))
+
+
+def test_prediction_reaches_goal_and_keeps_braking_margin(detour: PlanFile) -> None:
+    script = compile_plan(detour, ScriptOptions(firmware=SIM_FIRMWARE))
+    x, y, _ = script.predicted.end_pose
+    assert math.hypot(x - 3.5, y - 2.5) < 0.03
+    assert script.predicted.min_clearance_m > 0.0
+    assert script.predicted.min_braking_margin_m > -0.01
+    assert script.predicted.duration_s > 0.5 * script.plan_time_s
+
+
+def test_too_many_pieces_are_refitted_and_said(detour: PlanFile) -> None:
+    script = compile_plan(detour, ScriptOptions(firmware=SIM_FIRMWARE))
+    if script.refit_tolerance_m is None:
+        assert script.min_bytes_needed <= 100
+    else:
+        assert script.min_bytes_needed > 100
+        assert "re-fit" in script.notes[0]
+        assert script.plan.certificate["ok"] is True
+        assert len(script.plan.segments) < len(detour.segments)
+
+
+def test_turn_in_place_compensates_the_stop_overshoot(detour: PlanFile) -> None:
+    script = compile_plan(detour, ScriptOptions(firmware=SIM_FIRMWARE))
+    spin = next(stp for stp in script.steps if stp.kind == "spin")
+    # Start heading 90°, first leg about 45°: clockwise, just under 45° (the stop ramp adds the rest).
+    assert spin.radius_mm == -1
+    assert -45 < spin.wait_value < -38
+    assert abs(math.degrees(script.predicted.samples[-1, 3]) - 45.0) < 5.0
+
+
+def test_create2_is_refused(straight: PlanFile) -> None:
+    c2 = replace(
+        straight, mission=replace(straight.mission, robot=replace(straight.mission.robot, model="create2"))
+    )
+    with pytest.raises(PlanningError, match="create-vc run"):
+        compile_plan(c2)
+
+
+def test_does_not_fit_says_by_how_much(detour: PlanFile) -> None:
+    with pytest.raises(PlanningError, match=r"over by \d+"):
+        compile_plan(detour, ScriptOptions(firmware=SIM_FIRMWARE, capacity_bytes=20))
+
+
+def test_header_options_cost_their_bytes(straight: PlanFile) -> None:
+    script = compile_plan(straight, ScriptOptions(start_delay_s=5.0, wait_for_play_button=True))
+    assert script.body[:5] == bytes([131, 158, 17, 155, 50])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 0.5), min_size=3, max_size=40), st.floats(0.2, 2.0))
+def test_backward_pass_braking_stays_under_envelope(values: list[float], decel: float) -> None:
+    s = np.linspace(0.0, 2.0, len(values))
+    env = np.asarray(values)
+    b = _backward_pass(s, env, decel)
+    assert np.all(b <= env + 1e-12)
+    # From B(s_i), braking at decel keeps v² under E² at every later point.
+    for i in range(len(s)):
+        assert np.all(b[i] ** 2 - 2 * decel * (s[i:] - s[i]) <= env[i:] ** 2 + 1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(0.02, 0.5), min_size=3, max_size=30), st.integers(1, 4))
+def test_staircase_steps_sit_under_the_curve(values: list[float], steps: int) -> None:
+    s = np.linspace(0.0, 1.0, len(values))
+    b = np.asarray(values)
+    stair = _staircase(s, b, steps)
+    assert all(t1 <= t0 + 1e-12 for t0, t1 in zip(stair.times, stair.times[1:], strict=False))
+    for cuts, speeds in zip(stair.cuts, stair.speeds, strict=True):
+        assert cuts[0] == 0 and cuts[-1] == len(s) - 1 and list(cuts) == sorted(set(cuts))
+        for (a, z), u in zip(zip(cuts[:-1], cuts[1:], strict=True), speeds, strict=True):
+            assert u <= np.min(b[a : z + 1]) + 1e-12
+            assert u >= np.min(b[a : z + 1]) - 0.001  # rounded down to whole mm/s, no further
