@@ -34,7 +34,7 @@ from create_vc.workspace import Workspace
 CostName = Literal["exact", "paper"]
 COSTS: tuple[str, ...] = ("exact", "paper")
 #: Candidate routes realized in full for ``exact`` (besides the paper route), by cheap estimate.
-FULL_CANDIDATES = 3
+FULL_CANDIDATES = 2
 #: Candidate routes asked of the vc-graph search.
 CANDIDATE_ROUTES = 8
 
@@ -62,30 +62,30 @@ class Plan:
         return self.route.nodes
 
     @property
-    def narrowest_index(self) -> int:
-        """Grid index of the narrowest passage: the lowest interior local minimum of the clearance.
-
-        The start and goal themselves are left out (they are often close to a wall but are not a
-        passage); with no interior minimum the global minimum is used.
-        """
-        c = self.trajectory.clearance
-        if c.size < 3:
-            return int(c.argmin())
-        s = self.trajectory.s
-        inside = (s[1:-1] > s[0]) & (s[1:-1] < s[-1])
-        inner = np.flatnonzero((c[1:-1] <= c[:-2]) & (c[1:-1] <= c[2:]) & inside) + 1
-        return int(inner[np.argmin(c[inner])]) if inner.size else int(c.argmin())
-
-    @property
     def narrowest_clearance_m(self) -> float:
-        """Smallest robot clearance along the final trajectory (m)."""
-        return float(self.trajectory.clearance[self.narrowest_index])
+        """Clearance of the narrowest passage along the final trajectory (m), see ``narrowest``."""
+        return narrowest(self.trajectory)[1]
 
     @property
     def narrowest_point(self) -> tuple[float, float]:
-        s = self.trajectory.s[self.narrowest_index]
-        x, y, _ = self.trajectory.pose_at_s([s])[0]
-        return (float(x), float(y))
+        return narrowest(self.trajectory)[0]
+
+
+def narrowest(trajectory: Trajectory) -> tuple[tuple[float, float], float]:
+    """(where, clearance in m) of the narrowest passage: the lowest interior local minimum of c(s).
+
+    The start and goal themselves are left out (they are often close to a wall but are not a
+    passage); with no interior minimum the global minimum is used.
+    """
+    c, s = trajectory.clearance, trajectory.s
+    k = int(c.argmin())
+    if c.size >= 3:
+        inside = (s[1:-1] > s[0]) & (s[1:-1] < s[-1])
+        inner = np.flatnonzero((c[1:-1] <= c[:-2]) & (c[1:-1] <= c[2:]) & inside) + 1
+        if inner.size:
+            k = int(inner[np.argmin(c[inner])])
+    x, y, _ = trajectory.pose_at_s([s[k]])[0]
+    return (float(x), float(y)), float(c[k])
 
 
 def _realize(route: Route, mission: Mission, ws: ClearanceField) -> Trajectory:

@@ -10,18 +10,36 @@ from __future__ import annotations
 
 import io
 import os
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from create_vc.errors import InputError
 from create_vc.plan_file import write_atomic
 
 if TYPE_CHECKING:
     from create_vc.planner import Plan
 
 
+#: Figure formats by file suffix (matplotlib's Agg and vector backends).
+PLOT_FORMATS = ("png", "pdf", "svg")
+
+
+def plot_format(path: str | os.PathLike[str]) -> str:
+    """The figure format for ``path`` from its suffix (png when there is none); InputError if unknown."""
+    suffix = Path(os.fspath(path)).suffix.lower().lstrip(".")
+    fmt = suffix or "png"
+    if fmt not in PLOT_FORMATS:
+        raise InputError(
+            f"{os.fspath(path)}: cannot draw a .{suffix} figure; use one of {', '.join(PLOT_FORMATS)}"
+        )
+    return fmt
+
+
 def plot_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
     """Draw the plan figure and write it to ``path`` (format from the suffix, PNG by default)."""
+    fmt = plot_format(path)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -102,7 +120,6 @@ def plot_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
     axv.grid(alpha=0.3)
     axv.legend(loc="upper right", fontsize=8)
 
-    fmt = os.fspath(path).rsplit(".", 1)[-1].lower() if "." in os.fspath(path) else "png"
     buffer = io.BytesIO()
     fig.savefig(buffer, format=fmt, dpi=110)
     plt.close("all")

@@ -5,6 +5,10 @@ v1² = v0² + 2·a·Δs. The forward pass accelerates at +accel wherever the lim
 brakes at −decel so every limit (and the final rest) is met. In u = v² the forward pass is
 u_i = min(L_i, u_{i-1} + 2a·Δs_i), and with S_i = s_i that is u_i = 2a·S_i + min_{j≤i}(L_j − 2a·S_j):
 a running minimum, so both passes are exact and vectorised (no per-sample Python loop).
+
+The result is bang-bang on the grid: every interval runs at +accel, at −decel, or touches the limit
+curve, except the one interval per peak where acceleration turns into braking between two samples
+(it then holds a milder constant acceleration; the time lost is below Δs/v for that interval).
 """
 
 from __future__ import annotations

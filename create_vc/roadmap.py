@@ -1,25 +1,31 @@
 """The roadmap: the generalized Voronoi diagram (GVD) of the free space's wall and obstacle segments.
 
 Built exactly with pyvoronoi (Boost.Polygon) from the rings of the free-space polygon
-(boundary − union(obstacles)), translated to the world's centre, snapped to an integer grid and noded
-by shapely so that the input segments meet only at shared endpoints (what Boost requires).
+(boundary − union(obstacles)), translated to the world's centre, snapped to an integer grid of
+1/scaling_factor m (factor 10**k ≤ 1e5 with half-extent·factor < 1e9, so it fits Boost's int32) and
+noded by shapely, so that input segments meet only at shared endpoints (what Boost requires).
 
 What is kept: primary, finite GVD edges that lie in the free space and keep a positive distance to the
 walls. Dropped: secondary edges (a segment and its own endpoint), spokes into concave free-space corners
 (an edge whose distance to the walls reaches 0 at an end), edges inside obstacles or outside the wall.
-Chains through degree-2 vertices (left where a spoke was dropped) are merged, so the nodes are the
-GVD's branch points and dead ends, and every edge joins two of them, as in the paper's §5.
+Zero-length edges (cocircular sites) are contracted. Chains through degree-2 vertices (left where a
+spoke was dropped) are merged, so that nodes are the GVD's branch points and dead ends, as in the
+paper's §5; then every edge is also split at the interior maxima of its clearance profile (prominence
+≥ 5 mm), so each edge holds one saddle between two maxima. A ring with no branch point (around a lone
+obstacle) is cut at its maxima the same way. No edge joins a node to itself.
 
 Discretisation tolerance: every edge is a polyline with chords ≤ ``max_chord_m``. Parabolic arcs
 (point site vs segment site, focus distance p) also use chords h ≤ √(8·p·sagitta_m), so the chord's
 sagitta h²/(8·curvature radius) stays under ``sagitta_m``; the same bound is applied to the convex
 distance profile of point-point bisectors. With the default sagitta_m = 0.25 mm, the clearance
 linearly interpolated between polyline points is within 0.5 mm of the true clearance of the polyline
-(the distance to a point site has second derivative ≤ 1/d with d ≥ p/2 on the arc).
+(the distance to a point site has second derivative ≤ 1/d with d ≥ p/2 on the arc). Each arc's apex
+(its clearance minimum) and each point-point bisector's midpoint are polyline points.
 
-Clearance everywhere is the robot clearance from Workspace.clearance (distance − radius − margin);
-edges whose clearance is ≤ 0 somewhere (too narrow for the robot) are kept in the topology with their
-saddle clearance; the search layer excludes them.
+Clearance is the robot clearance (distance − radius − margin). At polyline points it is the distance to
+the edge's own Voronoi site, which on the GVD is the distance to the nearest wall (within half a grid
+step, 5 µm for rooms up to 20 km, of Workspace.clearance). Edges whose clearance is ≤ 0 somewhere (too
+narrow for the robot) are kept in the topology with their saddle clearance; the search excludes them.
 """
 
 from __future__ import annotations

@@ -301,7 +301,7 @@ def _rest_ramp_envelope(s: FloatArray, v_plan: FloatArray, limit: FloatArray, mi
         envelope[:first] = free[:first]
         envelope[last + 1 :] = free[last + 1 :]
     else:  # the plan never reaches the free profile (a short leg): the whole leg is a ramp
-        envelope = np.minimum(free, np.maximum(v_plan, free))
+        envelope = free.copy()
     return np.maximum(envelope, 0.0)
 
 
@@ -1052,7 +1052,8 @@ def _refine_turns(steps: list[Step], header: bytes, plan: PlanFile, fw: Firmware
     the wheels have settled on what follows. For each spin, Wait Angle has 1° resolution, so the spin
     speed (30..70 mm/s) is chosen together with the angle: the stop overshoot grows with the speed,
     which lands the heading between whole degrees. Steps are fixed in order and the rest replayed
-    from the corrected state; lines keep their analytic waits.
+    from the corrected state. The last step of each leg gets the wait that brings the robot to rest
+    closest to the leg's end point; other lines keep their analytic waits.
     """
     engine = _Engine(_start_pose(plan), fw, record=False)
     engine.run(header)
@@ -1099,6 +1100,33 @@ def _refine_turns(steps: list[Step], header: bytes, plan: PlanFile, fw: Firmware
                 best = min(range(lo, hi + 1), key=arc_error)
                 if arc_error(best) < arc_error(step.wait_value):
                     step = _with_wait(step, best)
+        elif step.kind == "drive" and later and later[0].kind == "stop":
+            end = _point_at_plan_s(plan, step.s_end_m)
+
+            def rest_error(
+                value: int, step: Step = step, stop: Step = later[0], end: FloatArray = end
+            ) -> float:
+                trial = engine.copy()
+                trial.run(_with_wait(step, value).raw)
+                trial.run(stop.raw)
+                trial.settle()
+                return math.hypot(trial.x - end[0], trial.y - end[1])
+
+            lo, hi = max(0, step.wait_value - _REFINE_SPAN), step.wait_value + _REFINE_SPAN
+            best = min(range(lo, hi + 1), key=rest_error)
+            if rest_error(best) < rest_error(step.wait_value):
+                step = _with_wait(step, best)
         engine.run(step.raw)
         out.append(step)
     return out
+
+
+def _point_at_plan_s(plan: PlanFile, s: float) -> FloatArray:
+    """The point of the plan's driving path at path position ``s`` (m)."""
+    acc = 0.0
+    drive = [g for g in plan.segments if not isinstance(g, TurnInPlace)]
+    for g in drive:
+        if s <= acc + g.length_m + 1e-9:
+            return g.point_at(min(max(s - acc, 0.0), g.length_m))[0]
+        acc += g.length_m
+    return drive[-1].point_at(drive[-1].length_m)[0]

@@ -571,14 +571,33 @@ class _Corners:
     def seg_len(self, j: int) -> float:
         return float(math.hypot(*(self.pts[j + 1] - self.pts[j])))
 
+    def angles(self) -> FloatArray:
+        """Turning angle at every vertex (0 at both ends), vectorised."""
+        p = np.asarray(self.pts)
+        d = np.diff(p, axis=0)
+        u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+        cross = u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0]
+        dot = np.einsum("ij,ij->i", u[:-1], u[1:])
+        return np.concatenate(([0.0], np.arctan2(np.abs(cross), dot), [0.0]))
+
+    def tangents(self) -> FloatArray:
+        """Tangent length R·tan(θ/2) at every vertex (0 at the ends and at stop-and-turn corners)."""
+        t = np.asarray(self.radius) * np.tan(self.angles() / 2.0)
+        t[np.asarray(self.stop)] = 0.0
+        t[0] = t[-1] = 0.0
+        return t
+
+    def seg_lens(self) -> FloatArray:
+        d = np.diff(np.asarray(self.pts), axis=0)
+        return np.hypot(d[:, 0], d[:, 1])
+
     def drop_straight(self) -> None:
-        k = 1
-        while k < len(self.pts) - 1:
-            theta, _ = _turn(self.pts[k - 1], self.pts[k], self.pts[k + 1])
-            if theta < _STRAIGHT_RAD:
-                del self.pts[k], self.radius[k], self.stop[k]
-            else:
-                k += 1
+        while len(self.pts) > 2:
+            straight = np.flatnonzero(self.angles()[1:-1] < _STRAIGHT_RAD) + 1
+            if straight.size == 0:
+                return
+            k = int(straight[0])  # one at a time: removing a vertex changes its neighbours' angles
+            del self.pts[k], self.radius[k], self.stop[k]
 
     def replace(self, j0: int, j1: int, new_pts: list[FloatArray], new_r: float) -> None:
         """Replace vertices j0..j1 (inclusive) by ``new_pts``."""
@@ -621,13 +640,14 @@ def _fit_corners(c: _Corners, min_radius: float, field_: ClearanceField) -> None
     """Shrink, merge or stop corners until every segment holds its two tangent lengths."""
     for _ in range(10 * len(c.pts) + 10):
         c.drop_straight()
-        bad = [j for j in range(len(c.pts) - 1) if c.tangent(j) + c.tangent(j + 1) > c.seg_len(j) + 1e-12]
+        tan = c.tangents()
+        lens = c.seg_lens()
+        bad = [int(j) for j in np.flatnonzero(tan[:-1] + tan[1:] > lens + 1e-12)]
         if not bad:
             return
         changed = False
         for j in bad:  # shrink radii toward min_radius in proportion
-            need = c.tangent(j) + c.tangent(j + 1)
-            f = c.seg_len(j) / need
+            f = lens[j] / (tan[j] + tan[j + 1])
             for k in (j, j + 1):
                 if 0 < k < len(c.pts) - 1 and not c.stop[k] and c.radius[k] > min_radius:
                     c.radius[k] = max(min_radius, c.radius[k] * f * (1.0 - 1e-9))

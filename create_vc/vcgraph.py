@@ -457,8 +457,9 @@ def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
 
     Routes come from Yen's k-shortest simple paths (networkx.shortest_simple_paths) weighted by the
     estimate Σ ds/v_lim(s) per edge; the paper route and the shortest route are added if missing, so
-    the list may hold k + 2 routes when k is small. Parallel roadmap edges are told apart by a
-    mid-edge vertex per edge. ``paper`` and ``shortest`` may be passed in when already computed.
+    the list may hold k + 2 routes when k is small. A roadmap edge parallel to an earlier one (same two
+    nodes) is routed through a mid-edge vertex of its own, so simple paths tell them apart. ``paper``
+    and ``shortest`` may be passed in when already computed.
     """
     con = _require_connected(vc)
     paper = paper if paper is not None else search_paper(vc)
@@ -466,17 +467,26 @@ def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
     g = nx.Graph()
     rm = vc.roadmap
     for i, e in enumerate(rm.edges):
-        if _passable(e):
-            t = _edge_time_estimate(e, vc.workspace)
+        if not _passable(e):
+            continue
+        t = _edge_time_estimate(e, vc.workspace)
+        if g.has_edge(e.u, e.v):  # a parallel edge: route it through its own mid-edge vertex
             mid = ("e", i)
             g.add_edge(e.u, mid, weight=0.5 * t)
             g.add_edge(mid, e.v, weight=0.5 * t)
+        else:
+            g.add_edge(e.u, e.v, weight=t, index=i)
     found: dict[tuple[int, ...], Route] = {paper.edges: paper, shortest.edges: shortest}
     yen: list[Route] = []
     if con.start_node != con.goal_node:
         for path in nx.shortest_simple_paths(g, con.start_node, con.goal_node, weight="weight"):
             node_ids = [n for n in path if isinstance(n, int)]
-            edge_ids = [n[1] for n in path if not isinstance(n, int)]
+            edge_ids = []
+            for a, b in zip(path[:-1], path[1:], strict=True):
+                if isinstance(b, tuple):
+                    edge_ids.append(b[1])
+                elif isinstance(a, int):
+                    edge_ids.append(g[a][b]["index"])
             key = tuple(edge_ids)
             if key not in found:
                 route = _route_from_edges(vc, node_ids, edge_ids)

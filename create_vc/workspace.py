@@ -68,6 +68,12 @@ class Workspace:
         minx, miny, maxx, maxy = shapely.Polygon(self.world.boundary).bounds
         return (float(minx), float(miny), float(maxx), float(maxy))
 
+    @cached_property
+    def c_free_space(self) -> shapely.Geometry:
+        """Where the robot's centre may be: the free space shrunk by radius + margin (the c-obstacles'
+        complement); empty where the robot fits nowhere. For plots and membership tests."""
+        return shapely.normalize(self.free_space.buffer(-self.inflation_m, quad_segs=16))
+
     @property
     def wall_segments(self) -> FloatArray:
         """All wall and obstacle edges of the free space as an (S, 2, 2) array (copy)."""

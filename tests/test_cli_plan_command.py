@@ -69,7 +69,21 @@ def test_bad_mission_is_one_line_exit_2(tmp_path: Path) -> None:
     assert not out.exists()
 
 
-def test_unreachable_goal_is_one_line_exit_2(tmp_path: Path) -> None:
+def _main(monkeypatch, capsys, *args: str) -> tuple[int, str, str]:
+    """Run the console entry point in-process; (exit code, stdout, stderr)."""
+    from create_vc.cli import main
+
+    monkeypatch.setattr(sys, "argv", ["create-vc", *args])
+    code = 0
+    try:
+        main()
+    except SystemExit as stop:
+        code = int(stop.code or 0)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_unreachable_goal_is_one_line_exit_2(tmp_path: Path, monkeypatch, capsys) -> None:
     walled = dict(MISSION)
     walled["world"] = {
         "boundary": MISSION["world"]["boundary"],
@@ -77,15 +91,33 @@ def test_unreachable_goal_is_one_line_exit_2(tmp_path: Path) -> None:
     }
     path = tmp_path / "walled.yaml"
     path.write_text(yaml.safe_dump(walled))
-    result = _run("plan", str(path), "--out", str(tmp_path / "p.json"))
-    assert result.returncode == 2
-    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+    code, _, err = _main(monkeypatch, capsys, "plan", str(path), "--out", str(tmp_path / "p.json"))
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and err.startswith("create-vc: error:")
     assert not (tmp_path / "p.json").exists()
 
 
-def test_unknown_cost_and_missing_file_exit_2(mission_file: Path, tmp_path: Path) -> None:
-    result = _run("plan", str(mission_file), "--cost", "cheapest")
-    assert result.returncode == 2 and "--cost" in result.stderr
-    result = _run("plan", str(tmp_path / "nope.yaml"))
-    assert result.returncode == 2 and "nope.yaml" in result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1
+def test_unknown_cost_and_missing_file_exit_2(
+    mission_file: Path, tmp_path: Path, monkeypatch, capsys
+) -> None:
+    code, _, err = _main(monkeypatch, capsys, "plan", str(mission_file), "--cost", "cheapest")
+    assert code == 2 and "--cost" in err and len(err.strip().splitlines()) == 1
+    code, _, err = _main(monkeypatch, capsys, "plan", str(tmp_path / "nope.yaml"))
+    assert code == 2 and "nope.yaml" in err and len(err.strip().splitlines()) == 1
+
+
+def test_in_process_plan_prints_the_summary(mission_file: Path, monkeypatch, capsys) -> None:
+    code, out, err = _main(monkeypatch, capsys, "plan", str(mission_file))
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].startswith("one-box: exact cost")
+    assert any(line.strip().startswith("planned route") for line in lines)
+    assert any(line.strip().startswith("shortest route") for line in lines)
+
+
+def test_bad_outputs_are_one_line_exit_2(mission_file: Path, tmp_path: Path, monkeypatch, capsys) -> None:
+    code, _, err = _main(monkeypatch, capsys, "plan", str(mission_file), "--plot", str(tmp_path / "fig.xyz"))
+    assert code == 2 and "fig.xyz" in err and len(err.strip().splitlines()) == 1
+    code, _, err = _main(monkeypatch, capsys, "plan", str(mission_file), "--out", str(tmp_path))
+    assert code == 2 and "cannot write the plan file" in err and len(err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one-box.yaml"]

@@ -152,3 +152,39 @@ def test_report_of_a_log_cut_short(monkeypatch, capsys, tmp_path: Path, plan_fil
     code, out, err = cli(monkeypatch, capsys, "report", str(cut))
     assert code == 0, err
     assert "cut short" in out
+
+
+def test_ctrl_c_during_a_realtime_run_stops_with_exit_1(plan_file: Path, tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import time
+
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "create_vc",
+            "run",
+            str(plan_file),
+            "--sim",
+            "--realtime",
+            "--quiet",
+            "--log",
+            str(log),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # wait until the loop runs (the log has step lines), then interrupt it like Ctrl-C does
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not log.exists() or log.read_text().count('"kind":"step"') < 80):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 1, err
+    assert "interrupted" in err and err.count("\n") == 1
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    summary = next(line for line in lines if line["kind"] == "summary")
+    assert summary["stop_code"] == "interrupted"

@@ -15,6 +15,7 @@ import yaml
 from typer.testing import CliRunner
 
 from create_vc.cli import app
+from create_vc.errors import InputError
 from create_vc.mission import load_mission
 from create_vc.plan_file import plan_to_dict
 from create_vc.planner import plan_mission
@@ -136,3 +137,14 @@ def test_upload_over_a_pty(mission_file: Path) -> None:
         except subprocess.TimeoutExpired:
             server.kill()
     time.sleep(0)
+
+
+def test_model_option_overrides_a_create2_mission(tmp_path: Path) -> None:
+    data = dict(MISSION, robot=dict(MISSION["robot"], model="create2"))
+    path = tmp_path / "c2.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    refused = runner.invoke(app, ["upload", str(path), "--dry-run"])
+    assert isinstance(refused.exception, InputError) and refused.exception.exit_code == 2
+    result = runner.invoke(app, ["upload", str(path), "--dry-run", "--model", "create1"])
+    assert result.exit_code == 0, result.output
+    assert _annotated(result.output)[0] == (0, [131], "Safe")

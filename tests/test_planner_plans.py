@@ -132,3 +132,16 @@ def test_random_worlds_plan_and_certify(mission: Mission) -> None:
     paper = plan_mission(mission, "paper")
     _check_plan(paper)
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
+
+
+def test_optional_robot_limits_are_honoured() -> None:
+    robot = dict(ROOM["robot"], max_lateral_accel=0.08, reaction_time=0.2, safety_margin=0.03)
+    plan = plan_mission(_mission(robot=robot))
+    _check_plan(plan)
+    tr = plan.trajectory
+    # Braking distance includes the reaction time: c ≥ v²/(2·decel) + 0.2·v at every grid sample.
+    d = tr.v**2 / (2 * 0.1) + 0.2 * tr.v
+    assert np.all(tr.clearance - d >= -1e-9)
+    assert plan.certificate.max_curvature_ratio <= 1 + 1e-6
+    slower = plan_mission(_mission())
+    assert tr.travel_time_s > slower.trajectory.travel_time_s

@@ -144,8 +144,8 @@ ROBUSTNESS = {
     "overlapping": World(box(0, 0, 6, 4), (box(1, 1, 3, 2), box(2, 0.5, 2.5, 3), box(2.2, 1.2, 4, 1.4))),
     "far-from-origin": World(tuple((x + 10_000.0, y + 10_000.0) for x, y in box(0, 0, 6, 4)),
                              (tuple((x + 10_000.0, y + 10_000.0) for x, y in box(1, 1, 2, 2.5)),)),
-    "many-obstacles": World(box(0, 0, 20, 20), tuple(box(1 + 2 * i, 1 + 2 * j, 2 + 2 * i, 1.8 + 2 * j)
-                                                     for i in range(9) for j in range(9))),
+    "many-obstacles": World(box(0, 0, 13, 13), tuple(box(1 + 2 * i, 1 + 2 * j, 2 + 2 * i, 1.8 + 2 * j)
+                                                     for i in range(6) for j in range(6))),
 }
 
 

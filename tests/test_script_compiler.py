@@ -115,7 +115,11 @@ def test_prediction_reaches_goal_and_keeps_braking_margin(detour: PlanFile) -> N
     x, y, _ = script.predicted.end_pose
     assert math.hypot(x - 3.5, y - 2.5) < 0.03
     assert script.predicted.min_clearance_m > 0.0
-    assert script.predicted.min_braking_margin_m > -0.01
+    # The braking constraint c(q) ≥ d(v) holds along the predicted path (the 3 cm path allowance absorbs
+    # the open-loop deviation). A firmware at the slowest assumed rate strays further (measured: margin
+    # -1.9 cm near the goal) but still never touches.
+    assert script.predicted.min_braking_margin_m >= 0.0
+    assert script.slow_firmware.min_clearance_m > 0.0
     assert script.predicted.duration_s > 0.5 * script.plan_time_s
 
 
@@ -181,3 +185,22 @@ def test_staircase_steps_sit_under_the_curve(values: list[float], steps: int) ->
         for (a, z), u in zip(zip(cuts[:-1], cuts[1:], strict=True), speeds, strict=True):
             assert u <= np.min(b[a : z + 1]) + 1e-12
             assert u >= np.min(b[a : z + 1]) - 0.001  # rounded down to whole mm/s, no further
+
+
+def test_goal_heading_ends_with_a_turn() -> None:
+    plan = _plan(_mission(goal=Pose(3.5, 1.5, math.pi / 2)))
+    script = compile_plan(plan, ScriptOptions(firmware=SIM_FIRMWARE))
+    kinds = [stp.kind for stp in script.steps]
+    assert kinds[-2:] == ["spin", "stop"]
+    x, y, heading = script.predicted.end_pose
+    assert abs(math.degrees(math.remainder(heading - math.pi / 2, 2 * math.pi))) < 1.0
+    assert math.hypot(x - 3.5, y - 1.5) < 0.02
+
+
+def test_arc_beyond_the_drive_radius_is_refused(straight: PlanFile) -> None:
+    from create_vc.trajectory import ArcSegment
+
+    arc = ArcSegment(center=(2.0, 3.5), radius_m=2.5, start_angle_rad=-math.pi / 2, sweep_rad=0.1)
+    wide = replace(straight, segments=(*straight.segments, arc))
+    with pytest.raises(PlanningError, match="Drive radius"):
+        compile_plan(wide)

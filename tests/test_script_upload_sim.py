@@ -3,11 +3,12 @@
 After Play Script the test sends nothing and reads nothing from the port: it only sleeps on the port's
 clock, checks that the robot received no byte meanwhile, then looks at the simulator's ground truth.
 
-Tolerance: the simulated robot must stop within GOAL_TOLERANCE_M = 8 cm of the goal. Measured (seed 1,
-the simulator's default 1.5 m/s² motors, compiled for 1.5 m/s²): box-detour 1.0 cm, corridor 1.7 cm;
-missions/: city_blocks 5.1, cluster_i 1.8, cluster_ii 0.8, office 0.5, paper_experiment 0.6 cm. The
-largest is a 45° arc whose end lands within one 15 ms tick (≈0.4°) followed by a 9.6 m line. The
-compiler's predicted time must match the simulated one within 1 %, its predicted end within 1 cm.
+Tolerance: the simulated robot must stop within GOAL_TOLERANCE_M = 5 cm of the goal. Measured (seed 1,
+the simulator's default 1.5 m/s² motors, compiled for 1.5 m/s²): box-detour 0.2 cm, corridor 0.3 cm;
+missions/: city_blocks 1.7, cluster_i 1.7, cluster_ii 0.7, office 0.5, paper_experiment 0.2 cm. The
+residue is mostly Wait Distance ending on a 15 ms tick (about 5 mm of arc, 1° on a 0.3 m arc, at
+0.35 m/s) followed by a long line. The compiler's predicted time must match the simulated one within
+1 %, its predicted end within 1 cm.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from create_vc.planner import plan_mission
 from create_vc.script import FirmwareModel, ScriptOptions, compile_plan
 from create_vc.script_upload import show_script, simulated_outcome, upload_script
 
-GOAL_TOLERANCE_M = 0.08
+GOAL_TOLERANCE_M = 0.05
 SIM_FIRMWARE = FirmwareModel(accel_mps2=1.5, decel_bound_mps2=0.5)
 REPO = Path(__file__).resolve().parent.parent
 
@@ -204,7 +205,7 @@ def _play(path: Path, extra: str) -> tuple[object, serial.SerialBase]:
 def test_a_bump_does_not_stop_the_script(tmp_path: Path) -> None:
     """The documented limit: an unmapped box on the first line is hit, and the script plays on."""
     path = _write(tmp_path, _CORRIDOR)
-    script, port = _play(path, "&box=1.0,0.3,1.2,0.7")
+    script, port = _play(path, "&box=0.95,1.0,1.15,1.2")
     try:
         outcome = simulated_outcome(port, script)
         assert outcome.touched

@@ -169,3 +169,37 @@ def test_stop_and_turn_corner_brings_the_robot_to_rest() -> None:
     samples = tr.sample()
     assert np.max(np.diff(samples[:, 0])) <= 0.05 + 1e-12
     np.testing.assert_allclose(samples[-1, 1:3], [0.0, 0.2], atol=1e-9)
+
+
+class LyingField:
+    """A clearance engine that over-reports by 5 cm (what a broken fast path would do)."""
+
+    def __init__(self, field) -> None:
+        self.field = field
+
+    def clearance(self, points):
+        return self.field.clearance(points) + 0.05
+
+
+def test_certification_cross_checks_the_fast_engine_against_the_reference() -> None:
+    field = Corridor(0.1)
+    tr = build_trajectory([[0.0, 0.05], [2.0, 0.05]], field, ROBOT)
+    assert certify(tr, field, ROBOT, fast=field).ok
+    cert = certify(tr, field, ROBOT, fast=LyingField(field))
+    assert not cert.ok
+    assert any("disagree" in v for v in cert.violations)
+
+
+def test_sampled_headings_follow_the_direction_of_motion() -> None:
+    tr = build_trajectory([[0.0, 0.0], [1.0, 0.0], [1.0, 1.5], [0.2, 1.8]], OpenField(), ROBOT)
+    fine = tr.sample(0.002)
+    moving = fine[1:, 4] > 0.05
+    step = np.diff(fine[:, 1:3], axis=0)
+    direction = np.arctan2(step[:, 1], step[:, 0])
+    mid_heading = np.angle(np.exp(1j * fine[:-1, 3]) + np.exp(1j * fine[1:, 3]))
+    err = np.angle(np.exp(1j * (direction - mid_heading)))
+    assert np.max(np.abs(err[moving])) < 1e-3
+    # Curvature along the path: 0 on lines, 1/R on arcs, never above 1/min_turn_radius.
+    kappa = np.abs(tr.curvature_at_s(tr.s))
+    assert np.max(kappa) == pytest.approx(1 / 0.3)
+    assert np.min(kappa) == 0.0

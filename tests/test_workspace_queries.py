@@ -89,3 +89,11 @@ def test_segment_through_wall_is_not_free() -> None:
     assert WS.is_free_segment([0.5, 0.5], [0.5, 3.5])
     assert WS.segment_clearance([0.5, 0.5], [0.5, 3.5]) == pytest.approx(0.5 - 0.17)
     assert not WS.is_free_segment([0.1, 0.5], [0.1, 3.5])  # free of walls, but the disc does not fit
+
+
+def test_c_free_space_is_where_clearance_is_non_negative() -> None:
+    pts = np.random.default_rng(3).uniform([0, 0], [6, 4], (400, 2))
+    inside = shapely.contains_xy(WS.c_free_space, pts[:, 0], pts[:, 1])
+    c = WS.clearance(pts)
+    decided = np.abs(c) > 1e-3  # the buffer's arcs are polygonal: ignore points within 1 mm of its edge
+    assert np.array_equal(inside[decided], c[decided] > 0)

@@ -25,8 +25,12 @@ LIBCREATE_C2 = [7, 8, 9, 10, 11, 12, 13, 14, 15, 17, 18, 21, 22, 23, 24, 25, 26,
 GOAL_X = 500.0
 
 
-def run(sim_seconds: float, ids: list[int], decode: bool) -> tuple[float, int]:
-    """Drive and stream for ``sim_seconds`` of simulated time; return (speed-up, frames)."""
+def run(sim_seconds: float, ids: list[int], decode: bool) -> tuple[float, float, int]:
+    """Drive and stream for ``sim_seconds`` of simulated time; return (wall speed-up, CPU speed-up, frames).
+
+    The CPU figure (simulated seconds per second of this process's CPU time) is the one to compare
+    on a busy machine; the wall figure is what a test run sees.
+    """
     port = serial.serial_for_url("createsim://?model=create2&seed=1&slip=0.01", baudrate=115200, timeout=0.1)
     size = frame_size("create2", ids)
     parser = StreamParser("create2", expected_ids=ids) if decode else None
@@ -34,7 +38,7 @@ def run(sim_seconds: float, ids: list[int], decode: bool) -> tuple[float, int]:
     frames = 0
     next_command = 0.0
     k = 0
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     while port.clock.now() < sim_seconds:
         if port.clock.now() >= next_command:
             # A slowly varying arc, as an executive tracking a path would send.
@@ -48,8 +52,8 @@ def run(sim_seconds: float, ids: list[int], decode: bool) -> tuple[float, int]:
             frames += len(parser.feed(raw))
         elif len(raw) == size:
             frames += 1
-    wall = time.perf_counter() - wall0
-    return port.clock.now() / wall, frames
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    return port.clock.now() / wall, port.clock.now() / cpu, frames
 
 
 def main() -> None:
@@ -60,12 +64,13 @@ def main() -> None:
     ids = LIBCREATE_C2 if args.set == "libcreate" else [100]
     run(2.0, ids, decode=False)  # warm up imports and caches
     for decode in (False, True):
-        speedup, frames = run(args.seconds, ids, decode)
+        speedup, cpu_speedup, frames = run(args.seconds, ids, decode)
         label = "with StreamParser decoding" if decode else "simulator + port only     "
         print(
             f"bench_sim: create2 {args.set} stream ({frame_size('create2', ids)}-byte frames), "
             "Drive every 0.3 s, "
-            f"{label}: {speedup:7.0f}x real time ({frames} frames in {args.seconds:g} s simulated)"
+            f"{label}: {speedup:6.0f}x real time (wall), {cpu_speedup:6.0f}x per CPU second "
+            f"({frames} frames in {args.seconds:g} s simulated)"
         )
 
 

@@ -29,7 +29,7 @@ from test_executive_simruns import mission_paths, planned, run_on_sim  # noqa: E
 from create_vc.executive import RunOptions, TrackingGains  # noqa: E402
 from create_vc.executive.report import _polyline_distance  # noqa: E402
 
-IMPERFECT = "gain_left=1.03&slip=0.01&latency=0.015"
+IMPERFECT = "gain_left=1.03&slip=0.002&latency=0.015"
 
 
 def main() -> None:
@@ -43,8 +43,8 @@ def main() -> None:
     calibrate = (1.0, 1.0) if args.uncalibrated else (1.03, 1.0)
     print(f"simulator: {args.sim_opts} (+ speed steps on create2); odometry calibration {calibrate}")
     head = (
-        f"{'mission':<26}{'mode':<7}{'result':<14}{'max lat':>9}{'final':>8}"
-        f"{'truth max':>10}{'truth fin':>10}"
+        f"{'mission':<26}{'mode':<7}{'result':<14}{'max lat':>9}{'final':>10}"
+        f"{'truth max':>10}{'truth fin':>11}"
         f"{'time':>8}{'plan':>8}{'cpu med':>9}{'cpu p99':>9}"
     )
     print(head)
@@ -66,8 +66,8 @@ def main() -> None:
             figures[mode] = (r.max_lateral_error_m, r.final_position_error_m, truth_max, truth_final, r)
             print(
                 f"{path.stem[:25]:<26}{mode:<7}{outcome:<14}{r.max_lateral_error_m * 100:>7.2f}cm"
-                f"{r.final_position_error_m * 100:>6.2f}cm"
-                f"{truth_max * 100:>8.2f}cm{truth_final * 100:>8.2f}cm"
+                f"{r.final_position_error_m * 100:>8.2f}cm"
+                f"{truth_max * 100:>8.2f}cm{truth_final * 100:>9.2f}cm"
                 f"{r.travel_time_s:>7.2f}s{r.plan_time_s:>7.2f}s{r.step_cpu_median_s * 1e3:>7.3f}ms"
                 f"{r.step_cpu_p99_s * 1e3:>7.3f}ms"
             )

@@ -10,6 +10,8 @@ from create_vc.errors import InputError
 
 def summary_lines(plan) -> list[str]:  # type: ignore[no-untyped-def]
     """The short human summary of a plan (what `create-vc plan` prints)."""
+    from create_vc.planner import narrowest
+
     tr = plan.trajectory
     cert = plan.certificate
     nx_, ny_ = plan.narrowest_point
@@ -28,6 +30,8 @@ def summary_lines(plan) -> list[str]:  # type: ignore[no-untyped-def]
             f"mean {sh.mean_speed_mps:.3f} m/s  max {sh.max_speed_mps:.3f} m/s  "
             f"(planned/shortest time {ratio:.3f})"
         )
+        (sx, sy), sc = narrowest(sh)
+        lines.append(f"  its narrowest : clearance {sc:.3f} m at ({sx:.2f}, {sy:.2f})")
     lines.append(
         f"  certificate   : {'ok' if cert.ok else 'FAILED'}, "
         f"min braking margin {cert.min_braking_margin:.4f} m, "
@@ -54,6 +58,10 @@ def plan(
 
     if cost not in COSTS:
         raise InputError(f"--cost: expected one of {', '.join(COSTS)}, got {cost!r}")
+    if plot is not None:
+        from create_vc.plot import plot_format
+
+        plot_format(plot)  # refuse an unknown figure format before planning
     planned = plan_mission(load_mission(mission), cost)
     for line in summary_lines(planned):
         typer.echo(line)

@@ -58,6 +58,7 @@ def sim(
         simulator = build_simulator(config, RealtimeClock())
     except (OSError, ValueError) as error:
         raise InputError(f"sim: {error}") from None
+    simulator.record_trace = False  # runs for hours: keep no per-tick history
     try:
         server = PtyServer(simulator, link)
     except OSError as error:

@@ -160,6 +160,11 @@ class Create:
     def closed(self) -> bool:
         return self._closed
 
+    @property
+    def connected(self) -> bool:
+        """True once the handshake succeeded and until close()."""
+        return self._connected and not self._closed
+
     def connect(self) -> None:
         """Start the OI and check that the robot answers with its mode (packet 35); NoAnswer if it does not.
 

@@ -157,7 +157,7 @@ def step(
     # a wall than the odometry says (slip, wheel-size error left after calibration).
     travelled = state.travelled_m + max(proj.s_m - state.s_m, 0.0)
     drift = min(limits.odometry_drift_per_m * travelled, limits.odometry_drift_cap_m)
-    clearance = ctx.clearance_at(x, y) - drift
+    clearance = ctx.clearance_at(x, y)
     # Curvature feedforward averaged over a window as long as the ramp the wheel-difference rate limit
     # needs for the largest curvature step (an S-bend between two tightest arcs, 2/r_min), so the ramp is
     # centred on each joint.
@@ -170,7 +170,7 @@ def step(
     kappa = curvature_command(kappa_ref, proj.lateral_error_m, proj.heading_error_rad, ctx.gains)
     remaining = s_stop - proj.s_m
     v_plan = min(ref.speed_at(proj.s_m), ref.wheel_cap_at(proj.s_m))
-    decision = govern_speed(state.speed_mps, v_plan, remaining, clearance, kappa, dt_s, limits)
+    decision = govern_speed(state.speed_mps, v_plan, remaining, clearance - drift, kappa, dt_s, limits)
     v = decision.speed_mps
     # Rate-limit the wheel-speed difference: a curvature step (line into arc) becomes a short ramp the
     # motors can follow, so the wheels do what the odometry's command-based prediction assumes (Create 1).
@@ -187,6 +187,7 @@ def step(
         lateral_error=proj.lateral_error_m,
         heading_error=proj.heading_error_rad,
         clearance=clearance,
+        odometry_margin=drift,
         v_plan=v_plan,
         v_safe=decision.safe_speed_mps,
         v_cmd=v,

@@ -5,8 +5,8 @@ Create 2's speed controller rounds each wheel to a multiple of ~28.5 mm/s (C2 sp
 lateral error grows until it crosses a step (a ~2 cm limit cycle). Instead the executive picks, each
 frame, wheel speeds that are exact step multiples whose difference, accumulated over frames, equals the
 requested one (first-order sigma-delta), while the mean is never more than half a step above the
-commanded speed, as with plain rounding (and, second in priority, averages the commanded speed too). The braking
-monitor's half-step reserve therefore still covers it.
+commanded speed, as with plain rounding (second in priority, it averages the commanded speed too). The
+braking monitor's half-step reserve therefore still covers it.
 """
 
 from __future__ import annotations

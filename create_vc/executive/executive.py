@@ -2,12 +2,17 @@
 
 The loop is clocked by the robot's sensor stream: one step per 15 ms frame (``Create.read_frame``), never
 by sleeping. Every step checks the frame for faults, projects the odometry pose on the reference path,
-runs the pure controller step and sends a Drive command when it changed, or every ``refresh_s``
-otherwise. Every way out — the goal, a fault, Ctrl-C, an exception — stops the wheels first.
+runs the pure controller step (controller.py) and sends the command when it changed, or every
+``refresh_s`` otherwise. Every way out — the goal, a fault, Ctrl-C, an exception — stops the wheels first.
 
 If the host dies mid-run nothing can stop the robot: the OI keeps executing the last Drive command
-(oi_facts §7.5). The loop therefore never sends a moving command that it does not replace within one
-frame, and at the goal the last command is a stop.
+(oi_facts §7.5). The loop decides a command every frame, the last command of every exit path it controls
+is a stop, and the README states the limit.
+
+Command encoding: Drive with a radius in mm for |r| ≤ 2 m (straight code for κ = 0, spin codes for turns in
+place); gentler curves, which the Drive radius cannot express, go out as Drive Direct wheel speeds, so the
+curvature is continuous across the ±2000 mm limit. On Create 2 the wheel speeds are dithered over its
+28.5 mm/s speed steps (dither.py).
 """
 
 from __future__ import annotations
@@ -407,11 +412,13 @@ class _Tracker:
         self.min_margin = math.inf
         self.cpu: list[float] = []
         self.overrides = 0
+        self.last_time: float | None = None
 
     def observe(self, result: StepResult, now: float, cpu_s: float, v_meas: float) -> None:
         rec = result.record
         self.phase = result.state.phase
         self.cpu.append(cpu_s)
+        self.last_time = now
         self.v_meas = v_meas
         self.overrides = result.state.brake_overrides
         if self.start_time is None:
@@ -451,7 +458,8 @@ class _Tracker:
         x, y, h = (float(v) for v in pose)
         travel = 0.0
         if self.start_time is not None:
-            travel = (self.end_time if self.end_time is not None else self.start_time) - self.start_time
+            end = self.end_time if self.end_time is not None else self.last_time
+            travel = (end if end is not None else self.start_time) - self.start_time
         return RunResult(
             exit_code=code,
             reason=reason,

@@ -33,9 +33,11 @@ class SpeedLimits:
     # Create 2's speed controller rounds each wheel to ~28.5 mm/s steps (C2 spec, oi_facts §2.2), so the
     # wheels may run up to half a step faster than commanded: the monitor keeps that half step in reserve.
     speed_step_mps: float = 0.0
-    # Odometry error the braking monitor allows for, per metre driven (capped): 0.1 % of the distance.
-    odometry_drift_per_m: float = 0.001
-    odometry_drift_cap_m: float = 0.05
+    # Odometry error the braking monitor allows for, per metre driven (capped): 0.3 % of the distance,
+    # about 2σ of the simulator's slip=0.002 noise over the paper's 10-20 m missions (unobservable by the
+    # encoders, so only a margin can cover it).
+    odometry_drift_per_m: float = 0.003
+    odometry_drift_cap_m: float = 0.1
     stop_tolerance_m: float = 0.003  # arrived at a stop when this close and (nearly) at rest
     stop_decel_fraction: float = 0.8
     # Change of the wheel-speed difference per second while tracking (each wheel ± this): a curvature step

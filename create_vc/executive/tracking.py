@@ -20,10 +20,13 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class TrackingGains:
-    """Gains of the law. Defaults tuned on the imperfect simulator (tools/bench_tracking.py).
+    """Gains of the law, tuned on the imperfect simulator (3 % gain, slip 0.002, 15 ms latency, steps).
 
-    ω = 6 /m settles a lateral offset within about 0.6 m of travel; ζ = 0.9 leaves a small overshoot;
-    the correction is capped so a large error (e.g. after a slip) is not met with a spin-like turn.
+    Worst max lateral error / final position error over the missions (odometry frame, seed 3):
+    ω = 3 /m: 2.0 / 1.7 cm; 4.5: 1.3 / 0.6 cm; 6: 1.2 / 0.35 cm; 8: 1.05 / 0.25 cm; ζ 0.6-1.3 changes
+    little. ω = 6 /m (a lateral offset settles within ~0.5 m of travel) with ζ = 0.9 keeps a margin
+    against a real robot's extra latency. The correction is capped so a large error (after a slip) is not
+    met with a spin-like turn.
     """
 
     wavenumber_per_m: float = 6.0

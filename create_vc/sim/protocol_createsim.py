@@ -170,36 +170,64 @@ class Serial(SerialBase):
         assert clock is not None
         self._catch_up()
         rx = self._rx
-        out = bytearray()
-        self._pull()
-        out += rx[:size]
+        out = bytearray(rx[:size])
         del rx[:size]
-        if len(out) < size and self._timeout != 0:
-            timeout = self._timeout if self._timeout is not None else sim.config.timeout_cap_s
-            deadline = clock.now() + timeout
-            lockstep = clock.kind == "lockstep"
-            while len(out) < size:
+        self._pull_into(out, size)
+        if len(out) >= size or self._timeout == 0:
+            return bytes(out)
+        timeout = self._timeout if self._timeout is not None else sim.config.timeout_cap_s
+        deadline = clock.now() + timeout
+        if clock.kind == "lockstep":
+            advance = clock.advance_to  # type: ignore[union-attr]
+            while True:
                 now = clock.now()
                 if now >= deadline:
                     break
                 due = sim.output_due_s(size - len(out))
-                target = due if due is not None else sim.next_event_s()
-                if target > deadline:
-                    target = deadline
-                if target <= now:
-                    target = now + 1e-9
-                if lockstep:
-                    clock.advance_to(target)  # type: ignore[union-attr]
-                else:
-                    clock.sleep(min(target - now, 0.05))
-                    sim.run_until(clock.now())
+                if due is None:
+                    # Not enough on the line yet: run to the next tick (or host byte), which may send more.
+                    target = sim.next_event_s()
+                    advance(deadline if target > deadline else (target if target > now else now + 1e-9))
+                    if sim.disconnected:
+                        self._check()
+                    continue
+                advance(deadline if due > deadline else (due if due > now else now + 1e-9))
                 if sim.disconnected:
                     self._check()
-                self._pull()
-                need = size - len(out)
-                out += rx[:need]
-                del rx[:need]
+                self._pull_into(out, size)
+                if len(out) >= size:
+                    return bytes(out)
+            self._pull_into(out, size)
+            return bytes(out)
+        while len(out) < size:
+            now = clock.now()
+            if now >= deadline:
+                break
+            due = sim.output_due_s(size - len(out))
+            target = due if due is not None else sim.next_event_s()
+            clock.sleep(min(max(min(target, deadline) - now, 0.0), 0.05))
+            sim.run_until(clock.now())
+            if sim.disconnected:
+                self._check()
+            self._pull_into(out, size)
         return bytes(out)
+
+    def _pull_into(self, out: bytearray, size: int) -> None:
+        """Bytes that arrived go straight to a waiting read; only the surplus fills the host buffer."""
+        sim = self.sim
+        assert sim is not None
+        data = sim.take_output()
+        if data:
+            need = size - len(out)
+            if need > 0:
+                out += data[:need]
+                data = data[need:]
+            if data:
+                room = HOST_BUFFER_BYTES - len(self._rx)
+                if len(data) > room:
+                    self.overrun_bytes += len(data) - max(room, 0)
+                    data = data[: max(room, 0)]
+                self._rx += data
 
     def write(self, data) -> int:  # type: ignore[no-untyped-def]
         """Send bytes to the robot; they arrive one byte time apart at the robot's baud."""

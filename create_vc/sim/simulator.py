@@ -94,6 +94,7 @@ class Simulator:
         self.line = Line(config.baud or DEFAULT_BAUD[self.model], config.tx_buffer_bytes)
         self.out_faults = ByteFaults(self.rng, config.drop_rate, config.corrupt_rate)
         self.in_faults = ByteFaults(self.rng, config.in_drop_rate, config.in_corrupt_rate)
+        self._out_faulty = self.out_faults.active
         self.firmware = Firmware(self.model, self.physics, config, self._send, self.line, self.stats)
         #: The host side's baud (set by the port); None = always matches (a pty has no real baud).
         self.host_baud: int | None = None
@@ -106,6 +107,8 @@ class Simulator:
         self._last_onset_s = -1.0
         self._events: list[tuple[float, int, Event]] = []
         self._event_seq = 0
+        #: Record ``trace`` (one tuple per tick); a long-running server turns it off to bound memory.
+        self.record_trace = True
         self._trace: list[tuple] = []
         self._trace_cache: list[Truth] | None = None
         self._schedule_config()
@@ -203,7 +206,8 @@ class Simulator:
         return self._next_tick
 
     def _send(self, data: bytes, now: float) -> None:
-        data = self.out_faults.apply(data)
+        if self._out_faulty:
+            data = self.out_faults.apply(data)
         self.stats.bytes_out += len(data)
         self.line.send(data, now)
 
@@ -236,7 +240,12 @@ class Simulator:
         if self._text_next is not None and now >= self._text_next - 1e-9:
             self._text_next += self.config.text_every_s or 0.0
             self.firmware.text_line(now)
-        self._trace.append(self._snapshot(now))
+        if self.record_trace:
+            p = physics
+            self._trace.append(
+                (now, p.x_m, p.y_m, p.heading_rad, p.left_mps, p.right_mps, p.in_contact, p.bump_left,
+                 p.bump_right, int(self.firmware.mode))
+            )  # fmt: skip
         self._tick_index += 1
         self._next_tick = self._tick_index * TICK_S
 

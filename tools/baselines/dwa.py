@@ -16,6 +16,11 @@ If none is admissible the robot brakes at full deceleration on its current arc (
 braking keeps c(q) ≥ d(v) since c is 1-Lipschitz). Kinematics: a unicycle (differential drive) moving on
 the commanded arc with the speed ramped linearly at the accel/decel limits, integrated in 20 ms substeps.
 
+With ``guide="navfn"`` the head term aims along the steepest descent of a grid navigation function
+(geometric distance to the goal through free space) instead of straight at the goal: the global DWA
+of Brock & Khatib (1999), which the paper cites; pure goal-heading DWA is trapped in front of obstacle
+clusters. Everything else is identical.
+
 A run ends "reached" (within ``goal_tolerance_m`` of the goal, then braking to rest on the spot is
 timed), "stuck" (no 5 cm of progress towards the goal in 20 s), "collision" (executed clearance < 0) or
 "timeout".
@@ -54,6 +59,8 @@ class DwaParams:
     timeout_s: float = 400.0
     stuck_window_s: float = 20.0
     stuck_progress_m: float = 0.05
+    guide: str = "goal"  # "goal": head aims at the goal (the paper); "navfn": along a navigation function
+    navfn_grid_m: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -117,6 +124,89 @@ def arc_rollout(
     return x + c * lx - sn * ly, y + sn * lx + c * ly, th + ang, v
 
 
+class NavigationFunction:
+    """Geometric distance to the goal through free space on a 16-connected grid (Brock & Khatib 1999).
+
+    Nodes are grid points where the robot fits (clearance > 0); each node stores the direction of its
+    steepest descent (towards the neighbour that minimises neighbour value + step length), which the
+    ``navfn`` DWA variant aims its heading term at instead of the straight line to the goal.
+    """
+
+    _STEPS = (
+        (1, 0),
+        (0, 1),
+        (-1, 0),
+        (0, -1),
+        (1, 1),
+        (-1, 1),
+        (1, -1),
+        (-1, -1),
+        (1, 2),
+        (2, 1),
+        (-1, 2),
+        (-2, 1),
+        (1, -2),
+        (2, -1),
+        (-1, -2),
+        (-2, -1),
+    )
+
+    def __init__(self, ws: Workspace, goal: tuple[float, float], spacing_m: float) -> None:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import dijkstra
+
+        minx, miny, maxx, maxy = ws.bounds
+        self.origin, self.h = (minx, miny), spacing_m
+        nx = int(math.ceil((maxx - minx) / spacing_m)) + 1
+        ny = int(math.ceil((maxy - miny) / spacing_m)) + 1
+        self.shape = (nx, ny)
+        gx, gy = np.meshgrid(
+            minx + spacing_m * np.arange(nx), miny + spacing_m * np.arange(ny), indexing="ij"
+        )
+        free = (ws.clearance(np.column_stack((gx.ravel(), gy.ravel()))) > 0.0).reshape(nx, ny)
+        idx = np.arange(nx * ny).reshape(nx, ny)
+        rows, cols, costs = [], [], []
+        for dx, dy in (
+            self._STEPS[:2] + self._STEPS[4:5] + self._STEPS[6:7] + self._STEPS[8:10] + self._STEPS[12:14]
+        ):
+            a = (slice(max(0, -dx), nx - max(0, dx)), slice(max(0, -dy), ny - max(0, dy)))
+            b = (slice(max(0, dx), nx - max(0, -dx)), slice(max(0, dy), ny - max(0, -dy)))
+            ok = free[a] & free[b]
+            rows.append(idx[a][ok])
+            cols.append(idx[b][ok])
+            costs.append(np.full(int(ok.sum()), spacing_m * math.hypot(dx, dy)))
+        r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+        graph = coo_matrix(
+            (np.concatenate((w, w)), (np.concatenate((r, c)), np.concatenate((c, r)))),
+            shape=(nx * ny, nx * ny),
+        ).tocsr()
+        goal_idx = int(self._index(np.array([goal]))[0])
+        self.value = dijkstra(graph, indices=goal_idx).reshape(nx, ny)
+        # Steepest-descent direction per node.
+        best = np.full((nx, ny), np.inf)
+        self.direction = np.zeros((nx, ny))
+        padded = np.pad(self.value, 2, constant_values=np.inf)
+        for dx, dy in self._STEPS:
+            nb = padded[2 + dx : 2 + dx + nx, 2 + dy : 2 + dy + ny] + spacing_m * math.hypot(dx, dy)
+            better = nb < best
+            best = np.where(better, nb, best)
+            self.direction = np.where(better, math.atan2(dy, dx), self.direction)
+        # At the goal node itself, aim at the goal point.
+        gi, gj = divmod(goal_idx, ny)
+        self.direction[gi, gj] = math.atan2(goal[1] - gy[gi, gj], goal[0] - gx[gi, gj])
+
+    def _index(self, pts: FloatArray) -> NDArray[np.intp]:
+        ix = np.clip(np.rint((pts[:, 0] - self.origin[0]) / self.h).astype(int), 0, self.shape[0] - 1)
+        iy = np.clip(np.rint((pts[:, 1] - self.origin[1]) / self.h).astype(int), 0, self.shape[1] - 1)
+        return ix * self.shape[1] + iy
+
+    def distance(self, pts: FloatArray) -> FloatArray:
+        return self.value.ravel()[self._index(pts)]
+
+    def descent(self, pts: FloatArray) -> FloatArray:
+        return self.direction.ravel()[self._index(pts)]
+
+
 def _normalise(values: FloatArray) -> FloatArray:
     """Min-max normalisation to [0, 1] (all zeros when the values are all equal)."""
     lo, hi = float(np.min(values)), float(np.max(values))
@@ -148,7 +238,16 @@ def run_dwa(
     rows = [[0.0, x, y, th, 0.0]]
     emergency = 0
     steps = 0
-    best_dist = math.hypot(gx - x, gy - y)
+    if params.guide not in ("goal", "navfn"):
+        raise ValueError("DwaParams.guide must be 'goal' or 'navfn'")
+    navfn = NavigationFunction(ws, (gx, gy), params.navfn_grid_m) if params.guide == "navfn" else None
+
+    def progress_distance(px_: float, py_: float) -> float:
+        if navfn is None:
+            return math.hypot(gx - px_, gy - py_)
+        return float(navfn.distance(np.array([[px_, py_]]))[0])
+
+    best_dist = progress_distance(x, y)
     best_dist_t = 0.0
     outcome = "timeout"
     while t_sim < params.timeout_s:
@@ -182,7 +281,10 @@ def run_dwa(
         admissible &= (cand_v <= stoppable_speed(dist_goal, dec, tr_s) + 1e-12) | (cand_v <= lo + 1e-12)
         if admissible.any():
             idx = np.nonzero(admissible)[0]
-            bearing = np.arctan2(gy - py[idx, -1], gx - px[idx, -1])
+            if navfn is None:
+                bearing = np.arctan2(gy - py[idx, -1], gx - px[idx, -1])
+            else:
+                bearing = navfn.descent(np.column_stack((px[idx, -1], py[idx, -1])))
             dev = np.abs(np.arctan2(np.sin(bearing - pth[idx, -1]), np.cos(bearing - pth[idx, -1])))
             head = math.pi - dev
             dst = np.min(clr[idx], axis=1)
@@ -206,7 +308,7 @@ def run_dwa(
         if float(np.min(ws.clearance(np.column_stack((ex[0], ey[0]))))) < 0.0:
             outcome = "collision"
             break
-        d_now = math.hypot(gx - x, gy - y)
+        d_now = progress_distance(x, y)
         if d_now < best_dist - params.stuck_progress_m:
             best_dist, best_dist_t = d_now, t_sim
         elif t_sim - best_dist_t > params.stuck_window_s:

@@ -60,6 +60,8 @@ class Resolution:
     shot_radius_m: float = 1.2  # try the analytic shot to the goal from states closer than this
 
 
+#: States expanded together (vectorised); a little extra work for much less Python overhead.
+BATCH = 32
 #: Spacing of the heuristic's grid (m).
 HEURISTIC_GRID_M = 0.025
 
@@ -182,7 +184,8 @@ def reference_search(
     res = resolution
     L, h_s = res.step_m, res.sample_m
     acc, dec, tr = robot.accel_mps2, robot.decel_mps2, robot.reaction_time_s
-    u_max = robot.max_speed_mps**2
+    vmax = robot.max_speed_mps
+    u_max = vmax**2
     du_acc, du_dec = 2.0 * acc * L, 2.0 * dec * L  # the most v² can rise or fall over one primitive
     q_bin = min(du_acc, du_dec) / res.speed_bins_per_step  # speed bin width in v²
 
@@ -226,11 +229,18 @@ def reference_search(
     best: dict[tuple[int, int, int, int], float] = {}
     heap: list[tuple[float, float, int]] = []
 
+    def bang_bang(x: float, y: float, u0: float) -> float:
+        """Least time to the goal from (x, y) at speed √u0 along any path: ≥ the Euclidean distance."""
+        return _bang_bang_lower_bound(
+            math.hypot(goal[0] - x, goal[1] - y), math.sqrt(u0), acc, dec, robot.max_speed_mps
+        )
+
     def push(
         x: float, y: float, th: float, u0: float, g: float, parent: int, how: tuple[str, float], hval: float
     ) -> None:
         if not math.isfinite(hval):
             return
+        hval = max(hval, bang_bang(x, y, u0))
         b = bin_of(x, y, th, u0)
         if g >= best.get(b, math.inf) - 1e-9:
             return
@@ -255,76 +265,109 @@ def reference_search(
     shot_parent: list[int] = []
     expansions = 0
     goal_entry = -1
+    batch_size = BATCH
     while heap:
-        f, g, i = heapq.heappop(heap)
-        if i < 0:  # a goal shot: the cheapest complete solution
-            goal_entry = -1 - i
+        # Pop a batch of the cheapest live states (never past a goal entry) and expand them together:
+        # expanding a state a little early costs work, not optimality (bins keep the best g).
+        batch: list[int] = []
+        while heap and len(batch) < batch_size:
+            f, g, i = heap[0]
+            if i < 0:
+                if not batch:
+                    goal_entry = -1 - i
+                break
+            heapq.heappop(heap)
+            if g > best.get(bin_of(nx_[i], ny_[i], nth[i], nu[i]), math.inf) + 1e-9:
+                continue  # stale entry: a cheaper state took this bin
+            batch.append(i)
+        if goal_entry >= 0 or not batch:
             break
-        x, y, th, u0 = nx_[i], ny_[i], nth[i], nu[i]
-        if g > best.get(bin_of(x, y, th, u0), math.inf) + 1e-9:
-            continue  # stale entry: a cheaper state took this bin
-        expansions += 1
+        expansions += len(batch)
         if expansions > max_expansions:
             break
-        v0 = math.sqrt(u0)
-        # Analytic shot to the goal.
-        if u0 > 0.0 and math.hypot(goal[0] - x, goal[1] - y) < res.shot_radius_m:
-            shot = _goal_shot(ws, robot, x, y, th, v0, goal, h_s)
-            if shot is not None:
-                t_shot = float(shot[2][-1])
-                if mission.goal.heading_rad is not None:
-                    turn = math.remainder(mission.goal.heading_rad - float(shot[0][-1, 2]), 2 * math.pi)
-                    t_shot += turn_duration_s(turn, robot)
-                shots.append(shot)
-                shot_parent.append(i)
-                heapq.heappush(heap, (g + t_shot, g + t_shot, -len(shots)))
-        # Turns in place at rest.
-        if u0 == 0.0:
-            h_here = float(heur(np.array([[x, y]]))[0])
-            for m in range(1, res.headings // 2 + 1):
-                sweep = m * dth
-                cost = turn_duration_s(sweep, robot)
-                for sgn in (1.0, -1.0):
-                    push(x, y, th + sgn * sweep, 0.0, g + cost, i, ("spin", sgn * sweep), h_here)
-        # Arc primitives: the highest end speed the braking rule allows on each arc, and slower ones.
-        poses = _transform(rel, x, y, th)  # (C, n+1, 3)
-        clr = ws.clearance(poses[:, :, :2].reshape(-1, 2)).reshape(len(kappas), n_int + 1)
-        lb = 0.5 * (clr[:, :-1] + clr[:, 1:] - ds)  # clearance lower bound per interval (C, n)
+        gs = [best[bin_of(nx_[i], ny_[i], nth[i], nu[i])] for i in batch]
+        for i, g in zip(batch, gs, strict=True):
+            x, y, th, u0 = nx_[i], ny_[i], nth[i], nu[i]
+            # Analytic shot to the goal.
+            if u0 > 0.0 and math.hypot(goal[0] - x, goal[1] - y) < res.shot_radius_m:
+                shot = _goal_shot(ws, robot, x, y, th, math.sqrt(u0), goal, h_s)
+                if shot is not None:
+                    t_shot = float(shot[2][-1])
+                    if mission.goal.heading_rad is not None:
+                        turn = math.remainder(mission.goal.heading_rad - float(shot[0][-1, 2]), 2 * math.pi)
+                        t_shot += turn_duration_s(turn, robot)
+                    shots.append(shot)
+                    shot_parent.append(i)
+                    heapq.heappush(heap, (g + t_shot, g + t_shot, -len(shots)))
+            # Turns in place at rest.
+            if u0 == 0.0:
+                h_here = float(heur(np.array([[x, y]]))[0])
+                for m in range(1, res.headings // 2 + 1):
+                    sweep = m * dth
+                    cost = turn_duration_s(sweep, robot)
+                    for sgn in (1.0, -1.0):
+                        push(x, y, th + sgn * sweep, 0.0, g + cost, i, ("spin", sgn * sweep), h_here)
+        # Arc primitives for the whole batch: the highest end speed the braking rule allows on each
+        # arc, full braking, and holding the speed.
+        bx = np.array([nx_[i] for i in batch])
+        by = np.array([ny_[i] for i in batch])
+        bth = np.array([nth[i] for i in batch])
+        bu = np.array([nu[i] for i in batch])
+        bg = np.array(gs)
+        cos_t, sin_t = np.cos(bth)[:, None, None], np.sin(bth)[:, None, None]
+        px = bx[:, None, None] + cos_t * rel[None, :, :, 0] - sin_t * rel[None, :, :, 1]  # (N, C, n+1)
+        py = by[:, None, None] + sin_t * rel[None, :, :, 0] + cos_t * rel[None, :, :, 1]
+        clr = ws.clearance(np.column_stack((px.ravel(), py.ravel()))).reshape(px.shape)
+        lb = 0.5 * (clr[:, :, :-1] + clr[:, :, 1:] - ds)  # clearance lower bound per interval
         u_cap = np.where(lb > 0.0, stoppable_speed(lb, dec, tr) ** 2, -1.0)  # v² allowed per interval
-        u_cap = np.minimum(u_cap, u_curv[:, None])
+        u_cap = np.minimum(u_cap, u_curv[None, :, None])
         w = np.minimum(
-            np.concatenate((u_cap[:, :1], u_cap), axis=1), np.concatenate((u_cap, u_cap[:, -1:]), axis=1)
+            np.concatenate((u_cap[:, :, :1], u_cap), axis=2),
+            np.concatenate((u_cap, u_cap[:, :, -1:]), axis=2),
         )
+        u0c = bu[:, None]
         # u(s_j) = u0 + (u1 − u0)·s_j/L ≤ w_j for every sample j ≥ 1, and u0 ≤ w_0.
-        u1_max = np.min(u0 + (w[:, 1:] - u0) / frac[None, :], axis=1)
-        u1_max = np.minimum(np.minimum(u1_max, u0 + du_acc), u_max)
-        ok = (
-            (w[:, 0] >= u0 - 1e-12)
-            & (u1_max >= max(0.0, u0 - du_dec) - 1e-12)
-            & (u1_max > 0.0 if u0 == 0.0 else True)
-        )
+        u1_max = np.min(u0c[:, :, None] + (w[:, :, 1:] - u0c[:, :, None]) / frac[None, None, :], axis=2)
+        u1_max = np.minimum(np.minimum(u1_max, u0c + du_acc), u_max)  # (N, C)
+        floor_u = np.maximum(0.0, u0c - du_dec)
+        ok = (w[:, :, 0] >= u0c - 1e-12) & (u1_max >= floor_u - 1e-12) & (u1_max > 0.0)
         if not ok.any():
             continue
-        ends = poses[:, -1, :]
-        hv = heur(ends[:, :2])
-        for c in np.nonzero(ok)[0]:
-            top = float(u1_max[c])
-            cands = {top, max(0.0, u0 - du_dec), u0, max(0.0, u0 - 0.5 * du_dec), min(top, u0 + 0.5 * du_acc)}
-            e = ends[c]
-            for u1 in cands:
-                if u1 > top + 1e-12 or u1 < u0 - du_dec - 1e-12 or u1 < 0.0 or (u1 == 0.0 and u0 == 0.0):
-                    continue
-                t_prim = 2.0 * L / (v0 + math.sqrt(u1))
-                push(
-                    float(e[0]),
-                    float(e[1]),
-                    float(e[2]),
-                    u1,
-                    g + t_prim,
-                    i,
-                    ("arc", float(kappas[c])),
-                    float(hv[c]),
-                )
+        cand = np.stack(
+            (u1_max, np.broadcast_to(floor_u, u1_max.shape), np.broadcast_to(u0c, u1_max.shape)), -1
+        )
+        valid = ok[:, :, None] & (cand <= u1_max[:, :, None] + 1e-12) & (cand > 0.0) | (
+            ok[:, :, None] & (cand == 0.0) & (u0c[:, :, None] > 0.0)
+        )
+        valid[:, :, 2] &= np.abs(cand[:, :, 2] - cand[:, :, 0]) > 1e-12  # holding = fastest: one entry
+        valid[:, :, 1] &= np.abs(cand[:, :, 1] - cand[:, :, 0]) > 1e-12
+        cand = np.maximum(cand, 0.0)
+        ex, ey = px[:, :, -1], py[:, :, -1]
+        eth = bth[:, None] + kappas[None, :] * L
+        hv = heur(np.column_stack((ex.ravel(), ey.ravel()))).reshape(ex.shape)
+        dist = np.hypot(goal[0] - ex, goal[1] - ey)
+        v0 = np.sqrt(bu)[:, None, None]
+        v1 = np.sqrt(cand)
+        g_new = bg[:, None, None] + 2.0 * L / np.maximum(v0 + v1, 1e-12)
+        h_new = np.maximum(hv[:, :, None], _bang_bang_lower_bound_np(dist[:, :, None], v1, acc, dec, vmax))
+        f_new = g_new + h_new
+        ix = np.floor(ex / cell).astype(int)
+        iy = np.floor(ey / cell).astype(int)
+        ith = np.rint(eth / dth).astype(int) % res.headings
+        iu = (cand / q_bin + 1e-9).astype(int)
+        for a, c, k in zip(*np.nonzero(valid & np.isfinite(f_new)), strict=True):
+            gn = float(g_new[a, c, k])
+            key = (int(ix[a, c]), int(iy[a, c]), int(ith[a, c]), int(iu[a, c, k]))
+            if gn >= best.get(key, math.inf) - 1e-9:
+                continue
+            best[key] = gn
+            nx_.append(float(ex[a, c]))
+            ny_.append(float(ey[a, c]))
+            nth.append(float(eth[a, c]))
+            nu.append(float(cand[a, c, k]))
+            npar.append(batch[a])
+            nhow.append(("arc", float(kappas[c])))
+            heapq.heappush(heap, (float(f_new[a, c, k]), gn, len(nx_) - 1))
 
     elapsed = time.perf_counter() - t_wall
     if goal_entry < 0:
@@ -368,6 +411,30 @@ def reference_search(
     return ReferenceResult(
         True, t_now, length, samples, expansions, time.perf_counter() - t_wall, res, margin
     )
+
+
+def _bang_bang_lower_bound(dist_m: float, v0: float, acc: float, dec: float, vmax: float) -> float:
+    """Least rest-ending time over a path of at least ``dist_m`` (and at least the stopping distance) from v0."""
+    dist = max(dist_m, v0 * v0 / (2.0 * dec))
+    vp2 = (dist + v0 * v0 / (2.0 * acc)) / (0.5 / acc + 0.5 / dec)
+    if vp2 <= vmax * vmax:
+        vp = math.sqrt(vp2)
+        return max(vp - v0, 0.0) / acc + vp / dec
+    cruise = dist - (vmax * vmax - v0 * v0) / (2.0 * acc) - vmax * vmax / (2.0 * dec)
+    return (vmax - v0) / acc + vmax / dec + cruise / vmax
+
+
+def _bang_bang_lower_bound_np(
+    dist_m: FloatArray, v0: FloatArray, acc: float, dec: float, vmax: float
+) -> FloatArray:
+    """Vectorised ``_bang_bang_lower_bound``."""
+    dist = np.maximum(dist_m, v0 * v0 / (2.0 * dec))
+    vp2 = (dist + v0 * v0 / (2.0 * acc)) / (0.5 / acc + 0.5 / dec)
+    vp = np.sqrt(np.minimum(vp2, vmax * vmax))
+    tri = np.maximum(vp - v0, 0.0) / acc + vp / dec
+    cruise = dist - (vmax * vmax - v0 * v0) / (2.0 * acc) - vmax * vmax / (2.0 * dec)
+    trap = (vmax - v0) / acc + vmax / dec + np.maximum(cruise, 0.0) / vmax
+    return np.where(vp2 <= vmax * vmax, tri, trap)
 
 
 def _goal_shot(
