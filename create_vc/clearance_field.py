@@ -52,10 +52,21 @@ class PathClearance:
         _, dist = self._tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)
         return np.asarray(dist, dtype=float)
 
+    def _box(self, center: FloatArray, r: float) -> NDArray[np.intp]:
+        return np.asarray(
+            self._tree.query(shapely.box(center[0] - r, center[1] - r, center[0] + r, center[1] + r))
+        )
+
     def distance(self, points: ArrayLike) -> FloatArray:
-        """Unsigned distance (m) from each point (N, 2) to the nearest wall segment."""
+        """Unsigned distance (m) from each point (N, 2) to the nearest wall segment.
+
+        Per chunk, any upper bound u of the centre's distance will do (r = u + 2·half-diagonal): the
+        nearest segment of the previous chunk's last point gives one for free on a path; the exact
+        tree query is the fallback.
+        """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         out = np.empty(len(pts))
+        hint = -1
         for k in range(0, len(pts), _CHUNK):
             chunk = pts[k : k + _CHUNK]
             lo, hi = chunk.min(axis=0), chunk.max(axis=0)
@@ -63,14 +74,26 @@ class PathClearance:
             half_diag = 0.5 * math.hypot(*(hi - lo))
             if half_diag > _MAX_HALF_DIAG_M:
                 out[k : k + _CHUNK] = self._nearest(chunk)
+                hint = -1
                 continue
-            d0 = float(self._nearest(center[None, :])[0])
-            r = d0 + 2.0 * half_diag + 1e-9
-            cand = self._tree.query(shapely.box(center[0] - r, center[1] - r, center[0] + r, center[1] + r))
-            if cand.size == 0 or cand.size > _MAX_CANDIDATES:  # far from walls: per-point queries
+            cand = np.zeros(0, dtype=np.intp)
+            if hint >= 0:
+                u = float(
+                    _point_segment_distance(
+                        center[None, :], self._a[hint : hint + 1], self._b[hint : hint + 1]
+                    )[0, 0]
+                )
+                cand = self._box(center, u + 2.0 * half_diag + 1e-9)
+            if cand.size == 0 or cand.size > _MAX_CANDIDATES:
+                d0 = float(self._nearest(center[None, :])[0])
+                cand = self._box(center, d0 + 2.0 * half_diag + 1e-9)
+            if cand.size == 0 or cand.size > _MAX_CANDIDATES:  # far from every wall: per-point queries
                 out[k : k + _CHUNK] = self._nearest(chunk)
+                hint = -1
                 continue
-            out[k : k + _CHUNK] = _point_segment_distance(chunk, self._a[cand], self._b[cand]).min(axis=1)
+            dist = _point_segment_distance(chunk, self._a[cand], self._b[cand])
+            out[k : k + _CHUNK] = dist.min(axis=1)
+            hint = int(cand[int(np.argmin(dist[-1]))])
         return out
 
     def clearance(self, points: ArrayLike) -> FloatArray:
@@ -92,7 +115,7 @@ class PathClearance:
         c_ends = self.clearance(ends)
         length = math.hypot(*(pb - pa))
         mid = 0.5 * (pa + pb)
-        d_mid = float(self._nearest(mid[None, :])[0])
+        d_mid = abs(float(c_ends[0]) + self._inflation) + 0.5 * length  # an upper bound of d(mid)
         r = d_mid + length + 1e-9
         cand = self._tree.query(shapely.box(mid[0] - r, mid[1] - r, mid[0] + r, mid[1] + r))
         wa, wb = self._a[cand], self._b[cand]

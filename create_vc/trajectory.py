@@ -446,30 +446,33 @@ _MIN_FREE_M = 1e-4
 _PROBE_STEP_M = 0.02
 
 
-def _probe(field_: ClearanceField, points: FloatArray) -> float:
-    return float(np.min(np.asarray(field_.clearance(points), dtype=float)))
-
-
 def _segment_points(a: FloatArray, b: FloatArray, step: float = _PROBE_STEP_M) -> FloatArray:
     n = max(1, math.ceil(float(np.hypot(*(b - a))) / step))
     f = np.linspace(0.0, 1.0, n + 1)[:, None]
     return a[None, :] + f * (b - a)[None, :]
 
 
+def _sampled_floor(field_: ClearanceField, a: FloatArray, b: FloatArray) -> float:
+    """A lower bound of the clearance on ab from samples: min (c_i + c_{i+1} − Δ)/2 (1-Lipschitz)."""
+    pts = _segment_points(a, b)
+    c = np.asarray(field_.clearance(pts), dtype=float)
+    step = float(np.hypot(*(b - a))) / (len(pts) - 1)
+    return float(np.min(0.5 * (c[:-1] + c[1:] - step)))
+
+
 def _chord_clearance(field_: ClearanceField, a: FloatArray, b: FloatArray) -> float:
-    """Minimum clearance along the segment ab: exact via ``segment_clearance`` if the field has it."""
+    """Minimum clearance along ab: exact via ``segment_clearance`` if the field has it, else a lower bound."""
     exact = getattr(field_, "segment_clearance", None)
     if exact is not None:
         return float(exact(a, b))
-    return _probe(field_, _segment_points(a, b))
+    return _sampled_floor(field_, a, b)
 
 
 def _path_clearance(field_: ClearanceField, pts: FloatArray) -> float:
-    """Minimum clearance along the polyline ``pts``."""
-    if getattr(field_, "segment_clearance", None) is not None and len(pts) > 1:
-        return min(_chord_clearance(field_, pts[i], pts[i + 1]) for i in range(len(pts) - 1))
-    samples = [_segment_points(pts[i], pts[i + 1]) for i in range(len(pts) - 1)]
-    return _probe(field_, np.concatenate(samples)) if samples else _probe(field_, pts)
+    """Minimum clearance (or a lower bound of it) along the polyline ``pts``."""
+    if len(pts) < 2:
+        return float(np.min(np.asarray(field_.clearance(pts), dtype=float)))
+    return min(_chord_clearance(field_, pts[i], pts[i + 1]) for i in range(len(pts) - 1))
 
 
 def dedupe_polyline(points: ArrayLike, eps: float = 1e-9) -> FloatArray:

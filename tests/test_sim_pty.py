@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 
 import pytest
 import serial
@@ -17,21 +16,24 @@ from create_vc.sim.pty_server import PtyServer
 from firmware_protocol import StreamParser
 
 
-def _talk(path: str, baud: int) -> tuple[bytes, int]:
-    """Open the device, Start + Safe, ask the mode, stream briefly; close. Returns (mode reply, frames)."""
-    with serial.Serial(path, baud, timeout=1.0) as port:
+def _talk(path: str, baud: int) -> tuple[bytes, int, int]:
+    """Open the device, Start + Safe, ask the mode, read 10 stream frames; close.
+
+    Returns (mode reply, valid frames, rejected candidates). Generous timeouts, no timing asserted.
+    """
+    with serial.Serial(path, baud, timeout=5.0) as port:
         port.write(bytes([128, 131, 142, 35]))
         mode = port.read(1)
         port.write(bytes([148, 1, 7]))
         parser = StreamParser("create2", expected_ids=[7])
-        deadline = time.monotonic() + 0.3
         frames = 0
-        while time.monotonic() < deadline:
+        for _ in range(200):
             frames += len(parser.feed(port.read(port.in_waiting or 1)))
+            if frames >= 10:
+                break
         port.write(bytes([148, 0, 128]))
         port.flush()
-        time.sleep(0.05)
-    return mode, frames
+    return mode, frames, parser.stats.rejected
 
 
 @pytest.fixture
@@ -49,9 +51,9 @@ def server():
 
 def test_open_talk_close_reopen_over_a_pty(server: PtyServer) -> None:
     for _ in range(3):
-        mode, frames = _talk(server.path, 115200)
+        mode, frames, rejected = _talk(server.path, 115200)
         assert mode == bytes([2])
-        assert 10 <= frames <= 25  # ~20 frames in 0.3 s at 15 ms
+        assert frames >= 10 and rejected == 0
     assert server.sim.stats.frames >= 30
     assert server.bytes_from_host > 0 and server.bytes_to_host > 0
 

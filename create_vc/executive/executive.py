@@ -103,11 +103,13 @@ class RunResult:
         return f"run stopped: {self.reason} {where}"
 
 
-def speed_limits(mission: Mission) -> SpeedLimits:
-    """The governor's limits for a mission's robot (model geometry for the wheel base and speed steps)."""
+def speed_limits(mission: Mission, model: str | None = None) -> SpeedLimits:
+    """The governor's limits for a mission's robot, on ``model`` (default the mission's): its wheel base
+    and, on Create 2, the speed steps."""
     robot = mission.robot
-    geo = geometry(robot.model)
-    step = 0.0285 if robot.model == "create2" else 0.0
+    model = model or robot.model
+    geo = geometry(model)
+    step = 0.0285 if model == "create2" else 0.0
     return SpeedLimits(
         max_speed_mps=robot.max_speed_mps,
         accel_mps2=robot.accel_mps2,
@@ -246,7 +248,7 @@ def execute(
     options = options or RunOptions()
     log = log or RunLog(None)
     warn = warn or (lambda _msg: None)
-    limits = speed_limits(mission)
+    limits = speed_limits(mission, create.model.value)
     ctx = LoopContext(ref, limits, options.gains, clearance_at)
     warnings: list[str] = []
     tracker = _Tracker(ref, mission, limits)

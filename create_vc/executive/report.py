@@ -207,7 +207,7 @@ def plot_run(run: RunData, path: str | os.PathLike[str]) -> None:
     if len(samples):
         ax_speed.plot(samples[:, 0], samples[:, 4], "--", color="tab:blue", label="planned")
     if track:
-        t0 = track[0]["t"]
+        t0 = run.steps[0]["t"]  # the first step, like the plan's t = 0 (start turn included)
         t = np.array([s["t"] - t0 for s in track])
         ax_speed.plot(t, [s["v_cmd"] for s in track], color="tab:orange", label="commanded")
         ax_speed.plot(
@@ -222,7 +222,7 @@ def plot_run(run: RunData, path: str | os.PathLike[str]) -> None:
             label="braking monitor limit",
         )
     ax_speed.set_ylim(0.0, max(0.05, 1.15 * (float(samples[:, 4].max()) if len(samples) else 0.5)))
-    ax_speed.set_xlabel("time since the start of tracking (s)")
+    ax_speed.set_xlabel("time since the start, start turn included (s)")
     ax_speed.set_ylabel("speed (m/s)")
     ax_speed.set_title("speed")
     ax_speed.legend(loc="best", fontsize=8)

@@ -3,42 +3,45 @@
 URL parameters (``createsim://?model=create2&seed=1&...``; all optional, ``box`` and ``text_at``
 may repeat, any other key may appear once; unknown keys are errors because they are usually typos):
 
-=================  ==================================================================================
-``model``          ``create1`` | ``create2``. Default: the mission's robot model, else ``create2``.
-``mission``        path of a mission YAML file: its walls and obstacles, start pose and robot radius.
-``seed``           integer seed of the one random generator (slip noise, byte faults). Default 0.
-``clock``          ``lockstep`` (default: time advances while the client waits) | ``realtime``.
-``start``          ``x,y[,heading_deg]`` start pose in m and degrees; overrides the mission's start.
-``radius``         robot radius in m (default: the mission's, else 0.17).
-``box``            ``x0,y0,x1,y1`` an axis-aligned obstacle the mission does not know about (repeatable).
-``baud``           the robot's serial rate at power-on (default: 57600 on create1, 115200 on create2).
-``gain_left``      ground speed / encoder speed of the left wheel (1.0 = perfect), e.g. 1.03.
-``gain_right``     the same for the right wheel.
-``slip``           std. dev. of the relative wheel slip noise per 15 ms tick (0 = none), e.g. 0.01.
-``latency``        command latency in s: every host byte reaches the firmware this much later.
-``steps``          ``1``/``0``: wheel speeds move in steps of ~28.5 mm/s (default 1 on create2, 0 on create1).
-``accel``          motor acceleration limit per wheel in m/s² (default 1.5).
-``remainder``      ``drop`` | ``keep`` the fraction of packets 19/20 at each read (default drop on
-                   create1, as users report; keep on create2).
-``angle_scale``    factor applied to packet 20 (0.324056 emulates Create 2 firmware <= 3.4.0). Default 1.
-``drop_rate``      probability that the robot loses each byte it sends.
-``corrupt_rate``   probability that each byte the robot sends is corrupted (one random bit pattern).
-``in_drop_rate``   the same as drop_rate for host-to-robot bytes (default 0).
-``in_corrupt_rate`` the same as corrupt_rate for host-to-robot bytes (default 0).
-``text_every``     s: the firmware prints a battery text line into its output this often.
-``text_at``        s: print one firmware text line at this time (repeatable).
-``stop_stream_at`` s: the stream stops at this time (a new Stream or Resume restarts it).
-``disconnect_at``  s: the port is unplugged at this time: reads and writes raise SerialException.
-``cliff_at``       ``t[:sensor]`` a cliff appears under sensor left|front_left|front_right|right
-                   (default front_left) at t s, and stays.
-``wheel_drop_at``  ``t[:wheel]`` wheel left|right|caster (caster: create1 only; default left) drops at t s.
-``mode_offset``    ``0`` | ``1``: add 1 to packet 35, like some Roomba 6xx (default 0).
-``battery_capacity`` mAh (default 3000). ``battery_charge``: mAh at power-on (default 2700).
-``timeout_cap``    s a read with ``timeout=None`` waits at most (default 10; simulated s in lockstep),
-                   so a silent robot never hangs a test.
-``tx_buffer``      bytes of the robot's transmit buffer; a stream that outgrows the baud fills it and
-                   frames come late, then truncated (corrupt). Default 256.
-=================  ==================================================================================
+- ``model``: ``create1`` | ``create2``. Default: the mission's robot model, else ``create2``.
+- ``mission``: path of a mission YAML file: its walls and obstacles, start pose and robot radius.
+- ``seed``: integer seed of the one random generator (slip noise, byte faults). Default 0.
+- ``clock``: ``lockstep`` (default: time advances while the client waits) | ``realtime``.
+- ``start``: ``x,y[,heading_deg]`` start pose in m and degrees; overrides the mission's start.
+- ``radius``: robot radius in m (default: the mission's, else 0.17).
+- ``box``: ``x0,y0,x1,y1`` an axis-aligned obstacle the mission does not know about (repeatable).
+- ``baud``: the robot's serial rate at power-on (default: 57600 on create1, 115200 on create2).
+- ``gain_left``: ground speed / encoder speed of the left wheel (1.0 = perfect), e.g. 1.03.
+- ``gain_right``: the same for the right wheel.
+- ``slip``: std. dev. of the relative wheel slip noise per 15 ms tick (0 = none), e.g. 0.01.
+- ``latency``: command latency in s: every host byte reaches the firmware this much later.
+- ``steps``: ``1``/``0``: wheel speeds move in steps of ~28.5 mm/s (default 1 on create2, 0 on create1).
+- ``accel``: motor acceleration limit per wheel in m/s² (default 1.5).
+- ``remainder``: ``drop`` | ``keep`` the fraction of packets 19/20 at each read (default drop on
+  create1, as users report; keep on create2).
+- ``angle_scale``: factor on packet 20, default 1 (0.324056 emulates Create 2 firmware <= 3.4.0).
+- ``drop_rate``: probability that the robot loses each byte it sends.
+- ``corrupt_rate``: probability that each byte the robot sends is corrupted (one random bit pattern).
+- ``in_drop_rate``: the same as drop_rate for host-to-robot bytes (default 0).
+- ``in_corrupt_rate``: the same as corrupt_rate for host-to-robot bytes (default 0).
+- ``text_every``: s: the firmware prints a battery text line into its output this often.
+- ``text_at``: s: print one firmware text line at this time (repeatable).
+- ``stop_stream_at``: s: the stream stops at this time (a new Stream or Resume restarts it).
+- ``disconnect_at``: s: the port is unplugged at this time: reads and writes raise SerialException.
+- ``cliff_at``: ``t[:sensor]`` a cliff appears under sensor left|front_left|front_right|right (default
+  front_left) at t s, and stays.
+- ``wheel_drop_at``: ``t[:wheel]`` wheel left|right|caster (caster: create1 only; default left) drops at
+  t s.
+- ``mode_offset``: ``0`` | ``1``: add 1 to packet 35, like some Roomba 6xx (default 0).
+- ``battery_capacity``: mAh (default 3000).
+- ``battery_charge``: mAh at power-on (default 2700).
+- ``timeout_cap``: s a read with ``timeout=None`` waits at most (default 10; simulated s in lockstep),
+  so a silent robot never hangs a test.
+- ``tx_buffer``: bytes of the robot's transmit buffer; a stream that outgrows the baud fills it and
+  frames come late, then truncated (corrupt). Default 256.
+
+The port's own ``baudrate`` must match the robot's rate, or the robot hears and sends nothing
+(pyserial's default of 9600 matches neither model).
 """
 
 from __future__ import annotations

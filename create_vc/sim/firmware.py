@@ -163,6 +163,7 @@ class Firmware:
         self._motion_ma = config.motion_current_ma_per_mps
         self._inv_capacity = 1.0 / config.battery_capacity_mah
         self._drop_bits = 0
+        self._any_cliff = False
         self._moving = False
         self.vals: list[int] = [0] * 512
         for c in range(256):
@@ -258,6 +259,7 @@ class Firmware:
         """A cliff appears under (or leaves) one of the four cliff sensors."""
         i = _CLIFF_INDEX[sensor]
         self.cliffs[i] = on
+        self._any_cliff = any(self.cliffs)
         self.vals[9 + i] = 1 if on else 0
         self.vals[28 + i] = 8 if on else _CLIFF_FLOOR_SIGNAL
 
@@ -647,7 +649,7 @@ class Firmware:
                 self._enc_left += (-abs(left_mm) if self._cmd_left < 0 else abs(left_mm)) / per
                 self._enc_right += (-abs(right_mm) if self._cmd_right < 0 else abs(right_mm)) / per
         self._refresh(now)
-        if self.mode is Mode.SAFE and self._reflex_due():
+        if self.mode is Mode.SAFE and (self._drop_bits or self._any_cliff) and self._reflex_due():
             self.stats.reflexes += 1
             self.set_mode(Mode.PASSIVE, now)
         if self._wait is not None and self._wait_done(now):
@@ -661,10 +663,9 @@ class Firmware:
             self._frame(now)
 
     def _reflex_due(self) -> bool:
-        drops = self.drops
-        if drops["left"] or drops["right"] or (self.c1 and drops["caster"]):
+        if self._drop_bits:  # any wheel drop (the caster only exists on Create 1)
             return True
-        if not (self.cliffs[0] or self.cliffs[1] or self.cliffs[2] or self.cliffs[3]):
+        if not self._any_cliff:
             return False
         left, right = self._cmd_left, self._cmd_right
         if left + right > 0.0:

@@ -82,11 +82,6 @@ class Physics:
 
     # -- stepping -------------------------------------------------------------------------------
 
-    def _slip(self) -> float:
-        if not self._noise:
-            self._noise = (self._rng.standard_normal(4096) * self.slip_std).tolist()
-        return self._noise.pop()
-
     def step(self, dt: float) -> tuple[float, float]:
         """Advance ``dt`` seconds; return each wheel's own travel (what its encoder sees), m."""
         old_left, old_right = self.left_mps, self.right_mps
@@ -109,8 +104,11 @@ class Physics:
             ground_left = wheel_left * self.gain_left
             ground_right = wheel_right * self.gain_right
             if self.slip_std > 0.0:
-                ground_left *= 1.0 + self._slip()
-                ground_right *= 1.0 + self._slip()
+                noise = self._noise
+                if len(noise) < 2:
+                    noise = self._noise = (self._rng.standard_normal(4096) * self.slip_std).tolist()
+                ground_left *= 1.0 + noise.pop()
+                ground_right *= 1.0 + noise.pop()
             self._move(0.5 * (ground_left + ground_right), (ground_right - ground_left) / self.wheel_base_m)
         return wheel_left, wheel_right
 
