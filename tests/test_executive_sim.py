@@ -143,3 +143,28 @@ def test_flat_battery_refuses_to_start() -> None:
 def test_low_battery_warns_but_runs() -> None:
     run = run_on_sim(FAULT_MISSION, "battery_charge=450")
     assert run.result.ok and any("battery low" in w for w in run.result.warnings)
+
+
+def test_odometry_jump_stops_the_robot() -> None:
+    from create_vc.driver.odometry import Pose2D
+
+    done = []
+
+    def jump(progress: dict, port, create) -> None:
+        if progress["s"] > 1.0 and not done:
+            x, y, h = create.pose
+            create.odometry.reset(Pose2D(x + 0.3, y, h))  # what a corrupt encoder reading would do
+            done.append(True)
+
+    run = run_on_sim(FAULT_MISSION, hook=jump)
+    _assert_stopped_at_once(run, "odometry_jump")
+
+
+def test_unexpected_mode_stops_the_robot() -> None:
+    def passive(progress: dict, port, create) -> None:
+        if progress["s"] > 1.0:
+            port.write(bytes([131 + 1]))  # Full (132) behind the executive's back: it expects Safe
+
+    run = run_on_sim(FAULT_MISSION, hook=passive)
+    _assert_stopped_at_once(run, "mode")
+    assert "FULL" in run.result.reason

@@ -138,6 +138,7 @@ def run_on_sim(
     log_path: Path | None = None,
     progress: Callable[[dict[str, Any]], None] | None = None,
     seed: int = 1,
+    hook: Callable[[dict[str, Any], Any, Create], None] | None = None,
 ) -> SimRun:
     mission, _, ref = planned(str(path))
     heading = math.degrees(start_pose(mission, ref).heading_rad)
@@ -148,6 +149,8 @@ def run_on_sim(
     baud = 115200 if mission.robot.model == "create2" else 57600
     port = serial.serial_for_url(url, baudrate=baud, timeout=0.1)
     create = Create(port, mission.robot.model, left_scale=calibrate[0], right_scale=calibrate[1])
+    if hook is not None:  # a progress callback that can reach into the port and the driver
+        progress = functools.partial(hook, port=port, create=create)  # type: ignore[call-arg]
     with RunLog(log_path) as log:
         result = execute(
             create,

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -305,6 +306,7 @@ def execute(
         if not in_loop:
             raise  # connect, mode or battery failures: DeviceError (exit 3) from the driver
         text = " ".join(str(error).split()) or "no message"
+        log.write("event", t=create.clock.now(), event="exception", traceback=traceback.format_exc())
         result = tracker.result(
             1, f"unexpected error ({type(error).__name__}: {text})", "exception", create.pose, warnings
         )

@@ -42,7 +42,8 @@ Choices where the specs are silent (oi_facts.md §9), as real drivers rely on th
   every 15 ms. Wait Event with an undefined number (0, ±23..) ends at once. 156/157 reset the 19/20
   counters. A script runs until a wait or its end; a 153 inside a script restarts it at the next tick
   (so a script without waits loops once per tick instead of hanging); a 153 from the host while a
-  script runs restarts it. A trailing incomplete command in a script is dropped.
+  script runs restarts it. A trailing incomplete command in a script is dropped; a Script (152)
+  longer than 100 bytes is not stored (the old script stays).
 - Create 1 Play while a song plays is ignored (C1); on Create 2 a Play restarts with the new song.
   Songs are only timed (packets 36/37), not heard; the beep of Start from Off is not modelled.
 - Streams keep going during waits; a running script survives mode changes except the change to Off.

@@ -39,7 +39,11 @@ HOST_BUFFER_BYTES = 4095
 
 @dataclass(frozen=True)
 class Truth:
-    """Ground truth at one instant: pose, actual wheel speeds, contact and bumper switches, OI mode."""
+    """Ground truth at one instant: pose, contact and bumper switches, OI mode.
+
+    ``left_mps``/``right_mps`` are the motors' actual wheel speeds (what the encoders see); the ground
+    under a wheel moves ``gain × (1 + slip)`` times that, and not at all while pushing a wall.
+    """
 
     time_s: float
     x_m: float
