@@ -2,25 +2,26 @@
 
 How a route polyline becomes a trajectory (``build_trajectory``):
 
-1. Simplify: Douglas-Peucker with a small tolerance (3 cm); a chord replaces a run of vertices only if
-   it stays in free space (clearance > 0 along it), so the dense 2 cm chords of parabolic GVD edges
-   collapse to a few lines without leaving free space.
+1. Simplify: Douglas-Peucker with a 3 cm tolerance; a chord replaces a run of vertices only if it
+   stays in free space (known from the route's own clearance when the run projects monotonically onto
+   the chord, else by an exact segment query), so the dense 2 cm chords of parabolic GVD edges
+   collapse to a few lines.
 2. Fillet (paper §6.2): every corner gets a circular arc tangent to both sides. Its radius is
-   min_turn_radius, or with max_lateral_accel set, r_min(v) = max(min_turn_radius, v²/a_lat) at the
-   speed v a first profile on the simplified polyline reaches there. Tangent lengths must fit in the
-   adjacent segments: radii shrink (never below min_turn_radius), corners whose neighbours are too
-   short are merged (the two outer lines extended to their intersection, or a vertex dropped) when
-   the new lines are free, and a corner that still cannot be rounded, or whose arc would leave free
-   space, becomes a stop-and-turn: the robot brakes to rest there and turns in place.
+   min_turn_radius (at least half the wheel base), or with max_lateral_accel set, r_min(v) =
+   max(min_turn_radius, v²/a_lat) at the speed a first profile on the simplified polyline reaches
+   there. Tangent lengths must fit in the adjacent segments: radii shrink (never below the minimum),
+   corners with too short a segment between them are merged (outer lines extended to their
+   intersection, or a vertex dropped) when the new lines are free, and a corner that still cannot be
+   rounded, or whose arc would leave free space, becomes a stop-and-turn: brake to rest, turn in place.
 3. Profile: the final geometry is sampled every ≤ 1 cm; the limit curve is min(v_lim, max_speed,
    √(a_lat·R) on arcs), so any radius ≥ min_turn_radius is consistent with r_min(v) and no
    profile/radius iteration is needed. v_lim uses a lower bound of the clearance over each grid
    interval, (c_i + c_{i+1} − Δs)/2 (clearance is 1-Lipschitz), so the braking constraint holds between
-   samples, not only at them (costs at most half a grid step of clearance). Each leg between rests is
+   samples too (at a cost of at most half a grid step of clearance). Each leg between rests is
    profiled by ``max_velocity_profile`` with v = 0 at both ends.
-4. Turns in place (at rest, at the start when the mission's start heading differs from the first
+4. Turns in place (at rest: at the start when the mission's start heading differs from the first
    segment's, at stop-and-turn corners, and at the goal when a goal heading is given) follow a
-   trapezoidal angular-rate profile: each wheel accelerates at min(accel, decel) and at most at
+   trapezoidal angular-rate profile: each wheel accelerates at min(accel, decel) up to
    ``SPIN_WHEEL_SPEED_MPS`` (capped by max_speed), with the model's wheel base.
 
 ``certify`` re-checks the finished trajectory against the real clearance at dense samples.
@@ -769,6 +770,16 @@ def _corner_speeds(pts: FloatArray, robot: Robot, field_: ClearanceField) -> Flo
     return np.interp(vertex_s, s, v)
 
 
+def fillet_min_radius(robot: Robot) -> float:
+    """Smallest corner arc radius: min_turn_radius, but at least half the wheel base.
+
+    The schema allows min_turn_radius = 0 (r_min(v) then only comes from max_lateral_accel); an arc
+    tighter than half the wheel base would need the inner wheel to run backwards, so corners are
+    never rounded tighter than that. A larger radius still satisfies curvature ≤ 1/r_min(v).
+    """
+    return max(robot.min_turn_radius_m, WHEEL_BASE_M.get(robot.model, 0.235) / 2.0)
+
+
 def build_geometry(
     polyline: ArrayLike,
     field_: ClearanceField,
@@ -780,11 +791,12 @@ def build_geometry(
     pts = simplify_polyline(polyline, field_)
     if len(pts) < 2 or float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) < 1e-9:
         raise PlanningError("the route has no length: start and goal coincide")
-    radii = np.full(len(pts), robot.min_turn_radius_m)
+    min_r = fillet_min_radius(robot)
+    radii = np.full(len(pts), min_r)
     if robot.max_lateral_accel_mps2 is not None and len(pts) > 2:
         v_corner = _corner_speeds(pts, robot, field_)
         radii = np.maximum(radii, v_corner**2 / robot.max_lateral_accel_mps2)
-    segs = fillet_route(pts, radii, robot.min_turn_radius_m, field_)
+    segs = fillet_route(pts, radii, min_r, field_)
     if start_heading_rad is not None:
         sweep = wrap_angle(_start_heading(segs[0]) - start_heading_rad)
         if abs(sweep) > 1e-6:
