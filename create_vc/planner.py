@@ -10,6 +10,7 @@ slower than either.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Literal
@@ -19,7 +20,7 @@ import numpy as np
 from create_vc.clearance_field import PathClearance
 from create_vc.errors import InputError, PlanningError
 from create_vc.mission import Mission
-from create_vc.roadmap import Roadmap
+from create_vc.roadmap import Roadmap, build_roadmap
 from create_vc.trajectory import (
     Certificate,
     ClearanceField,
@@ -35,8 +36,19 @@ CostName = Literal["exact", "paper"]
 COSTS: tuple[str, ...] = ("exact", "paper")
 #: Candidate routes realized in full for ``exact`` (besides the paper route), by cheap estimate.
 FULL_CANDIDATES = 2
-#: Candidate routes asked of the vc-graph search.
+#: Candidate routes asked of the vc-graph search on a roadmap of up to 1000 edges; fewer beyond.
 CANDIDATE_ROUTES = 8
+
+
+def candidate_count(n_edges: int, k_max: int = CANDIDATE_ROUTES) -> int:
+    """How many candidate routes to ask for: k_max·√(1000/E), clipped to [2, k_max].
+
+    Yen's k-shortest paths costs about k × (route length in edges) × E log E; routes grow like √E in
+    these worlds, so k ∝ 1/√E keeps the search near-linear. On the paper's missions and on random
+    worlds, k = 2…20 chose the same route (the paper and shortest routes are always candidates).
+    """
+    k = round(k_max * math.sqrt(1000.0 / max(n_edges, 1)))
+    return int(min(k_max, max(2, k)))
 
 
 @dataclass(frozen=True)
@@ -94,13 +106,19 @@ def _realize(route: Route, mission: Mission, ws: ClearanceField) -> Trajectory:
     )
 
 
-def plan_mission(mission: Mission, cost: str = "exact", k: int = CANDIDATE_ROUTES) -> Plan:
-    """Plan the mission; raises PlanningError when no route is realizable or certification fails."""
+def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) -> Plan:
+    """Plan the mission; raises PlanningError when no route is realizable or certification fails.
+
+    ``k`` is the number of candidate routes asked of the vc-graph (default: ``candidate_count``).
+    """
     if cost not in COSTS:
         raise InputError(f"unknown cost {cost!r}: use one of {', '.join(COSTS)}")
     t0 = time.perf_counter()
     ws = Workspace.from_mission(mission)
-    routes: RouteSet = plan_routes(ws, mission.start, mission.goal, k=k)
+    roadmap = build_roadmap(ws)
+    if k is None:
+        k = candidate_count(len(roadmap.edges))
+    routes: RouteSet = plan_routes(ws, mission.start, mission.goal, k=k, roadmap=roadmap)
     t1 = time.perf_counter()
     realized: dict[tuple[int, ...], Trajectory] = {}
     failures: list[str] = []

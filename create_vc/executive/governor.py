@@ -39,7 +39,7 @@ class SpeedLimits:
     odometry_drift_per_m: float = 0.003
     odometry_drift_cap_m: float = 0.1
     stop_tolerance_m: float = 0.003  # arrived at a stop when this close and (nearly) at rest
-    stop_decel_fraction: float = 0.8
+    stop_decel_fraction: float = 0.9
     # Change of the wheel-speed difference per second while tracking (each wheel ± this): a curvature step
     # becomes a ramp the motors follow, well inside their ~1.5 m/s² (simulator default).
     wheel_accel_mps2: float = 0.5

@@ -10,7 +10,8 @@ along the arc, since the distance to collision along any path is at least c(q)).
 able to stop at the goal: d(v) ≤ distance to the goal (or v is the window's lowest speed).
 
 Admissible candidates are scored G = α·head + β·dst + γ·vel with unit weights, where
-head = π − |bearing of the goal − heading| at the window's end, dst = the smallest clearance along the
+head = π − |bearing of the goal − heading| at the predicted pose of most progress (the window's end
+unless the arc passes its closest approach to the goal earlier; π within the goal tolerance), dst = the smallest clearance along the
 window, vel = v; each term is min-max normalised to [0, 1] over the admissible candidates of this step.
 If none is admissible the robot brakes at full deceleration on its current arc (an "emergency brake";
 braking keeps c(q) ≥ d(v) since c is 1-Lipschitz). Kinematics: a unicycle (differential drive) moving on
@@ -281,11 +282,22 @@ def run_dwa(
         admissible &= (cand_v <= stoppable_speed(dist_goal, dec, tr_s) + 1e-12) | (cand_v <= lo + 1e-12)
         if admissible.any():
             idx = np.nonzero(admissible)[0]
+            # head is judged at the predicted pose of most progress (the window's end unless the arc
+            # passes its closest approach to the goal earlier), and is perfect within the tolerance.
+            qx, qy, qth = px[idx], py[idx], pth[idx]
             if navfn is None:
-                bearing = np.arctan2(gy - py[idx, -1], gx - px[idx, -1])
+                togo = np.hypot(gx - qx, gy - qy)
             else:
-                bearing = navfn.descent(np.column_stack((px[idx, -1], py[idx, -1])))
-            dev = np.abs(np.arctan2(np.sin(bearing - pth[idx, -1]), np.cos(bearing - pth[idx, -1])))
+                togo = navfn.distance(np.column_stack((qx.ravel(), qy.ravel()))).reshape(qx.shape)
+            j = np.argmin(togo, axis=1)
+            rows_ = np.arange(idx.size)
+            bx, by, bth = qx[rows_, j], qy[rows_, j], qth[rows_, j]
+            if navfn is None:
+                bearing = np.arctan2(gy - by, gx - bx)
+            else:
+                bearing = navfn.descent(np.column_stack((bx, by)))
+            dev = np.abs(np.arctan2(np.sin(bearing - bth), np.cos(bearing - bth)))
+            dev = np.where(np.hypot(gx - bx, gy - by) <= params.goal_tolerance_m, 0.0, dev)
             head = math.pi - dev
             dst = np.min(clr[idx], axis=1)
             vel = cand_v[idx]
