@@ -218,7 +218,7 @@ def _segment_from_dict(rd: _Reader, value: Any, path: str) -> Segment:
     kind = rd.key(data, "kind", path)
     fields = {"line": {"kind", "start", "end"}, "arc": {"kind", "center", "radius", "start_angle", "sweep"}}
     fields["turn"] = {"kind", "at", "start_heading", "sweep"}
-    if kind not in fields:
+    if not isinstance(kind, str) or kind not in fields:
         raise rd.fail(f"{path}.kind", f"expected line, arc or turn, got {kind!r}")
     extra = sorted(set(data) - fields[kind])
     if extra:

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from create_vc.errors import InputError
 from create_vc.mission import mission_from_dict
@@ -162,3 +164,35 @@ def test_headings_in_the_file_are_radians(plan) -> None:
     data = plan_to_dict(plan)
     turn = data["segments"][0]
     assert turn["start_heading"] == pytest.approx(math.pi / 2, abs=1e-6)
+
+
+def _paths(data, prefix=()):
+    """Every (path to a value) in nested dicts/lists, for mutation."""
+    yield prefix
+    if isinstance(data, dict):
+        for k, v in data.items():
+            yield from _paths(v, (*prefix, k))
+    elif isinstance(data, list):
+        for i, v in enumerate(data[:6]):
+            yield from _paths(v, (*prefix, i))
+
+
+WEIRD = [None, "x", -1, 0, 1e308, float("nan"), [], {}, [1, 2, 3], True, {"kind": "arc"}]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(choice=st.integers(0, 10**6), weird=st.sampled_from(WEIRD))
+def test_mutated_plan_data_is_an_input_error_or_loads(plan, choice, weird) -> None:
+    data = _valid(plan)
+    paths = [p for p in _paths(data) if p]
+    path = paths[choice % len(paths)]
+    target = data
+    for key in path[:-1]:
+        target = target[key]
+    target[path[-1]] = copy.deepcopy(weird)
+    try:
+        loaded = plan_from_dict(data, "fuzz.json")
+    except InputError as error:
+        assert str(error).startswith("fuzz.json") and "\n" not in str(error)
+    else:
+        assert loaded.samples.shape[1] == 5

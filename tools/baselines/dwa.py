@@ -10,8 +10,9 @@ along the arc, since the distance to collision along any path is at least c(q)).
 able to stop at the goal: d(v) ≤ distance to the goal (or v is the window's lowest speed).
 
 Admissible candidates are scored G = α·head + β·dst + γ·vel with unit weights, where
-head = π − |bearing of the goal − heading| at the predicted pose of most progress (the window's end
-unless the arc passes its closest approach to the goal earlier; π within the goal tolerance), dst = the smallest clearance along the
+head = π − |bearing of the goal − heading| at the pose where the robot would come to rest after one
+period of the command and full braking on the same arc (Fox et al.'s definition; π within the goal
+tolerance), dst = the smallest clearance along the
 window, vel = v; each term is min-max normalised to [0, 1] over the admissible candidates of this step.
 If none is admissible the robot brakes at full deceleration on its current arc (an "emergency brake";
 braking keeps c(q) ≥ d(v) since c is 1-Lipschitz). Kinematics: a unicycle (differential drive) moving on
@@ -282,16 +283,18 @@ def run_dwa(
         admissible &= (cand_v <= stoppable_speed(dist_goal, dec, tr_s) + 1e-12) | (cand_v <= lo + 1e-12)
         if admissible.any():
             idx = np.nonzero(admissible)[0]
-            # head is judged at the predicted pose of most progress (the window's end unless the arc
-            # passes its closest approach to the goal earlier), and is perfect within the tolerance.
-            qx, qy, qth = px[idx], py[idx], pth[idx]
-            if navfn is None:
-                togo = np.hypot(gx - qx, gy - qy)
-            else:
-                togo = navfn.distance(np.column_stack((qx.ravel(), qy.ravel()))).reshape(qx.shape)
-            j = np.argmin(togo, axis=1)
-            rows_ = np.arange(idx.size)
-            bx, by, bth = qx[rows_, j], qy[rows_, j], qth[rows_, j]
+            # head is judged where the robot would come to rest if it drove this command for one
+            # period and then braked at full deceleration on the same arc (Fox et al. 1997).
+            vi, ki = cand_v[idx], cand_k[idx]
+            s_stop = 0.5 * (v + vi) * dt + vi * vi / (2.0 * dec)
+            ang = ki * s_stop
+            small = np.abs(ki) < 1e-9
+            kk = np.where(small, 1.0, ki)
+            lx = np.where(small, s_stop, np.sin(ang) / kk)
+            ly = np.where(small, 0.5 * ki * s_stop**2, (1.0 - np.cos(ang)) / kk)
+            bx = x + math.cos(th) * lx - math.sin(th) * ly
+            by = y + math.sin(th) * lx + math.cos(th) * ly
+            bth = th + ang
             if navfn is None:
                 bearing = np.arctan2(gy - by, gx - bx)
             else:
