@@ -11,10 +11,14 @@ the sign comes from the same free-space test.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from create_vc.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
 
@@ -39,14 +43,14 @@ def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> Floa
 class PathClearance:
     """Clearance (distance − radius − margin, negative outside the free space) of a Workspace, fast."""
 
-    def __init__(self, workspace: object) -> None:
+    def __init__(self, workspace: Workspace) -> None:
         self.workspace = workspace
-        segs = np.asarray(workspace.wall_segments, dtype=float)  # type: ignore[attr-defined]
-        self._a = segs[:, 0, :]
-        self._b = segs[:, 1, :]
+        segs: FloatArray = np.asarray(workspace.wall_segments, dtype=np.float64)
+        self._a: FloatArray = segs[:, 0, :]
+        self._b: FloatArray = segs[:, 1, :]
         self._tree = shapely.STRtree(shapely.linestrings(segs))
-        self._free = workspace.free_space  # type: ignore[attr-defined]
-        self._inflation = float(workspace.inflation_m)  # type: ignore[attr-defined]
+        self._free = workspace.free_space
+        self._inflation = float(workspace.inflation_m)
 
     def _nearest(self, pts: FloatArray) -> FloatArray:
         _, dist = self._tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)

@@ -258,6 +258,35 @@ def _seg_start(seg: Segment) -> tuple[float, float]:
     return (float(p[0]), float(p[1]))
 
 
+#: Samples and mission start/goal must lie this close to the segments' geometry (m).
+_ON_PATH_TOL_M = 0.01
+
+
+def _check_samples_on_path(
+    rd: _Reader, segments: tuple[Segment, ...], samples: NDArray[np.float64], mission: Mission
+) -> None:
+    """The samples, the start and the goal must lie on the segments (a hand-edited file may not)."""
+    from scipy.spatial import cKDTree
+
+    pieces = [
+        g.point_at(np.linspace(0.0, g.length_m, max(2, math.ceil(g.length_m / 0.004) + 1))) for g in segments
+    ]
+    tree = cKDTree(np.concatenate(pieces))
+    start, goal = _seg_start(segments[0]), _seg_end(segments[-1])
+    for name, pose, end in (("start", mission.start, start), ("goal", mission.goal, goal)):
+        if math.hypot(pose.x_m - end[0], pose.y_m - end[1]) > _ON_PATH_TOL_M:
+            raise rd.fail(
+                "segments", f"the path does not {name} at the mission's {name} ({pose.x_m}, {pose.y_m})"
+            )
+    dist, _ = tree.query(samples[:, 1:3])
+    bad = int(np.argmax(dist))
+    if dist[bad] > _ON_PATH_TOL_M:
+        raise rd.fail(
+            f"samples[{bad}]",
+            f"({samples[bad, 1]}, {samples[bad, 2]}) is {dist[bad]:.3f} m off the path segments",
+        )
+
+
 def plan_from_dict(data: Any, source: str) -> PlanFile:
     """Validate parsed plan JSON and build the PlanFile; errors name ``source`` and the field."""
     rd = _Reader(source)
@@ -298,6 +327,7 @@ def plan_from_dict(data: Any, source: str) -> PlanFile:
         raise rd.fail("samples", "must start at t = 0 at rest and end at rest")
     if np.any(samples[:, 4] < 0.0) or np.any(samples[:, 4] > mission.robot.max_speed_mps + 1e-6):
         raise rd.fail("samples", "a speed is negative or above the robot's max_speed")
+    _check_samples_on_path(rd, segments, samples, mission)
     certificate = rd.mapping(rd.key(top, "certificate", ""), "certificate")
     if certificate.get("ok") is not True:
         raise rd.fail("certificate.ok", "the plan is not certified: it must not be executed; plan again")

@@ -4,7 +4,7 @@ A Create 1 script is a list of OI commands the robot replays on Play Script (153
 sequence of *steps*: a Drive (137) at constant velocity and radius, held until a Wait Distance (156),
 Wait Angle (157) or Wait Time (155) completes. Each step costs 8 bytes, so a script holds about 11.
 
-Speed steps.  The plan's v(s) is approximated by a staircase that never goes above it: a step of
+Speed steps.  The plan's v(s) is approximated by a staircase that never goes above E: a step of
 commanded speed u over the stretch [s0, s1] needs u ≤ min E(s) over that stretch, where E is the
 envelope below. The firmware changes speed at its own rate (a real Create 1: roughly 0.5..1 m/s²;
 the simulator: 1.5 m/s² per wheel), so a step *down* must be commanded before the slower zone: the
@@ -14,15 +14,32 @@ u ≤ min over [s0, s1] of B(s), with B the backward pass of E at a_b (B² = min
 The best staircase with k steps per segment is an exact dynamic programme on a 5 mm grid, and the
 steps are shared between segments by a knapsack over travel time; speeds round down to whole mm/s.
 
-The envelope E.  E = the plan's v(s), except at the rest points where each driving leg starts and
-ends: there the plan ramps from 0 at the mission's accel, which no constant-speed step can follow (a
-step from rest jumps at the firmware's rate). In those rest ramps only, E is the mission's own speed
-limit curve — the braking constraint v ≤ d⁻¹(c(q)) of the vc-method, capped by max_speed and the
-lateral-acceleration limit on arcs — profiled without the rest boundary conditions. So away from
-rest points the script is never faster than the plan, and near them it is never faster than the
-speed from which the robot can still stop within its clearance. Everywhere E is also capped by that
-limit computed with ``path_allowance_m`` (3 cm) less clearance: an open-loop robot strays from the
-path, and the braking constraint should survive a few centimetres of it.
+The envelope E, and the one exception to "never above the plan".  E = the plan's v(s), except on
+the *rest ramps*: the stretch from a rest point (where a driving leg starts) until the plan's speed
+first reaches the free limit profile F, and the stretch after it last leaves F before the next rest.
+There the plan ramps from 0 at the mission's accel, which no step can follow (a step from rest jumps
+at the firmware's rate), so there only E = F: the maximal profile (forward at the mission's accel,
+backward at its decel, no rest boundary conditions) under the mission's own limit curve
+min(d⁻¹(c(q) − allowance), max_speed, √(a_lat·R) on arcs, the outer wheel's 500 mm/s), where
+allowance = min(``path_allowance_m``, c/2) (3 cm: an open-loop robot strays from the path). E is also
+capped by that limit everywhere. So a step may exceed the plan's speed only on a rest ramp, and there
+it never exceeds the braking limit d⁻¹(c − allowance) at any point of its stretch (nor that limit's
+backward pass at the firmware's lowest deceleration); whether the braking constraint then really holds
+is not assumed but verified on the predicted motion, as below. The rule is the same for every step.
+
+Braking check.  The compiled bytes are replayed on the firmware model (``predict``), which includes
+the robot's own step response: a step from rest accelerating at the firmware's rate, slowing down
+ahead of each step-down, the coast to each rest. The compiler requires c(q) ≥ d(v) over the whole
+predicted motion, with the mission's decel and reaction time, bounded between ticks too
+(``tick_margins``: clearance is 1-Lipschitz and speed is monotone within a tick). Where the bound
+fails (the robot strays more than the allowance, e.g. a heading error of a few tenths of a degree
+after an arc, from Wait Distance ending on a 15 ms tick, carried along a 10 m line), the speed at that
+path position (±3 cm) is capped at d⁻¹(c_predicted − ℓ/2 − 1 cm) and the script compiled again; caps
+only tighten, up to 8 rounds. A plan whose script still fails is not emitted: a coarser re-fit is
+tried, else PlanningError (exit 2). The guarantee is for the firmware model given (``FirmwareModel``):
+``slow_firmware`` reports the same replay with wheels at ``decel_bound_mps2``, where the heading after
+each arc differs and the margin can be negative; a real robot needs its rate measured
+(``--firmware-accel``).
 
 Arcs are Drive with the radius in mm and Wait Distance along the arc (mm resolution, better than
 Wait Angle's 1°); their speed is capped so the outer wheel stays within 500 mm/s. Turns in place
@@ -30,19 +47,27 @@ spin at ``spin_wheel_speed_mps`` with Wait Angle, then stop and settle (Drive 0,
 last step of a leg commands the stop u²/(2·a) before the rest point (a = the nominal firmware
 acceleration), so the robot coasts to rest on it.
 
-Fitting.  A plan whose pieces need more than 100 bytes even at one step each is re-fitted: its corner
-polyline is simplified (Douglas-Peucker, chords kept in free space) with growing tolerance,
-re-filleted, re-profiled and re-certified by create_vc.trajectory, and the finest fit is compiled.
+Fitting.  A plan whose pieces need more than 100 bytes even at one step each (or whose script fails
+the braking check) is re-fitted: its corner polyline is simplified (Douglas-Peucker, chords kept in
+free space) with growing tolerance, re-filleted, re-profiled and re-certified by create_vc.trajectory,
+and the finest fit that passes is compiled; "the plan" of the rules above is then that re-fit. When
+none fits, the error says by how many bytes the plan is over, and what its coarsest certified re-fit
+needs (bytes, plan time).
 
 Prediction.  ``predict`` replays the bytes on a model of the firmware (``_Engine``: wheels slew at
 the nominal rate each 15 ms tick, waits end on the first tick past their target, as the simulator
 does). The compiler uses it to correct each arc's wait and each spin's speed and angle so the
-heading comes out right (``_refine_turns``), and reports the predicted time, end pose and least
-braking margin, also for a firmware at the slowest assumed rate.
+heading comes out right (``_refine_turns``), for the braking check above, and to report the predicted
+time, end pose and least braking margin, also for a firmware at the slowest assumed rate.
 
 Bumps.  While a wait runs the Create 1 ignores all input, so nothing in a script can react to a
 bump; Safe mode's reflexes (cliff, wheel drop) still stop the motors and drop to Passive, where the
-remaining Drive commands do nothing. See ``BUMP_NOTE``.
+remaining Drive commands do nothing. See ``BUMP_NOTE``. No script layout gets around this: a script
+has no branch, and each wait ends on one condition only, so a leg ended by Wait Event 5 (bump) has no
+distance, and one ended by Wait Distance cannot see a bump. Checking between short legs (Drive 0, Wait
+Event -5 "no bump", drive on) costs 7 more bytes per leg, so in 100 bytes the checks would be metres
+apart; the robot would push on until the next check, stop and start at every one, drive on if the
+obstacle moves away, and never reach the check at all if its wheels stall against the obstacle.
 """
 
 from __future__ import annotations
@@ -159,8 +184,9 @@ class Prediction:
     samples: FloatArray
     duration_s: float
     end_pose: tuple[float, float, float]
-    min_braking_margin_m: float
+    min_braking_margin_m: float  # least c(q) − d(v), bounded between ticks too (tick_margins)
     min_clearance_m: float
+    margins: FloatArray = field(default_factory=lambda: np.zeros(0))  # tick_margins of the timeline
 
 
 @dataclass(frozen=True)
@@ -180,6 +206,7 @@ class CompiledScript:
     notes: tuple[str, ...]
     refit_tolerance_m: float | None
     min_bytes_needed: int  # bytes the input plan needs at one step per segment
+    braking_rounds: int = 1  # compile-predict rounds until the braking check passed (1: no speed caps)
 
     @property
     def size_bytes(self) -> int:
@@ -305,6 +332,56 @@ def _rest_ramp_envelope(s: FloatArray, v_plan: FloatArray, limit: FloatArray, mi
     return np.maximum(envelope, 0.0)
 
 
+#: Safety kept below the predicted clearance when a speed is capped after a failed braking check (m).
+_CAP_MARGIN_M = 0.01
+#: A cap learnt at path position s also applies this far (m) either side: the robot's own path position
+#: (its Wait Distance count) runs a few millimetres off the plan's after a few steps.
+_CAP_WINDOW_M = 0.03
+#: Compile-predict rounds before a plan whose predicted path keeps failing the braking check is refused.
+_MAX_SAFETY_ROUNDS = 8
+
+
+@dataclass(frozen=True)
+class _Caps:
+    """Speed caps along the plan's path position: at s, speed ≤ min of the caps within the window."""
+
+    s_m: FloatArray  # sorted
+    speed_mps: FloatArray
+
+    def at(self, s_query: FloatArray) -> FloatArray:
+        lo = np.searchsorted(self.s_m, s_query - _CAP_WINDOW_M, side="left")
+        hi = np.searchsorted(self.s_m, s_query + _CAP_WINDOW_M, side="right")
+        out = np.full(s_query.shape, np.inf)
+        for k in np.nonzero(hi > lo)[0]:
+            out[k] = float(np.min(self.speed_mps[lo[k] : hi[k]]))
+        return out
+
+    def merged(self, other: _Caps) -> _Caps:
+        s = np.concatenate((self.s_m, other.s_m))
+        v = np.concatenate((self.speed_mps, other.speed_mps))
+        order = np.argsort(s, kind="stable")
+        return _Caps(s[order], v[order])
+
+
+def _caps_from(predicted: Prediction, mission: Mission, s_offset_m: float) -> _Caps:
+    """Caps from a prediction: at each predicted pose, the speed whose braking distance fits there.
+
+    The predicted pose at the robot's travelled distance s (plus ``s_offset_m``, the plan's s where the
+    driving starts) has clearance c; the speed at s is capped at d⁻¹(c − ℓ/2 − _CAP_MARGIN_M), ℓ the
+    tick's travel, so the next prediction passes tick_margins there if the path stays put.
+    """
+    from create_vc.workspace import Workspace
+
+    rows = predicted.samples
+    step = np.hypot(*np.diff(rows[:, 1:3], axis=0).T)
+    s = s_offset_m + np.concatenate(([0.0], np.cumsum(step)))
+    c = Workspace.from_mission(mission).clearance(rows[:, 1:3])
+    half_tick = 0.5 * np.concatenate((step, [0.0]))
+    robot = mission.robot
+    speed = stoppable_speed(c - half_tick - _CAP_MARGIN_M, robot.decel_mps2, robot.reaction_time_s)
+    return _Caps(s, np.asarray(speed, dtype=float))
+
+
 def _build_leg(
     plan: PlanFile,
     items: list[tuple[int, LineSegment | ArcSegment]],
@@ -312,8 +389,12 @@ def _build_leg(
     s_samples: FloatArray,
     v_samples: FloatArray,
     options: ScriptOptions,
+    caps: _Caps | None = None,
 ) -> _Leg:
-    """Grid one leg and compute its envelope E and backward pass B (``plan_s0``: plan s of each segment)."""
+    """Grid one leg and compute its envelope E and backward pass B (``plan_s0``: plan s of each segment).
+
+    ``caps`` are the speed caps learnt from earlier predictions (``_caps_from``): E is lowered to them.
+    """
     segs = tuple(seg for _, seg in items)
     s_parts: list[FloatArray] = []
     q_parts: list[FloatArray] = []  # the same points as positions along the plan's own s
@@ -340,7 +421,8 @@ def _build_leg(
     s = np.concatenate(s_parts)
     pts = np.concatenate(p_parts)
     seg_of = np.concatenate(seg_of_parts)
-    v_plan = _interp_speed(np.concatenate(q_parts), s_samples, v_samples)
+    q = np.concatenate(q_parts)
+    v_plan = _interp_speed(q, s_samples, v_samples)
     h = float(np.max(np.diff(s)))
     limit = _limit_curve(plan.mission, segs, pts, seg_of, h, options.path_allowance_m)
     envelope = np.minimum(_rest_ramp_envelope(s, v_plan, limit, plan.mission), limit)
@@ -348,6 +430,8 @@ def _build_leg(
     for k, seg in enumerate(segs):
         a, b = bounds[k]
         envelope[a : b + 1] = np.minimum(envelope[a : b + 1], _wheel_speed_cap(seg))
+    if caps is not None:
+        envelope = np.minimum(envelope, caps.at(q))
     backward = _backward_pass(s, envelope, options.firmware.decel_bound_mps2)
     return _Leg(segs, tuple(i for i, _ in items), plan_s0[items[0][0]], s, tuple(bounds), envelope, backward)
 
@@ -537,6 +621,15 @@ class _DoesNotFit(Exception):
         self.needed = needed
 
 
+class _Unsafe(Exception):
+    """The script fits, but its predicted path keeps failing the braking check c(q) ≥ d(v)."""
+
+    def __init__(self, margin_m: float, needed: int) -> None:
+        super().__init__(margin_m, needed)
+        self.margin_m = margin_m
+        self.needed = needed
+
+
 #: Douglas-Peucker tolerances (m) tried, finest first, when a plan's geometry has too many pieces.
 REFIT_TOLERANCES_M = (0.05, 0.08, 0.12, 0.17, 0.25, 0.35, 0.5, 0.7, 1.0)
 
@@ -548,8 +641,10 @@ def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> Compil
     8-byte step), its corner polyline is simplified with growing tolerance (chords kept in free
     space), re-filleted, re-profiled and re-certified by the planner's own rules
     (create_vc.trajectory), and the finest such re-fit that fits is compiled; the result says so.
-    Raises PlanningError for a Create 2 mission (it has no scripts), an arc above the 2 m Drive
-    radius, or when nothing fits (the message says by how many bytes).
+    Every script returned keeps c(q) ≥ d(v) over its predicted motion (the braking check in the
+    module docstring). Raises PlanningError for a Create 2 mission (it has no scripts), an arc above
+    the 2 m Drive radius, or when no safe script fits (the message says by how many bytes the plan is
+    over and what its coarsest certified re-fit would need).
     """
     options = options or ScriptOptions()
     if plan.mission.robot.model != "create1":
@@ -557,26 +652,49 @@ def compile_plan(plan: PlanFile, options: ScriptOptions | None = None) -> Compil
             f"{plan.source}: robot.model is {plan.mission.robot.model}: only the Create 1 stores OI scripts; "
             "drive a Create 2 with `create-vc run`"
         )
+    over: list[tuple[int, str]] = []  # (bytes needed, what) of each safe approximation that does not fit
+    unsafe: list[float] = []  # predicted braking margins of the scripts that fit but fail the check
     try:
         return _compile_fitting(plan, options, plan.travel_time_s, None)
     except _DoesNotFit as error:
         needed = error.needed
-    coarsest = needed
+    except _Unsafe as error:
+        needed = error.needed
+        unsafe.append(error.margin_m)
+    why = "unsafe" if unsafe else "too big"
     for tolerance in REFIT_TOLERANCES_M:
         refit = refit_plan(plan, tolerance)
         if refit is None:
             continue
         try:
             return _compile_fitting(
-                refit, options, plan.travel_time_s, (tolerance, len(plan.segments), needed)
+                refit, options, plan.travel_time_s, (tolerance, len(plan.segments), needed, why)
             )
         except _DoesNotFit as error:
-            coarsest = min(coarsest, error.needed)
-    raise PlanningError(
-        f"{plan.source}: the plan needs at least {needed} script bytes ({coarsest} after simplifying its "
-        f"route), the Create 1 holds {options.capacity_bytes}: over by {coarsest - options.capacity_bytes}; "
-        "use `create-vc run` or a simpler mission"
-    )
+            over.append(
+                (
+                    error.needed,
+                    f"route simplified to {tolerance * 100:.0f} cm: {len(refit.segments)} pieces, "
+                    f"plan time {refit.travel_time_s:.1f} s instead of {plan.travel_time_s:.1f} s",
+                )
+            )
+        except _Unsafe as error:
+            unsafe.append(error.margin_m)
+    cap = options.capacity_bytes
+    parts = [f"{plan.source}: no safe script fits the Create 1's {cap} bytes"]
+    if needed > cap:
+        parts.append(f"the plan needs at least {needed} bytes (over by {needed - cap})")
+    if over:
+        # The coarsest safe approximation: the certified re-fit needing the fewest bytes.
+        least, what = min(over, key=lambda item: item[0])
+        parts.append(f"its coarsest safe approximation ({what}) needs {least} bytes (over by {least - cap})")
+    if unsafe:
+        best = max(unsafe)
+        parts.append(
+            "the scripts that fit miss the braking constraint on their predicted path "
+            + (f"(margin {best * 100:.1f} cm)" if math.isfinite(best) else "(no safe speed left somewhere)")
+        )
+    raise PlanningError("; ".join(parts) + "; use `create-vc run` or a simpler mission")
 
 
 def _corner_polyline(plan: PlanFile) -> FloatArray:
@@ -626,7 +744,10 @@ def refit_plan(plan: PlanFile, tolerance_m: float) -> PlanFile | None:
 
 
 def _compile_fitting(
-    plan: PlanFile, options: ScriptOptions, original_time_s: float, refit: tuple[float, int, int] | None
+    plan: PlanFile,
+    options: ScriptOptions,
+    original_time_s: float,
+    refit: tuple[float, int, int, str] | None,
 ) -> CompiledScript:
     """Compile ``plan`` as it is; _DoesNotFit if even one step per segment exceeds the capacity."""
     fw = options.firmware
@@ -647,10 +768,88 @@ def _compile_fitting(
     for i, seg in enumerate(plan.segments):
         plan_s0[i] = acc
         acc += seg.length_m
+    start = _start_pose(plan)
+    # Compile, predict, and where the predicted path breaks c(q) ≥ d(v) (it strays from the plan by
+    # more than path_allowance_m, e.g. after an arc's tick-quantised heading error on a long line),
+    # cap the speed there from the predicted clearance and compile again; caps only ever tighten.
+    caps: _Caps | None = None
+    predicted: Prediction | None = None
+    rounds = 0
+    for _ in range(_MAX_SAFETY_ROUNDS):
+        rounds += 1
+        try:
+            steps = _compile_steps(
+                plan, items, header, plan_s0, s_samples, v_samples, options, budget_steps, drive_count, caps
+            )
+        except _Unsafe:  # the caps left no speed at some point: report the last prediction's margin
+            margin = predicted.min_braking_margin_m if predicted is not None else -math.inf
+            raise _Unsafe(margin, min_needed) from None
+        body = header + b"".join(st.raw for st in steps)
+        commands.script(body)  # validates: whole Create 1 commands, at most 100 bytes
+        predicted = predict(body, start, plan.mission, fw)
+        if predicted.min_braking_margin_m >= 0.0:
+            break
+        learnt = _caps_from(predicted, plan.mission, 0.0)
+        caps = learnt if caps is None else caps.merged(learnt)
+    else:
+        assert predicted is not None
+        raise _Unsafe(predicted.min_braking_margin_m, min_needed)
+    slow = predict(
+        body, start, plan.mission, FirmwareModel(fw.decel_bound_mps2, fw.decel_bound_mps2, fw.tick_s)
+    )
+    notes = [OPEN_LOOP_NOTE, BUMP_NOTE]
+    if refit is not None:
+        tolerance, n_before, bytes_before, why = refit
+        reason = (
+            f"the plan's {n_before} pieces need {bytes_before} bytes"
+            if why == "too big"
+            else "the plan's own script failed the braking check on its predicted path"
+        )
+        notes.insert(
+            0,
+            (
+                f"{reason}; compiled a re-fit instead: route "
+                f"simplified to {tolerance * 100:.0f} cm, {len(plan.segments)} pieces, "
+                f"re-profiled and certified "
+                f"(plan time {original_time_s:.2f} s -> {plan.travel_time_s:.2f} s)"
+            ),
+        )
+    return CompiledScript(
+        body=body,
+        steps=tuple(steps),
+        mission=plan.mission,
+        plan=plan,
+        start_pose=start,
+        goal=(plan.mission.goal.x_m, plan.mission.goal.y_m),
+        plan_time_s=original_time_s,
+        compiled_plan_time_s=plan.travel_time_s,
+        predicted=predicted,
+        slow_firmware=slow,
+        notes=tuple(notes),
+        refit_tolerance_m=None if refit is None else refit[0],
+        min_bytes_needed=min_needed if refit is None else refit[2],
+        braking_rounds=rounds,
+    )
+
+
+def _compile_steps(
+    plan: PlanFile,
+    items: Sequence[_Item],
+    header: bytes,
+    plan_s0: Mapping[int, float],
+    s_samples: FloatArray,
+    v_samples: FloatArray,
+    options: ScriptOptions,
+    budget_steps: int,
+    drive_count: int,
+    caps: _Caps | None,
+) -> list[Step]:
+    """The script's steps: envelopes (under ``caps``), staircases, their allocation, then turn refinement."""
+    fw = options.firmware
     legs: list[_Leg | TurnInPlace] = [
         item
         if isinstance(item, TurnInPlace)
-        else _build_leg(plan, item, plan_s0, s_samples, v_samples, options)
+        else _build_leg(plan, item, plan_s0, s_samples, v_samples, options, caps)
         for item in items
     ]
     max_per_seg = max(1, budget_steps - drive_count + 1)
@@ -661,8 +860,8 @@ def _compile_fitting(
         for a, b in leg.bounds
     ]
     allocation = _allocate(stairs, budget_steps)
-    if allocation is None:  # cannot happen after the byte check above, but never emit a bad script
-        raise _DoesNotFit(min_needed)
+    if allocation is None:  # only when a cap or the envelope leaves no positive speed somewhere
+        raise _Unsafe(-math.inf, len(header) + STEP_BYTES * drive_count)
 
     steps: list[Step] = []
     k_seg = 0
@@ -687,47 +886,7 @@ def _compile_fitting(
                 stop.raw + commands.wait_time(tenths),
             )
         steps.extend(leg_steps)
-    steps = _refine_turns(steps, header, plan, fw)
-    body = header + b"".join(st.raw for st in steps)
-    commands.script(body)  # validates: whole Create 1 commands, at most 100 bytes
-
-    start = _start_pose(plan)
-    predicted = predict(body, start, plan.mission, fw)
-    slow = predict(
-        body, start, plan.mission, FirmwareModel(fw.decel_bound_mps2, fw.decel_bound_mps2, fw.tick_s)
-    )
-    if predicted.min_clearance_m < 0.0:
-        raise PlanningError(
-            f"{plan.source}: the compiled script's predicted path touches an obstacle "
-            f"(clearance {predicted.min_clearance_m * 100:.1f} cm); use `create-vc run`"
-        )
-    notes = [OPEN_LOOP_NOTE, BUMP_NOTE]
-    if refit is not None:
-        tolerance, n_before, bytes_before = refit
-        notes.insert(
-            0,
-            (
-                f"the plan's {n_before} pieces need {bytes_before} bytes; compiled a re-fit instead: route "
-                f"simplified to {tolerance * 100:.0f} cm, {len(plan.segments)} pieces, "
-                f"re-profiled and certified "
-                f"(plan time {original_time_s:.2f} s -> {plan.travel_time_s:.2f} s)"
-            ),
-        )
-    return CompiledScript(
-        body=body,
-        steps=tuple(steps),
-        mission=plan.mission,
-        plan=plan,
-        start_pose=start,
-        goal=(plan.mission.goal.x_m, plan.mission.goal.y_m),
-        plan_time_s=original_time_s,
-        compiled_plan_time_s=plan.travel_time_s,
-        predicted=predicted,
-        slow_firmware=slow,
-        notes=tuple(notes),
-        refit_tolerance_m=None if refit is None else refit[0],
-        min_bytes_needed=min_needed if refit is None else refit[2],
-    )
+    return _refine_turns(steps, header, plan, fw)
 
 
 def _spin_steps(turn: TurnInPlace, options: ScriptOptions) -> list[Step]:
@@ -946,9 +1105,7 @@ def predict(
     samples = np.array(engine.rows, dtype=float)
     ws = Workspace.from_mission(mission)
     clearance = ws.clearance(samples[:, 1:3])
-    margin = clearance - braking_distance(
-        samples[:, 4], mission.robot.decel_mps2, mission.robot.reaction_time_s
-    )
+    margin = tick_margins(samples, clearance, mission)
     th = engine.th
     return Prediction(
         samples=samples,
@@ -956,7 +1113,27 @@ def predict(
         end_pose=(engine.x, engine.y, math.atan2(math.sin(th), math.cos(th))),
         min_braking_margin_m=float(np.min(margin)),
         min_clearance_m=float(np.min(clearance)),
+        margins=margin,
     )
+
+
+def tick_margins(samples: FloatArray, clearance: FloatArray, mission: Mission) -> FloatArray:
+    """A lower bound of c(q) − d(v) over each tick of a timeline (t, x, y, heading, v) and at its start.
+
+    Between two ticks the robot moves at most the tick's travel ℓ along its arc, so every point is
+    within ℓ/2 of an end and, clearance being 1-Lipschitz, has c ≥ min(c_i, c_i+1) − ℓ/2; the wheel
+    speeds slew linearly, so d(v) ≤ max(d_i, d_i+1). Entry k bounds the tick ending at sample k.
+    """
+    robot = mission.robot
+    d = braking_distance(np.maximum(samples[:, 4], 0.0), robot.decel_mps2, robot.reaction_time_s)
+    if samples.shape[0] < 2:
+        return clearance - d
+    travel = np.hypot(*np.diff(samples[:, 1:3], axis=0).T)
+    # The chord underestimates the arc a hair on a turning tick; the mean wheel travel bounds it.
+    mean_speed = 0.5 * (np.abs(samples[1:, 4]) + np.abs(samples[:-1, 4]))
+    arc = np.maximum(travel, mean_speed * np.diff(samples[:, 0]))
+    between = np.minimum(clearance[1:], clearance[:-1]) - 0.5 * arc - np.maximum(d[1:], d[:-1])
+    return np.concatenate(([clearance[0] - d[0]], between))
 
 
 # ------------------------------------------------------------------------------------- refinement

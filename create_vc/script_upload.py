@@ -1,12 +1,10 @@
 """Store a compiled script in a Create 1, read it back to verify it, and optionally play it.
 
-The handshake (Start, mode check, pausing a stale stream) is the driver's (``create_vc.driver.Create``);
-the script commands go out on the same port. The driver exposes no raw-bytes API, so this module hands
-it a thin port wrapper (``_SharedPort``) and writes the script bytes through that wrapper itself.
-
-After Play Script (153) the wrapper is *detached*: the driver's closing sequence (Drive Direct 0, Pause
-Stream, Start → Passive) would stop the script the user asked to run, so those bytes are dropped and
-the robot is left playing. Without --play the driver closes normally (wheels stopped, Passive).
+The driver (``create_vc.driver.Create``) owns the port: it does the handshake (Start, mode check,
+pausing a stale stream), and its raw-bytes API carries the script commands (``send_raw``,
+``read_exact``). After Play Script (153) the driver is *detached*, so closing it closes the port
+without the usual Drive Direct 0 / Pause Stream / Start, which would stop the script the user asked to
+run. Without --play the driver closes normally (wheels stopped, Passive).
 """
 
 from __future__ import annotations
@@ -21,32 +19,6 @@ from firmware_protocol import commands
 SHOW_TIMEOUT_S = 0.5
 
 
-class _SharedPort:
-    """A pyserial port shared with the driver: writes can be cut off, and closing is left to the owner."""
-
-    def __init__(self, port: Any) -> None:
-        object.__setattr__(self, "_port", port)
-        object.__setattr__(self, "_detached", False)
-
-    def detach(self) -> None:
-        """Drop every later write (the robot keeps playing its script when the driver closes)."""
-        object.__setattr__(self, "_detached", True)
-
-    def write(self, data: bytes) -> int:
-        if self._detached:
-            return len(data)
-        return int(self._port.write(data))
-
-    def close(self) -> None:
-        """The port's owner closes it; the driver only lets go of it."""
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._port, name)
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        setattr(self._port, name, value)
-
-
 @dataclass(frozen=True)
 class UploadResult:
     """What happened on the robot: the bytes read back by Show Script, and whether Play was sent."""
@@ -55,57 +27,38 @@ class UploadResult:
     played: bool
 
 
-def _read_reply(port: Any, clock: Any, size: int, timeout_s: float) -> bytes:
-    """Up to ``size`` bytes within ``timeout_s`` of the clock's time."""
-    deadline = clock.now() + timeout_s
-    data = b""
-    while len(data) < size:
-        remaining = deadline - clock.now()
-        if remaining <= 0.0:
-            break
-        port.timeout = remaining
-        chunk = bytes(port.read(size - len(data)))
-        if not chunk and clock.now() >= deadline:
-            break
-        data += chunk
-    return data
+def show_script(robot: Any, timeout_s: float = SHOW_TIMEOUT_S) -> bytes:
+    """Send Show Script (154) through a connected ``Create`` and return the stored script's bytes.
 
-
-def show_script(port: Any, clock: Any, timeout_s: float = SHOW_TIMEOUT_S) -> bytes:
-    """Send Show Script (154) and return the stored script's bytes (it halts a running stream)."""
-    port.reset_input_buffer()
-    port.write(commands.show_script())
-    port.flush()
-    head = _read_reply(port, clock, 1, timeout_s)
+    The reply is [len][bytes...]; it halts a running stream, so the driver must not be streaming.
+    """
+    robot.send_raw(commands.show_script(), flush_input=True)
+    head = robot.read_exact(1, timeout_s)
     if not head:
-        raise DeviceError(f"{_name(port)}: no reply to Show Script (154): is this a Create 1?")
-    body = _read_reply(port, clock, head[0], timeout_s)
+        raise DeviceError(f"{robot.port_name}: no reply to Show Script (154): is this a Create 1?")
+    body = robot.read_exact(head[0], timeout_s) if head[0] else b""
     if len(body) != head[0]:
         raise DeviceError(
-            f"{_name(port)}: Show Script (154) announced {head[0]} bytes but {len(body)} arrived; try again"
+            f"{robot.port_name}: Show Script (154) announced {head[0]} bytes but {len(body)} arrived; "
+            "try again"
         )
-    return body
-
-
-def _name(port: Any) -> str:
-    return str(getattr(port, "name", None) or getattr(port, "port", None) or "the robot")
+    return bytes(body)
 
 
 def upload_script(port: Any, body: bytes, *, play: bool = False, clock: Any = None) -> UploadResult:
-    """Connect over ``port`` (an open pyserial port the caller owns), store ``body``, verify, maybe play.
+    """Connect over ``port`` (a device path or an open pyserial port), store ``body``, verify, maybe play.
 
     Raises DeviceError (exit 3) if the robot does not answer or the read-back differs from ``body``.
-    The port stays open for the caller (a test may keep watching the simulator through it).
+    The port is closed on return, as the driver owns it; a createsim:// robot keeps running behind
+    it (``port.sim`` and ``port.clock`` stay usable, see simulated_outcome).
     """
     from create_vc.driver import Create
 
-    shared = _SharedPort(port)
-    robot = Create(shared, model="create1", clock=clock)  # type: ignore[arg-type]
+    robot = Create(port, model="create1", clock=clock)
     try:
         robot.connect()
-        shared.write(commands.script(body))
-        shared.flush()
-        stored = show_script(shared, robot.clock)
+        robot.send_raw(commands.script(body))
+        stored = show_script(robot)
         if stored != body:
             same = (i for i, (a, b) in enumerate(zip(stored, body, strict=False)) if a != b)
             first = next(same, min(len(stored), len(body)))
@@ -114,9 +67,8 @@ def upload_script(port: Any, body: bytes, *, play: bool = False, clock: Any = No
                 f"({len(stored)} bytes stored, {len(body)} sent); check the cable and baud, then upload again"
             )
         if play:
-            shared.write(commands.play_script())
-            shared.flush()
-            shared.detach()
+            robot.send_raw(commands.play_script())
+            robot.detach()  # closing must not stop the script just started
         return UploadResult(stored=stored, played=play)
     finally:
         robot.close()

@@ -829,9 +829,10 @@ def build_trajectory(
 
 
 def _fast_field(workspace: ClearanceField) -> ClearanceField:
-    if isinstance(workspace, PathClearance) or not hasattr(workspace, "wall_segments"):
-        return workspace
-    return PathClearance(workspace)
+    """A PathClearance over a Workspace; any other clearance field as it is."""
+    from create_vc.workspace import Workspace
+
+    return PathClearance(workspace) if isinstance(workspace, Workspace) else workspace
 
 
 def trajectory_from_segments(

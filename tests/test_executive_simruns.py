@@ -139,16 +139,19 @@ def run_on_sim(
     progress: Callable[[dict[str, Any]], None] | None = None,
     seed: int = 1,
     hook: Callable[[dict[str, Any], Any, Create], None] | None = None,
+    model: str | None = None,
 ) -> SimRun:
+    """Run the mission's plan on createsim:// (on ``model``, default the mission's robot), lockstep."""
     mission, _, ref = planned(str(path))
+    model = model or mission.robot.model
     heading = math.degrees(start_pose(mission, ref).heading_rad)
     url = (
-        f"createsim://?model={mission.robot.model}&mission={path}&seed={seed}"
+        f"createsim://?model={model}&mission={path}&seed={seed}"
         f"&start={mission.start.x_m},{mission.start.y_m},{heading}" + (f"&{sim_opts}" if sim_opts else "")
     )
-    baud = 115200 if mission.robot.model == "create2" else 57600
+    baud = 115200 if model == "create2" else 57600
     port = serial.serial_for_url(url, baudrate=baud, timeout=0.1)
-    create = Create(port, mission.robot.model, left_scale=calibrate[0], right_scale=calibrate[1])
+    create = Create(port, model, left_scale=calibrate[0], right_scale=calibrate[1])
     if hook is not None:  # a progress callback that can reach into the port and the driver
         progress = functools.partial(hook, port=port, create=create)  # type: ignore[call-arg]
     with RunLog(log_path) as log:

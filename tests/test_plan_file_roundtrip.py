@@ -140,6 +140,11 @@ def _valid(plan) -> dict:
         (lambda d: d["mission"]["robot"].update(radius=-0.1), "mission"),
         (lambda d: d["segments"].pop(2), r"segments\[2\]: does not start where"),
         (lambda d: d.update(travel_time=1.0), "travel_time"),
+        (
+            lambda d: d["samples"][40].__setitem__(1, d["samples"][40][1] + 0.5),
+            r"samples\[40\]: .* off the path",
+        ),
+        (lambda d: d["mission"]["start"].update(x=0.5), "does not start at the mission's start"),
     ],
 )
 def test_invalid_plan_data_names_the_field(plan, mutate, message) -> None:

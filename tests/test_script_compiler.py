@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -20,6 +21,7 @@ from create_vc.script import (
     _backward_pass,
     _staircase,
     compile_plan,
+    tick_margins,
 )
 from create_vc.workspace import Workspace
 from firmware_protocol import CommandParser
@@ -115,9 +117,9 @@ def test_prediction_reaches_goal_and_keeps_braking_margin(detour: PlanFile) -> N
     x, y, _ = script.predicted.end_pose
     assert math.hypot(x - 3.5, y - 2.5) < 0.03
     assert script.predicted.min_clearance_m > 0.0
-    # The braking constraint c(q) ≥ d(v) holds along the predicted path (the 3 cm path allowance absorbs
-    # the open-loop deviation). A firmware at the slowest assumed rate strays further (measured: margin
-    # -1.9 cm near the goal) but still never touches.
+    # The braking constraint c(q) ≥ d(v) holds along the predicted path (the compiler checks it at every
+    # tick). A firmware at the slowest assumed rate strays further (measured: margin -2.5 cm) but still
+    # never touches.
     assert script.predicted.min_braking_margin_m >= 0.0
     assert script.slow_firmware.min_clearance_m > 0.0
     assert script.predicted.duration_s > 0.5 * script.plan_time_s
@@ -151,9 +153,67 @@ def test_create2_is_refused(straight: PlanFile) -> None:
         compile_plan(c2)
 
 
-def test_does_not_fit_says_by_how_much(detour: PlanFile) -> None:
-    with pytest.raises(PlanningError, match=r"over by \d+"):
+def test_does_not_fit_says_by_how_much_and_what_the_coarsest_fit_costs(detour: PlanFile) -> None:
+    with pytest.raises(PlanningError) as caught:
         compile_plan(detour, ScriptOptions(firmware=SIM_FIRMWARE, capacity_bytes=20))
+    text = str(caught.value)
+    assert "\n" not in text and caught.value.exit_code == 2
+    m = re.search(r"the plan needs at least (\d+) bytes \(over by (\d+)\)", text)
+    assert m and int(m.group(1)) - 20 == int(m.group(2)), text
+    m = re.search(
+        r"coarsest safe approximation \(route simplified to \d+ cm: (\d+) pieces, plan time ([\d.]+) s "
+        r"instead of [\d.]+ s\) needs (\d+) bytes \(over by (\d+)\)",
+        text,
+    )
+    assert m, text
+    assert int(m.group(3)) - 20 == int(m.group(4)) and int(m.group(1)) < len(detour.segments)
+    assert int(m.group(3)) <= int(re.search(r"needs at least (\d+)", text).group(1))  # type: ignore[union-attr]
+
+
+def test_braking_check_caps_the_speed_where_the_prediction_fails(straight: PlanFile) -> None:
+    # Without the path allowance the staircase sits on the braking limit of the planned path, and the
+    # predicted robot (waits ending on 15 ms ticks, travel between ticks) comes out a few mm short of it
+    # (measured -1.2 cm in the first round): the check must catch that and slow the robot down there.
+    options = ScriptOptions(firmware=SIM_FIRMWARE, path_allowance_m=0.0)
+    script = compile_plan(straight, options)
+    assert script.braking_rounds >= 2
+    assert script.predicted.min_braking_margin_m >= 0.0
+    rows = script.predicted.samples
+    ws = Workspace.from_mission(script.mission)
+    assert np.min(ws.clearance(rows[:, 1:3]) - rows[:, 4] ** 2 / (2 * 0.1)) >= 0.0
+
+
+def test_a_script_failing_the_braking_check_is_refused(
+    straight: PlanFile, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import create_vc.script as script_module
+
+    monkeypatch.setattr(script_module, "_MAX_SAFETY_ROUNDS", 1)  # no second chance
+    monkeypatch.setattr(script_module, "REFIT_TOLERANCES_M", ())
+    with pytest.raises(PlanningError, match=r"miss the braking constraint .*margin -\d") as caught:
+        compile_plan(straight, ScriptOptions(firmware=SIM_FIRMWARE, path_allowance_m=0.0))
+    assert caught.value.exit_code == 2 and "over by" not in str(caught.value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 0.5), min_size=2, max_size=12), st.floats(0.3, 2.0))
+def test_tick_margins_bound_the_margin_between_ticks(speeds: list[float], wall_gap: float) -> None:
+    """Drive straight at a wall with speeds slewing linearly per tick: the bound holds at every instant."""
+    mission = _mission()
+    dt = 0.015
+    v = np.asarray(speeds)
+    x0 = 4.0 - 0.17 - wall_gap  # clearance wall_gap to the right wall at the start
+    x = x0 + np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)))
+    rows = np.column_stack((np.arange(v.size) * dt, x, np.full(v.size, 1.5), np.zeros(v.size), v))
+    ws = Workspace.from_mission(mission)
+    bound = tick_margins(rows, ws.clearance(rows[:, 1:3]), mission)
+    for k in range(1, v.size):
+        f = np.linspace(0.0, 1.0, 21)
+        vk = v[k - 1] + f * (v[k] - v[k - 1])
+        xk = x[k - 1] + (v[k - 1] * f + 0.5 * (v[k] - v[k - 1]) * f**2) * dt
+        pts = np.column_stack((xk, np.full(f.size, 1.5)))
+        true = ws.clearance(pts) - vk**2 / (2 * mission.robot.decel_mps2)
+        assert bound[k] <= float(np.min(true)) + 1e-12
 
 
 def test_header_options_cost_their_bytes(straight: PlanFile) -> None:

@@ -5,7 +5,7 @@ clock, checks that the robot received no byte meanwhile, then looks at the simul
 
 Tolerance: the simulated robot must stop within GOAL_TOLERANCE_M = 5 cm of the goal. Measured (seed 1,
 the simulator's default 1.5 m/s² motors, compiled for 1.5 m/s²): box-detour 0.2 cm, corridor 0.3 cm;
-missions/: city_blocks 1.7, cluster_i 1.7, cluster_ii 0.7, office 0.5, paper_experiment 0.2 cm. The
+missions/: city_blocks 1.8, cluster_i 1.7, cluster_ii 0.7, office 0.5, paper_experiment 0.2 cm. The
 residue is mostly Wait Distance ending on a 15 ms tick (about 5 mm of arc, 1° on a 0.3 m arc, at
 0.35 m/s) followed by a long line. The compiler's predicted time must match the simulated one within
 1 %, its predicted end within 1 cm.
@@ -24,6 +24,7 @@ import pytest
 import serial
 import yaml
 
+from create_vc.driver import Create
 from create_vc.errors import DeviceError, PlanningError
 from create_vc.mission import load_mission, mission_to_dict
 from create_vc.plan_file import plan_from_dict, plan_to_dict
@@ -134,7 +135,7 @@ def test_every_repository_mission_that_fits(tmp_path: Path) -> None:
             script, outcome = _play_and_measure(path)
         except PlanningError as error:
             # The only acceptable refusals say why no safe script exists; never a silent bad script.
-            assert re.search(r"over by \d+|Drive radius|touches an obstacle", str(error)), str(error)
+            assert re.search(r"over by \d+|Drive radius|braking constraint", str(error)), str(error)
             continue
         fitted += 1
         gx, gy = script.goal
@@ -157,7 +158,7 @@ def test_script_time_against_the_closed_loop_executive(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     executive_s = float(re.search(r"goal reached in ([\d.]+) s", result.output).group(1))  # type: ignore[union-attr]
     script, outcome = _play_and_measure(path)
-    # Measured: executive 22.0 s, script 22.3 s predicted and simulated, plan 21.2 s.
+    # Measured: executive 21.9 s, script 21.8 s predicted, 21.7 s simulated, plan 21.2 s.
     assert outcome.duration_s == pytest.approx(executive_s, rel=0.15)
 
 
@@ -168,7 +169,14 @@ def test_show_script_reads_back_and_a_mismatch_is_a_device_error(tmp_path: Path)
     try:
         body = bytes([131, 137, 0, 100, 128, 0, 156, 0, 50, 137, 0, 0, 128, 0])
         assert upload_script(port, body).stored == body
-        assert show_script(port, port.clock) == body
+        # upload_script's driver closed the port (the robot stays powered): ask again on a new session.
+        port.open()
+        robot = Create(port, model="create1")
+        try:
+            robot.connect()
+            assert show_script(robot) == body
+        finally:
+            robot.close()
         # Not played: the robot has not moved.
         port.clock.sleep(1.0)
         assert port.sim.truth.left_mps == 0.0 and port.sim.truth.x_m == pytest.approx(mission.start.x_m)

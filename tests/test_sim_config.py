@@ -14,7 +14,7 @@ from create_vc.sim import SimConfig
 def test_every_url_parameter_parses() -> None:
     config = SimConfig.from_query(
         "model=create1&mission=m.yaml&seed=7&clock=realtime&start=1,2,90&radius=0.2&box=0,0,1,1&box=3,3,2,2"
-        "&baud=19200&gain_left=1.03&gain_right=0.98&slip=0.01&latency=0.015&steps=1&accel=2"
+        "&baud=19200&gain_left=1.03&gain_right=0.98&scale_left=1.02&scale_right=0.99&slip=0.01&latency=0.015&steps=1&accel=2"
         "&remainder=keep&angle_scale=0.324056&drop_rate=0.001&corrupt_rate=0.002&in_drop_rate=0.003"
         "&in_corrupt_rate=0.004&text_every=2&text_at=1.5&text_at=0.5&stop_stream_at=5&disconnect_at=8"
         "&cliff_at=3:right&wheel_drop_at=4:caster&mode_offset=1&battery_capacity=2500&battery_charge=2000"
@@ -25,6 +25,7 @@ def test_every_url_parameter_parses() -> None:
     assert config.start == pytest.approx((1.0, 2.0, math.pi / 2))
     assert config.boxes == ((0, 0, 1, 1), (2, 2, 3, 3))
     assert (config.baud, config.gain_left, config.gain_right, config.slip_std) == (19200, 1.03, 0.98, 0.01)
+    assert (config.scale_left, config.scale_right) == (1.02, 0.99)
     assert (config.latency_s, config.speed_steps, config.motor_accel_mps2) == (0.015, True, 2.0)
     assert (config.remainder, config.angle_scale) == ("keep", 0.324056)
     assert (config.drop_rate, config.corrupt_rate, config.in_drop_rate, config.in_corrupt_rate) == (
@@ -52,6 +53,7 @@ def test_every_url_parameter_parses() -> None:
         ("cliff_at=3:middle", "'cliff_at'"),
         ("seed=1&seed=2", "'seed'"),
         ("accel=0", "'accel'"),
+        ("scale_left=-1", "'scale_left'"),
         ("latency=nan", "'latency'"),
     ],
 )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from sim_support import heading_error_deg, open_sim, read_for, s16, wrap_delta
+from sim_support import ask, heading_error_deg, open_sim, read_for, s16, wrap_delta
 
 from firmware_protocol import StreamParser, geometry
 
@@ -152,19 +152,38 @@ def test_create2_wheel_speeds_move_in_28_5_mm_steps_unless_switched_off() -> Non
     assert _settle(port, bytes([145, 0, 100, 0, 100])).left_mps == pytest.approx(0.114)
 
 
-def test_gain_error_curves_the_path_while_encoders_read_straight() -> None:
-    port = open_sim("create2", gain_left=1.05)
+def _encoders_while_driving(port, command: bytes, seconds: float):
+    """Encoder count changes (left, right) over ``seconds`` of ``command``, and the truth at the end."""
     port.write(START_SAFE)
-    port.write(bytes([142, 101]))
-    before = port.read(28)
-    t = _settle(port, bytes([137, 0, 228, 0x80, 0]), 3.0)
-    port.reset_input_buffer()
-    port.write(bytes([142, 101]))
-    after = port.read(28)
+    before = ask(port, bytes([142, 101]), 28)
+    t = _settle(port, command, seconds)
+    after = ask(port, bytes([142, 101]), 28)
     left = wrap_delta(s16(after[0:2]), s16(before[0:2]))
     right = wrap_delta(s16(after[2:4]), s16(before[2:4]))
-    assert abs(left - right) <= 1  # the encoders say straight
-    assert t.heading_rad < -0.05  # but the faster-on-the-ground left wheel turned the robot right
+    return left, right, t
+
+
+def test_motor_gain_shows_in_the_encoders_and_the_ground_truth() -> None:
+    straight = bytes([137, 0, 228, 0x80, 0])
+    left, right, t = _encoders_while_driving(open_sim("create2", gain_left=1.05), straight, 3.0)
+    # The left motor really runs 5 % fast: its encoder counts 5 % more ...
+    assert left / right == pytest.approx(1.05, abs=0.005)
+    assert t.left_mps == pytest.approx(1.05 * 0.228) and t.right_mps == pytest.approx(0.228)
+    # ... and the faster left wheel turns the robot right, by what the encoders say.
+    b = geometry("create2").wheel_base_m
+    mm_per_count = geometry("create2").mm_per_count
+    encoder_turn = (right - left) * mm_per_count / 1000.0 / b
+    assert t.heading_rad < -0.05
+    assert t.heading_rad == pytest.approx(encoder_turn, abs=0.01)
+
+
+def test_wheel_scale_shows_in_the_ground_truth_only() -> None:
+    straight = bytes([137, 0, 228, 0x80, 0])
+    left, right, t = _encoders_while_driving(open_sim("create2", scale_left=1.05), straight, 3.0)
+    assert abs(left - right) <= 1  # the encoders say straight: both wheels turn alike
+    assert t.left_mps == pytest.approx(0.228) and t.right_mps == pytest.approx(0.228)
+    assert t.heading_rad < -0.05  # but the bigger left wheel covers more ground: the robot curved right
+    assert t.speed_mps == pytest.approx(0.228 * (1.05 + 1.0) / 2)  # the body's speed over ground
 
 
 def test_slip_noise_is_seeded_and_deterministic() -> None:
@@ -186,3 +205,28 @@ def test_command_latency_delays_the_wheels() -> None:
     read_for(port, 0.5)
     first_moving = next(t.time_s for t in port.sim.trace if t.left_mps > 0)
     assert 0.1 <= first_moving <= 0.1 + 2 * 0.015
+
+
+def test_slip_noise_is_relative_white_and_per_wheel() -> None:
+    """The slip model itself: each tick the ground travel is the wheel travel times 1 + N(0, σ²) per wheel."""
+    import numpy as np
+
+    from create_vc.sim.physics import Physics
+    from create_vc.sim.world import Room
+
+    sigma, b, dt = 0.01, 0.235, 0.015
+    body = Physics(wheel_base_m=b, radius_m=0.17, room=Room(), slip_std=sigma, rng=np.random.default_rng(5))
+    body.left_mps = body.right_mps = 0.2
+    body.set_targets(0.2, 0.2)
+    ratios, turns = [], []
+    for _ in range(20000):
+        x, y, h = body.x_m, body.y_m, body.heading_rad
+        wheel_left, wheel_right = body.step(dt)
+        ratios.append(math.hypot(body.x_m - x, body.y_m - y) / wheel_left - 1.0)
+        turns.append(((body.heading_rad - h + math.pi) % (2 * math.pi) - math.pi) * b / wheel_left)
+    mean_noise, diff_noise = np.array(ratios), np.array(turns)  # (n_l + n_r)/2 and n_r − n_l
+    assert abs(mean_noise.mean()) < 3 * sigma / math.sqrt(2 * 20000)  # unbiased
+    assert mean_noise.std() == pytest.approx(sigma / math.sqrt(2), rel=0.05)  # relative, per wheel
+    assert diff_noise.std() == pytest.approx(sigma * math.sqrt(2), rel=0.05)  # the wheels independent
+    lag1 = np.corrcoef(diff_noise[:-1], diff_noise[1:])[0, 1]
+    assert abs(lag1) < 0.03  # white (4σ of the estimate): no correlation from one tick to the next

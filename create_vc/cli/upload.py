@@ -44,12 +44,17 @@ def _print_summary(compiled: Any) -> None:
         f"{math.hypot(p.end_pose[0] - gx, p.end_pose[1] - gy) * 100:.1f} cm from the goal; with the slowest "
         f"assumed firmware: {math.hypot(slow[0] - gx, slow[1] - gy) * 100:.1f} cm"
     )
+    slow_margin = compiled.slow_firmware.min_braking_margin_m
     typer.echo(
-        f"braking margin c(q) - d(v) along the predicted path: {p.min_braking_margin_m * 100:.1f} cm "
-        f"(slowest assumed firmware: {compiled.slow_firmware.min_braking_margin_m * 100:.1f} cm)"
+        f"braking margin c(q) - d(v) along the predicted path: {p.min_braking_margin_m * 100:.1f} cm, "
+        "checked at every 15 ms tick (the compiler refuses a script below 0); "
+        f"with the slowest assumed firmware: {slow_margin * 100:.1f} cm"
     )
-    if p.min_braking_margin_m < 0.0:
-        typer.echo("warning: the predicted path leaves less clearance than the braking distance somewhere")
+    if slow_margin < 0.0:
+        typer.echo(
+            "warning: if the robot's wheels accelerate slower than --firmware-accel, its path strays and "
+            "the braking margin goes negative; measure the rate and pass it with --firmware-accel"
+        )
     for note in compiled.notes:
         typer.echo(f"note: {note}")
 

@@ -2,7 +2,8 @@
 
 Only this layer knows millimetres and opcodes. It never sends motion on its own (refreshing a drive is
 the executive's job), but every way out of a `with Create(...)` block, exceptions and Ctrl-C included,
-stops the wheels and leaves the robot in Passive.
+stops the wheels and leaves the robot in Passive, unless ``detach()`` was called: that leaves a Create 1
+playing its OI script (``send_raw``/``read_exact`` carry the script bytes; create_vc.script_upload).
 
 One-shot reads while a stream runs: the stream is paused (150 0), the bytes still in flight are fed to
 the stream parser (so no frame is lost), the input is flushed, the Query List is sent and its reply read,
@@ -129,6 +130,7 @@ class Create:
         self._read_timeout: float | None = self.timeout_s
         self._connected = False
         self._closed = False
+        self._detached = False
         self.last_command: DriveCommand | None = None
         # Stream state.
         self._parser: StreamParser | None = None
@@ -194,14 +196,17 @@ class Create:
         Sends Drive Direct 0 (145 0 0 0 0), Pause Stream (150 0) and Start (128, -> Passive). It does not
         send Create 2's Stop (173): that turns the OI off, and the next session would then need Start
         at the default baud again; Passive is the documented resting state. Closing twice does nothing.
+        After detach() it sends nothing and only closes the port.
         """
         if self._closed:
             return
         self._closed = True
         self._streaming = False
         port = self._port
+        # After detach() the robot is left as it is (a Create 1 playing its script): nothing is sent.
+        goodbye = () if self._detached else (STOP.encode(), commands.pause_resume(False), commands.start())
         try:
-            for data in (STOP.encode(), commands.pause_resume(False), commands.start()):
+            for data in goodbye:
                 try:
                     port.write(data)
                 except Exception:  # noqa: BLE001 - a dead port must not stop the remaining steps
@@ -217,6 +222,58 @@ class Create:
                 port.close()
             except Exception:  # noqa: BLE001
                 pass
+
+    def detach(self) -> None:
+        """Leave the robot running its script: close() will close the port WITHOUT stopping the wheels.
+
+        Use only for Create 1 scripts, right after Play Script (153), so that letting go of the port
+        does not send Drive Direct 0 / Pause Stream / Start, which would stop the script the user
+        started. Nothing on the host can stop the robot afterwards; it cannot be undone.
+        """
+        self._detached = True
+
+    @property
+    def detached(self) -> bool:
+        """True after detach(): close() sends nothing to the robot."""
+        return self._detached
+
+    # --- raw bytes (Create 1 scripts) ---------------------------------------------------------------
+
+    def send_raw(self, data: bytes, *, flush_input: bool = False) -> None:
+        """Write OI command bytes as they are (Script 152, Play 153, Show Script 154, ...); no checks.
+
+        The driver does not interpret them: ``last_command``, the odometry's idea of the wheels and the
+        stream state are not updated. ``flush_input`` first discards unread input, so that a reply read
+        next with read_exact() belongs to these bytes. Refused while a stream runs (frames would mix in).
+        """
+        self._check_open()
+        self._check_no_stream("send_raw")
+        if flush_input:
+            self._flush_input()
+        self._write(bytes(data))
+        try:
+            self._port.flush()
+        except _PORT_ERRORS as error:
+            raise self._lost("writing", error) from None
+
+    def read_exact(self, size: int, timeout_s: float | None = None) -> bytes:
+        """Read ``size`` bytes, waiting at most ``timeout_s`` of clock time (default: the port timeout).
+
+        Returns fewer bytes only when the time ran out, so the caller can say what was missing (for
+        instance a Show Script reply). ConnectionLost on a port failure; refused while a stream runs.
+        """
+        if size < 0:
+            raise ValueError(f"size must be at least 0, got {size}")
+        wait_s = self.timeout_s if timeout_s is None else float(timeout_s)
+        if not wait_s > 0:
+            raise ValueError(f"timeout_s must be positive, got {timeout_s!r}")
+        self._check_open()
+        self._check_no_stream("read_exact")
+        return self._read_exact(size, wait_s)
+
+    def _check_no_stream(self, what: str) -> None:
+        if self._streaming:
+            raise RuntimeError(f"{what}() while a sensor stream runs: call stop_stream() first")
 
     # --- modes -------------------------------------------------------------------------------------
 
@@ -599,9 +656,9 @@ class Create:
         except _PORT_ERRORS as error:
             raise self._lost("reading", error) from None
 
-    def _read_exact(self, size: int) -> bytes:
-        """Up to ``size`` bytes, waiting at most ``timeout_s`` of clock time in total."""
-        deadline = self.clock.now() + self.timeout_s
+    def _read_exact(self, size: int, timeout_s: float | None = None) -> bytes:
+        """Up to ``size`` bytes, waiting at most ``timeout_s`` (default the port's) of clock time in total."""
+        deadline = self.clock.now() + (self.timeout_s if timeout_s is None else timeout_s)
         data = b""
         while len(data) < size:
             remaining = deadline - self.clock.now()

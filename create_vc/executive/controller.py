@@ -12,7 +12,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from create_vc.executive.governor import WHEEL_MAX_MPS, SpeedLimits, govern_speed, spin_speed
+from create_vc.executive.governor import (
+    WHEEL_MAX_MPS,
+    SpeedLimits,
+    dead_reckoning_margin,
+    govern_speed,
+    spin_speed,
+)
 from create_vc.executive.monitor import StopReason
 from create_vc.executive.reference import ReferencePath, wrap_angle
 from create_vc.executive.tracking import TrackingGains, curvature_command
@@ -156,7 +162,7 @@ def step(
     # Dead reckoning drifts with distance: the monitor assumes the true pose may be this much closer to
     # a wall than the odometry says (slip, wheel-size error left after calibration).
     travelled = state.travelled_m + max(proj.s_m - state.s_m, 0.0)
-    drift = min(limits.odometry_drift_per_m * travelled, limits.odometry_drift_cap_m)
+    drift = dead_reckoning_margin(travelled, limits)
     clearance = ctx.clearance_at(x, y)
     # Curvature feedforward averaged over a window as long as the ramp the wheel-difference rate limit
     # needs for the largest curvature step (an S-bend between two tightest arcs, 2/r_min), so the ramp is

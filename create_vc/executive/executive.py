@@ -12,7 +12,9 @@ is a stop, and the README states the limit.
 Command encoding: Drive with a radius in mm for |r| ≤ 2 m (straight code for κ = 0, spin codes for turns in
 place); gentler curves, which the Drive radius cannot express, go out as Drive Direct wheel speeds, so the
 curvature is continuous across the ±2000 mm limit. On Create 2 the wheel speeds are dithered over its
-28.5 mm/s speed steps (dither.py).
+28.5 mm/s speed steps (dither.py). The forward speed sent is the governor's divided by the measured speed
+gain (speed_gain.py), so a motor that runs fast does not make the robot faster than the braking monitor
+allowed.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import statistics
 import time
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from create_vc.braking import braking_distance
@@ -35,9 +37,10 @@ from create_vc.driver.odometry import Pose2D
 from create_vc.errors import CreateVcError, DeviceError
 from create_vc.executive.controller import Command, LoopContext, LoopState, StepResult, step
 from create_vc.executive.dither import WheelDither
-from create_vc.executive.governor import SpeedLimits
+from create_vc.executive.governor import WHEEL_MAX_MPS, SpeedLimits
 from create_vc.executive.monitor import StopReason, frame_fault, odometry_jump
 from create_vc.executive.reference import ReferencePath
+from create_vc.executive.speed_gain import SpeedGain
 from create_vc.executive.telemetry import FORMAT, RunLog
 from create_vc.executive.tracking import TrackingGains
 from create_vc.mission import Mission
@@ -166,9 +169,13 @@ class _Sender:
         self.last_time = -math.inf
         self.io_s = 0.0  # time the last send spent in the driver and port (excluded from step CPU)
 
-    def send(self, command: Command, now_s: float) -> tuple[DriveCommand, bool]:
-        """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent)."""
-        command = self._quantize(command)
+    def send(self, command: Command, now_s: float, speed_gain: float = 1.0) -> tuple[DriveCommand, bool]:
+        """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent).
+
+        A forward command's speed is divided by ``speed_gain`` (real / commanded speed, speed_gain.py),
+        within the firmware's wheel limit.
+        """
+        command = self._quantize(self.compensate(command, speed_gain))
         name, args = motion_request(command, self.half_track_m)
         oi = _PURE[name](*args)  # type: ignore[operator]
         self.io_s = 0.0
@@ -179,6 +186,14 @@ class _Sender:
         self.io_s = time.thread_time() - t0
         self.last, self.last_time = sent, now_s
         return sent, True
+
+    def compensate(self, command: Command, speed_gain: float) -> Command:
+        """The forward command the wheels must get so the robot really drives at ``command.speed_mps``."""
+        if command.kind != "drive" or command.speed_mps <= 0.0 or speed_gain == 1.0:
+            return command
+        outer = 1.0 + abs(command.curvature_per_m) * self.half_track_m
+        speed = min(command.speed_mps / speed_gain, WHEEL_MAX_MPS / outer)
+        return replace(command, speed_mps=speed)
 
     def _quantize(self, command: Command) -> Command:
         """On Create 2, a forward command becomes step-multiple wheel speeds (see dither.py)."""
@@ -341,6 +356,7 @@ def _loop(
     state: LoopState | None = None
     previous_time: float | None = None
     previous_pose: tuple[float, float, float] | None = None
+    gain = SpeedGain()
     while True:
         try:
             frame: SensorFrame = create.read_frame()
@@ -372,13 +388,21 @@ def _loop(
         if state is None:
             state = ctx.initial_state(now)
         result: StepResult = step(state, now, pose, dt, ctx)  # type: ignore[arg-type]
-        command, sent = sender.send(result.command, now)
+        command, sent = sender.send(result.command, now, gain.gain)
+        requested = sender.compensate(result.command, gain.gain)
+        gain.observe(
+            _forward_travel(previous_pose, pose),  # type: ignore[arg-type]
+            dt,
+            requested.speed_mps if requested.kind == "drive" else 0.0,
+            _mean_speed(command, ctx.limits.half_track_m),
+        )
         # The step's own compute time: everything from the frame to the command, less the port write.
         tracker.observe(result, now, time.thread_time() - t0 - sender.io_s, create.odometry.velocity.v_mps)
         record = result.record
         record["cmd"] = _command_fields(command)
         record["sent"] = sent
         record["v_meas"] = create.odometry.velocity.v_mps
+        record["speed_gain"] = gain.gain
         if result.events:
             record["events"] = list(result.events)
         log.write("step", **record)
@@ -391,6 +415,22 @@ def _loop(
         previous_time, previous_pose = now, pose
         if state.phase == "done":
             return None
+
+
+def _forward_travel(
+    previous: tuple[float, float, float] | None, pose: tuple[float, float, float]
+) -> float:
+    """The odometry's travel along its mean heading between two poses (m, + forward)."""
+    if previous is None:
+        return 0.0
+    mid = previous[2] + 0.5 * math.remainder(pose[2] - previous[2], math.tau)
+    return (pose[0] - previous[0]) * math.cos(mid) + (pose[1] - previous[1]) * math.sin(mid)
+
+
+def _mean_speed(command: DriveCommand, half_track_m: float) -> float:
+    """The forward speed (m/s) an OI command asks of the wheels' mean."""
+    left, right = command.wheel_speeds_mps(2.0 * half_track_m)
+    return 0.5 * (left + right)
 
 
 def _command_fields(command: DriveCommand) -> dict[str, Any]:

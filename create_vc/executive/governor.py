@@ -33,11 +33,16 @@ class SpeedLimits:
     # Create 2's speed controller rounds each wheel to ~28.5 mm/s steps (C2 spec, oi_facts §2.2), so the
     # wheels may run up to half a step faster than commanded: the monitor keeps that half step in reserve.
     speed_step_mps: float = 0.0
-    # Odometry error the braking monitor allows for, per metre driven (capped): 0.3 % of the distance,
-    # about 2σ of the simulator's slip=0.002 noise over the paper's 10-20 m missions (unobservable by the
-    # encoders, so only a margin can cover it).
+    # Dead-reckoning error the braking monitor allows for (see dead_reckoning_margin): a residual
+    # systematic part, 0.3 % of the distance driven (a heading bias of ~0.17° left after calibration),
+    # plus `odometry_sigmas` standard deviations of the lateral drift that a random heading walk of
+    # `odometry_heading_walk` rad/√m causes. 0.0026 rad/√m (0.15°/√m) is what the simulator's slip=0.005
+    # (±0.5 % per wheel per 15 ms tick) gives at 0.5 m/s: after 20 m, 0.7° of heading and 13 cm (1σ) of
+    # lateral drift that the encoders cannot see. Capped, so a long run slows down but is not stopped.
     odometry_drift_per_m: float = 0.003
-    odometry_drift_cap_m: float = 0.1
+    odometry_heading_walk: float = 0.0026
+    odometry_sigmas: float = 2.0
+    odometry_drift_cap_m: float = 0.3
     stop_tolerance_m: float = 0.003  # arrived at a stop when this close and (nearly) at rest
     stop_decel_fraction: float = 0.9
     # Change of the wheel-speed difference per second while tracking (each wheel ± this): a curvature step
@@ -65,6 +70,20 @@ def safe_speed(clearance_m: float, limits: SpeedLimits) -> float:
         stoppable_speed(clearance_m, limits.decel_mps2, limits.reaction_time_s + limits.monitor_latency_s)
     )
     return max(v - limits.speed_step_mps / 2.0, 0.0)
+
+
+def dead_reckoning_margin(travelled_m: float, limits: SpeedLimits) -> float:
+    """How much closer to a wall the true pose may be than the odometry says, after ``travelled_m``.
+
+    A random heading walk of variance q·s (q = heading_walk², per metre) gives a lateral error of
+    variance q·L³/3 after L metres (the integral of the heading error over the path); a systematic
+    heading bias gives a lateral error growing linearly. The margin is the linear part plus
+    ``odometry_sigmas`` standard deviations of the random part, capped.
+    """
+    length = max(travelled_m, 0.0)
+    random_part = limits.odometry_heading_walk * math.sqrt(length**3 / 3.0)
+    margin = limits.odometry_drift_per_m * length + limits.odometry_sigmas * random_part
+    return min(margin, limits.odometry_drift_cap_m)
 
 
 def rate_limited(previous_mps: float, target_mps: float, dt_s: float, limits: SpeedLimits) -> float:

@@ -11,9 +11,15 @@ may repeat, any other key may appear once; unknown keys are errors because they 
 - ``radius``: robot radius in m (default: the mission's, else 0.17).
 - ``box``: ``x0,y0,x1,y1`` an axis-aligned obstacle the mission does not know about (repeatable).
 - ``baud``: the robot's serial rate at power-on (default: 57600 on create1, 115200 on create2).
-- ``gain_left``: ground speed / encoder speed of the left wheel (1.0 = perfect), e.g. 1.03.
+- ``gain_left``: the left motor's gain: the wheel really turns at gain × the firmware's target speed,
+  and its encoder counts that real rotation (odometry sees it; feedback can correct it), e.g. 1.03.
 - ``gain_right``: the same for the right wheel.
-- ``slip``: std. dev. of the relative wheel slip noise per 15 ms tick (0 = none), e.g. 0.01.
+- ``scale_left``: ground travel per encoder travel of the left wheel (a wrong wheel diameter): invisible
+  to the encoders, only an odometry calibration (``create-vc run --wheel-scale``) fixes it, e.g. 1.03.
+- ``scale_right``: the same for the right wheel.
+- ``slip``: std. dev. of the relative wheel slip noise per 15 ms tick (0 = none), e.g. 0.01: each tick
+  each wheel's ground travel is multiplied by 1 + N(0, slip²), white, per wheel, seeded; invisible to
+  the encoders.
 - ``latency``: command latency in s: every host byte reaches the firmware this much later.
 - ``steps``: ``1``/``0``: wheel speeds move in steps of ~28.5 mm/s (default 1 on create2, 0 on create1).
 - ``accel``: motor acceleration limit per wheel in m/s² (default 1.5).
@@ -74,6 +80,8 @@ class SimConfig:
     baud: int | None = None
     gain_left: float = 1.0
     gain_right: float = 1.0
+    scale_left: float = 1.0
+    scale_right: float = 1.0
     slip_std: float = 0.0
     latency_s: float = 0.0
     speed_steps: bool | None = None
@@ -249,6 +257,8 @@ _PARSERS = {
     "baud": _baud,
     "gain_left": _positive,
     "gain_right": _positive,
+    "scale_left": _positive,
+    "scale_right": _positive,
     "slip": lambda raw: _number(raw, 0.0, 1.0),
     "latency": lambda raw: _number(raw, 0.0, 10.0),
     "steps": _flag,

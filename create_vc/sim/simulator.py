@@ -39,10 +39,12 @@ HOST_BUFFER_BYTES = 4095
 
 @dataclass(frozen=True)
 class Truth:
-    """Ground truth at one instant: pose, contact and bumper switches, OI mode.
+    """Ground truth at one instant: pose, wheel and body speeds, contact and bumper switches, OI mode.
 
-    ``left_mps``/``right_mps`` are the motors' actual wheel speeds (what the encoders see); the ground
-    under a wheel moves ``gain × (1 + slip)`` times that, and not at all while pushing a wall.
+    ``left_mps``/``right_mps`` are the wheels' actual speeds (motor gain × target; what the encoders
+    see); the ground under a wheel moves ``scale × (1 + slip)`` times that, and not at all while pushing
+    a wall. ``speed_mps`` is the body's forward speed over ground (scale × mean wheel speed, 0 while held
+    by a wall or lifted), the speed the braking constraint is about.
     """
 
     time_s: float
@@ -55,6 +57,7 @@ class Truth:
     bump_left: bool
     bump_right: bool
     mode: int
+    speed_mps: float = 0.0
 
 
 class Simulator:
@@ -92,6 +95,8 @@ class Simulator:
             speed_step_mps=config.speed_step_mps if steps else None,
             gain_left=config.gain_left,
             gain_right=config.gain_right,
+            scale_left=config.scale_left,
+            scale_right=config.scale_right,
             slip_std=config.slip_std,
             rng=self.rng,
         )
@@ -248,7 +253,7 @@ class Simulator:
             p = physics
             self._trace.append(
                 (now, p.x_m, p.y_m, p.heading_rad, p.left_mps, p.right_mps, p.in_contact, p.bump_left,
-                 p.bump_right, int(self.firmware.mode))
+                 p.bump_right, int(self.firmware.mode), p.ground_mps)
             )  # fmt: skip
         self._tick_index += 1
         self._next_tick = self._tick_index * TICK_S
@@ -266,6 +271,7 @@ class Simulator:
             p.bump_left,
             p.bump_right,
             int(self.firmware.mode),
+            p.ground_mps,
         )
 
     def _apply_events(self, now: float) -> None:

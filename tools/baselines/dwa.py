@@ -23,6 +23,10 @@ With ``guide="navfn"`` the head term aims along the steepest descent of a grid n
 of Brock & Khatib (1999), which the paper cites; pure goal-heading DWA is trapped in front of obstacle
 clusters. Everything else is identical.
 
+At rest the robot may turn in place to face the goal (navfn: its descent direction), timed like the
+planner's turns in place: at the start, and as a recovery after standing still for 1 s; otherwise it
+never spins (the curvature rule applies).
+
 A run ends "reached" (within ``goal_tolerance_m`` of the goal, then braking to rest on the spot is
 timed), "stuck" (no 5 cm of progress towards the goal in 20 s), "collision" (executed clearance < 0) or
 "timeout".
@@ -39,6 +43,7 @@ from numpy.typing import NDArray
 
 from create_vc.braking import braking_distance, stoppable_speed
 from create_vc.mission import Mission, Robot
+from create_vc.trajectory import turn_duration_s
 from create_vc.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
@@ -63,6 +68,7 @@ class DwaParams:
     stuck_progress_m: float = 0.05
     guide: str = "goal"  # "goal": head aims at the goal (the paper); "navfn": along a navigation function
     navfn_grid_m: float = 0.05
+    recovery_after_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -75,6 +81,7 @@ class DwaResult:
     samples: FloatArray
     min_braking_margin_m: float  # min over executed samples of c(q) − d(v)
     emergency_brakes: int
+    recoveries: int  # turns in place after standing still
     steps: int
     planning_time_s: float  # wall-clock time of the whole simulated run
 
@@ -228,7 +235,6 @@ def run_dwa(
     dt = params.control_period_s
     gx, gy = mission.goal.x_m, mission.goal.y_m
     x, y = mission.start.x_m, mission.start.y_m
-    # A free start heading faces the goal (the vc-method likewise starts along its first segment).
     th = mission.start.heading_rad if mission.start.heading_rad is not None else math.atan2(gy - y, gx - x)
     v = 0.0
     kappa_now = 0.0
@@ -249,8 +255,23 @@ def run_dwa(
             return math.hypot(gx - px_, gy - py_)
         return float(navfn.distance(np.array([[px_, py_]]))[0])
 
+    # Like the planner, the robot may turn in place at rest: before it sets off, and as the recovery
+    # when it has stood still for ``recovery_after_s`` (ROS-style rotate recovery). It turns to face
+    # the goal (navfn: the descent direction), timed by the planner's spin profile.
+    def face_goal(x_: float, y_: float, th_: float) -> tuple[float, float]:
+        aim = math.atan2(gy - y_, gx - x_) if navfn is None else float(navfn.descent(np.array([[x_, y_]]))[0])
+        turn = math.remainder(aim - th_, 2.0 * math.pi)
+        return th_ + turn, (turn_duration_s(turn, robot) if abs(turn) > 1e-6 else 0.0)
+
+    th, t_turn = face_goal(x, y, th)
+    if t_turn > 0.0:
+        t_sim = t_turn
+        rows.append([t_sim, x, y, th, 0.0])
+    recoveries = 0
+    rest_since = t_sim
+
     best_dist = progress_distance(x, y)
-    best_dist_t = 0.0
+    best_dist_t = t_sim
     outcome = "timeout"
     while t_sim < params.timeout_s:
         dist_goal = math.hypot(gx - x, gy - y)
@@ -258,6 +279,16 @@ def run_dwa(
             outcome = "reached"
             break
         steps += 1
+        if v > 0.0:
+            rest_since = t_sim
+        elif t_sim - rest_since >= params.recovery_after_s:
+            th_new, t_turn = face_goal(x, y, th)
+            rest_since = t_sim + t_turn
+            if t_turn > 0.0:
+                recoveries += 1
+                th, t_sim = th_new, t_sim + t_turn
+                rows.append([t_sim, x, y, th, 0.0])
+                kappa_now = 0.0
         lo, hi = max(0.0, v - dec * dt), min(vmax, v + acc * dt)
         speeds = np.unique(np.concatenate((np.linspace(lo, hi, params.speed_samples), [min(max(v, lo), hi)])))
         # Curvatures up to 1/r_min at each candidate speed (the turning rule the planner uses).
@@ -339,4 +370,6 @@ def run_dwa(
     samples = np.array(rows)
     length = float(np.sum(np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2]))))
     margin = float(np.min(ws.clearance(samples[:, 1:3]) - braking_distance(samples[:, 4], dec, tr_s)))
-    return DwaResult(outcome, t_sim, length, samples, margin, emergency, steps, time.perf_counter() - t_wall)
+    return DwaResult(
+        outcome, t_sim, length, samples, margin, emergency, recoveries, steps, time.perf_counter() - t_wall
+    )

@@ -3,24 +3,29 @@
 Used offline only, to measure how far the vc-method's travel time is from the time-optimal safe path
 under the same rules. The search is a hybrid-A* lattice:
 
-* A primitive is a circular arc (or line) of fixed length L with curvature κ ∈ [−1/r_min, 1/r_min]
-  (2J + 1 values) during which v² changes linearly (constant acceleration) between two speed levels
-  u_k = k·q, q = 2·min(accel, decel)·L / m, with |Δu| ≤ 2·accel·L up and 2·decel·L down. Time on it is
-  2L/(v0 + v1), exact for constant acceleration.
+* A primitive is a circular arc (or line) of fixed length L with curvature κ ∈ {i/J · 1/r_min,
+  i = −J..J}, during which v² changes linearly (constant acceleration); time on it is 2L/(v0 + v1),
+  exact for constant acceleration. Speeds are continuous: from v0 each arc is tried with the highest
+  end speed the braking rule and +accel allow, with full braking (−decel) and with v held.
 * Braking: every primitive is sampled every ``sample_m``; on each interval the clearance lower bound
   (c_i + c_{i+1} − Δs)/2 (clearance is 1-Lipschitz) must be ≥ d(v) at the interval's top speed, so
   c(q) ≥ d(v) holds along the whole primitive, not only at samples (the same bound create_vc.trajectory
   uses). Turning: |κ| ≤ 1/r_min(v) with r_min(v) = max(min_turn_radius, v²/max_lateral_accel).
 * At rest the robot may turn in place (timed like the planner's turns, create_vc.trajectory).
-* The goal is reached by an "analytic shot": from a popped state near the goal, the unique arc tangent
-  to the heading through the goal point, with the maximal braking profile from the current speed to
-  rest (create_vc.profile). So the goal is hit exactly and the final braking is continuous.
-* States are pruned per bin (cell × cell × heading bin × speed level): the usual hybrid-A* pruning,
-  which is what makes the result resolution-dependent. Run it at two resolutions and report the
-  difference (``COARSE`` and ``FINE``).
-* Heuristic: minimum time on an 8-connected grid with speeds bounded above by the braking limit at
-  the best clearance an edge can have, scaled by ``heuristic_weight`` (default 0.9) to stay below the
-  continuous bound the 8-connected metric slightly overestimates (up to 8%); 0 gives plain Dijkstra.
+* The goal is reached by an "analytic shot": from an expanded state near the goal, the unique arc
+  tangent to the heading through the goal point, with the maximal braking profile from the current
+  speed to rest (create_vc.profile). So the goal is hit exactly and the final braking is continuous.
+* States are pruned per bin (cell × cell × heading bin × v² bin): the usual hybrid-A* pruning, which
+  is what makes the result resolution-dependent. Run it at two resolutions and report the difference
+  (``COARSE`` and ``FINE``).
+* Heuristic: the larger of (a) the minimum time on a 16-connected grid with speeds bounded above by
+  the braking limit at the best clearance an edge can have, times ``heuristic_weight`` (0.985, below
+  1/1.013, the most a 16-connected path exceeds a straight line), and (b) the least rest-to-rest
+  time over the straight-line distance from the current speed. Both are lower bounds of the true
+  time-to-go, so A* stays (near-)optimal on the lattice; ``heuristic_weight=0`` leaves only (b).
+* States are expanded in batches of ``BATCH`` cheapest ones (vectorised); expanding a state early
+  costs work, not optimality, as bins keep the best time and the search ends only when a complete
+  solution is the cheapest entry.
 
 Every primitive it returns is feasible under the robot's limits, so its time is an upper bound on the
 true optimum of this motion model; the resolution error is the gap to that optimum.
