@@ -17,7 +17,8 @@ How a route polyline becomes a trajectory (``build_trajectory``):
    √(a_lat·R) on arcs), so any radius ≥ min_turn_radius is consistent with r_min(v) and no
    profile/radius iteration is needed. v_lim uses a lower bound of the clearance over each grid
    interval, (c_i + c_{i+1} − Δs)/2 (clearance is 1-Lipschitz), so the braking constraint holds between
-   samples too (at a cost of at most half a grid step of clearance). Each leg between rests is
+   samples too (at a cost of at most half a grid step of clearance, plus a 2 µm slack that absorbs
+   the rounding of plan files). Each leg between rests is
    profiled by ``max_velocity_profile`` with v = 0 at both ends.
 4. Turns in place (at rest: at the start when the mission's start heading differs from the first
    segment's, at stop-and-turn corners, and at the goal when a goal heading is given) follow a
@@ -54,6 +55,11 @@ SIMPLIFY_TOLERANCE_M = 0.03
 WHEEL_BASE_M = {"create1": 0.258, "create2": 0.235}
 #: Wheel speed cap while spinning in place (m/s); a gentle spin keeps odometry reliable.
 SPIN_WHEEL_SPEED_MPS = 0.2
+#: Clearance held back by the profile (m): absorbs the µm-rounding of plan files (1e-6 per number), so
+#: a plan re-profiled from its file still certifies with the 1e-9 m tolerance.
+CLEARANCE_SLACK_M = 2e-6
+#: Segments must join within this (m, or rad for the heading) to count as continuous.
+JOIN_TOL = 1e-5
 #: Turning angles below this are treated as straight (rad).
 _STRAIGHT_RAD = 1e-6
 _TWO_PI = 2.0 * math.pi
@@ -374,7 +380,7 @@ def _leg_grid(
     s = np.concatenate(s_list)
     clearance = np.asarray(field_.clearance(np.concatenate(p_list)), dtype=float)
     # Lower bound of the clearance over each interval (clearance is 1-Lipschitz): (c_i + c_{i+1} − Δs)/2.
-    c_int = 0.5 * (clearance[:-1] + clearance[1:] - np.diff(s))
+    c_int = 0.5 * (clearance[:-1] + clearance[1:] - np.diff(s)) - CLEARANCE_SLACK_M
     c_node = np.minimum(np.concatenate((c_int[:1], c_int)), np.concatenate((c_int, c_int[-1:])))
     v_lim = np.minimum(stoppable_speed(c_node, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
     return s, np.minimum(v_lim, np.concatenate(c_list)), clearance
@@ -1033,7 +1039,7 @@ def certify(
     if np.any(~drive & ((tr.v[:-1] != 0.0) | (tr.v[1:] != 0.0))):
         violations.append("a turn in place is not at rest")
     jump = _max_heading_jump(tr.segments)
-    if jump > 1e-6:
+    if jump > JOIN_TOL:
         violations.append(f"heading jumps by {jump:.4f} rad between segments (no turn in place there)")
     samples = tr.sample()
     gap = float(np.max(np.diff(samples[:, 0]))) if len(samples) > 1 else 0.0

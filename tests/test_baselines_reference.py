@@ -8,14 +8,22 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # repo root, for `tools.baselines`
 
 from create_vc.braking import braking_distance, stoppable_speed  # noqa: E402
 from create_vc.mission import Mission, Pose, Robot, World  # noqa: E402
+from create_vc.profile import max_velocity_profile, profile_times  # noqa: E402
 from create_vc.workspace import Workspace  # noqa: E402
 from tools.baselines.dwa import run_dwa  # noqa: E402
-from tools.baselines.reference import COARSE, reference_search  # noqa: E402
+from tools.baselines.reference import (  # noqa: E402
+    COARSE,
+    _bang_bang_lower_bound,
+    _bang_bang_lower_bound_np,
+    reference_search,
+)
 
 ROBOT = Robot(radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.1, decel_mps2=0.1, min_turn_radius_m=0.3)
 
@@ -92,3 +100,27 @@ def test_reference_reports_unreachable_goal() -> None:
     result = reference_search(mission, COARSE)
     assert not result.found
     assert math.isinf(result.travel_time_s)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    dist=st.floats(0.01, 20.0),
+    v0=st.floats(0.0, 0.5),
+    acc=st.floats(0.05, 1.0),
+    dec=st.floats(0.05, 1.0),
+)
+def test_heuristic_bang_bang_bound_matches_the_profile_on_a_line(
+    dist: float, v0: float, acc: float, dec: float
+) -> None:
+    # The heuristic's rest-ending time bound is the exact optimum on a straight line when the robot
+    # can stop within it; the vectorised copy agrees with the scalar one.
+    bound = _bang_bang_lower_bound(dist, v0, acc, dec, 0.5)
+    assert float(
+        _bang_bang_lower_bound_np(np.array([dist]), np.array([v0]), acc, dec, 0.5)[0]
+    ) == pytest.approx(bound)
+    if v0 * v0 / (2 * dec) <= dist * 0.999:
+        s = np.linspace(0.0, dist, 4001)
+        v = max_velocity_profile(s, np.full(s.size, 0.5), acc, dec, v_start=v0, v_end=0.0)
+        t = profile_times(s, v)[-1]
+        assert bound <= t + 1e-9
+        assert bound == pytest.approx(t, rel=2e-3)

@@ -10,15 +10,37 @@ import pytest
 from test_executive_simruns import mission_paths, planned, run_on_sim
 
 from create_vc.driver.motion import STOP
+from create_vc.executive import RunOptions, TrackingGains
+from firmware_protocol import geometry
 
 MISSIONS = mission_paths()
 IDS = [p.stem for p in MISSIONS]
-# 3 % wheel gain mismatch, slip noise, 15 ms command latency; Create 2 speed steps are on by default.
-# Slip noise of 0.2 % per 15 ms tick already gives ~5 cm (1σ) of unobservable drift over 20 m; the
-# braking monitor's dead-reckoning margin (0.3 %/m) covers that, not the 1 % of the stress benchmark.
-IMPERFECT = "gain_left=1.03&slip=0.002&latency=0.015"
+#: Slip noise: ±0.5 % of each wheel's ground travel per 15 ms tick (white, per wheel), the low end of a
+#: plausible floor. It is invisible to the encoders and adds up to a random heading walk of ~0.15°/√m
+#: at 0.5 m/s: after the 21 m city_blocks mission ~0.6° of heading and ~12 cm (1σ) of sideways ground
+#: truth drift that no odometry-based loop can see or correct; 0.01 (the README's example) doubles that.
+SLIP = 0.005
+#: The issue's imperfections, honestly: the left motor runs 3 % fast (a speed-controller gain: the
+#: encoders count it, and the executive is told nothing), slip noise, 15 ms command latency, and Create 2's
+#: 28.5 mm/s speed steps (on by default on a Create 2; every mission is driven by a Create 2 here, the
+#: plans of the Create 1 missions do not depend on the model).
+IMPERFECT = f"gain_left=1.03&slip={SLIP}&latency=0.015"
+#: The visible errors only (no slip): here the feedback must bring the ground truth itself onto the path.
+VISIBLE = "gain_left=1.03&latency=0.015"
 # Fault runs use the embedded two-box room: a known ~25 s run, so faults at 5-6 s hit it mid-way.
 FAULT_MISSION = next(p for p in MISSIONS if p.stem == "exec-two-boxes")
+GOAL_M = 0.03  # the issue's goals: max lateral and final position error with correction
+
+
+def slip_drift_sigma_m(length_m: float, speed_mps: float, slip: float, wheel_base_m: float) -> float:
+    """1σ of the sideways drift slip noise causes after ``length_m`` at ``speed_mps``.
+
+    Per 15 ms tick the wheels' travel difference has variance 2·(slip·v·dt)², a heading step of that over
+    the wheel base: a heading random walk of q = 2·slip²·v·dt/b² rad² per metre, whose integral over the
+    path is a lateral error of variance q·L³/3.
+    """
+    q = 2.0 * slip**2 * speed_mps * 0.015 / wheel_base_m**2
+    return math.sqrt(q * length_m**3 / 3.0)
 
 
 @pytest.mark.parametrize("path", MISSIONS, ids=IDS)
@@ -34,14 +56,62 @@ def test_perfect_wheels_reach_the_goal_safely(path: Path) -> None:
 
 @pytest.mark.parametrize("path", MISSIONS, ids=IDS)
 def test_imperfect_wheels_reach_the_goal_safely(path: Path) -> None:
-    # The odometry is calibrated for the left wheel's 3 % gain (as after a calibration drive): the gain
-    # error is invisible to the encoders, so no executive could correct it uncalibrated (see the README).
-    run = run_on_sim(path, IMPERFECT, calibrate=(1.03, 1.0), seed=7)  # steps: on by default on Create 2
+    """Gain, slip, latency, speed steps, no calibration: goal reached, truth braking constraint kept.
+
+    Tracking (odometry frame) meets the issue's 3 cm goals. The true final position is allowed the 3 cm
+    plus 3σ of the slip drift model (slip_drift_sigma_m at the plan's mean speed): slip is invisible to
+    the encoders, so no loop can do better than dead reckoning there. The braking constraint holds at the
+    true pose because the monitor's dead-reckoning margin grows with the distance driven.
+    """
+    _, plan, ref = planned(str(path))
+    run = run_on_sim(path, IMPERFECT, seed=7, model="create2")
     assert run.result.exit_code == 0, run.result.message()
-    assert run.result.final_position_error_m < 0.03
-    assert run.truth_goal_error() < 0.1  # slip drift is invisible to the encoders (see IMPERFECT)
+    assert run.result.max_lateral_error_m <= GOAL_M
+    assert run.result.final_position_error_m <= GOAL_M
+    drift = slip_drift_sigma_m(ref.length_m, plan["mean_speed"], SLIP, geometry("create2").wheel_base_m)
+    assert run.truth_goal_error() <= GOAL_M + 3.0 * drift, f"3σ drift {drift * 3:.3f} m"
     assert run.worst_braking_violation() <= 0.01
-    assert run.result.max_lateral_error_m < 0.03
+    assert run.wheel_targets() == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("path", MISSIONS, ids=IDS)
+def test_feedback_corrects_a_motor_gain_error_in_the_ground_truth(path: Path) -> None:
+    """With the visible errors only (3 % motor gain, latency, steps), the truth meets the 3 cm goals."""
+    run = run_on_sim(path, VISIBLE, seed=7, model="create2")
+    assert run.result.exit_code == 0, run.result.message()
+    assert run.truth_path_error() <= GOAL_M
+    assert run.truth_goal_error() <= GOAL_M
+    assert run.worst_braking_violation() <= 0.01
+
+
+@pytest.mark.parametrize("name", ["paper_experiment", "exec-two-boxes"])
+def test_closed_loop_is_at_least_5x_better_than_open_loop(name: str) -> None:
+    path = next(p for p in MISSIONS if p.stem == name)
+    closed = run_on_sim(path, VISIBLE, seed=7, model="create2")
+    open_loop = run_on_sim(
+        path, VISIBLE, seed=7, model="create2", options=RunOptions(gains=TrackingGains(enabled=False))
+    )
+    assert closed.result.ok
+    assert open_loop.truth_path_error() >= 5.0 * closed.truth_path_error()
+    # The executive keeps the truth safe even open loop: the monitor slows down as the path drifts.
+    assert open_loop.worst_braking_violation() <= 0.01
+
+
+def test_invisible_wheel_scale_error_needs_the_calibration() -> None:
+    """A 3 % larger left wheel (``scale_left``): the encoders cannot see it, so only ``--wheel-scale``
+    (the odometry calibration) removes it; calibrated, the truth meets the 3 cm goals."""
+    path = next(p for p in MISSIONS if p.stem == "paper_experiment")
+    opts = "scale_left=1.03&latency=0.015"
+    calibrated = run_on_sim(path, opts, seed=7, model="create2", calibrate=(1.03, 1.0))
+    assert calibrated.result.ok, calibrated.result.message()
+    assert calibrated.truth_path_error() <= GOAL_M
+    assert calibrated.truth_goal_error() <= GOAL_M
+    assert calibrated.worst_braking_violation() <= 0.01
+    uncalibrated = run_on_sim(path, opts, seed=7, model="create2")
+    # Odometry says "on the path" while the truth drifted: an error no feedback can see.
+    assert uncalibrated.result.max_lateral_error_m <= GOAL_M
+    assert uncalibrated.truth_path_error() > 3.0 * calibrated.truth_path_error()
+    assert uncalibrated.truth_path_error() > GOAL_M
 
 
 def _midpoint_box(path: Path) -> str:
@@ -121,7 +191,7 @@ def test_commanded_speed_respects_accel_and_decel(tmp_path: Path) -> None:
 
     path = FAULT_MISSION
     log = tmp_path / "run.jsonl"
-    run = run_on_sim(path, IMPERFECT, calibrate=(1.03, 1.0), log_path=log)
+    run = run_on_sim(path, IMPERFECT, log_path=log)
     assert run.result.exit_code == 0
     robot = run.mission.robot
     steps = [json.loads(line) for line in log.read_text().splitlines()]
@@ -130,6 +200,12 @@ def test_commanded_speed_respects_accel_and_decel(tmp_path: Path) -> None:
         dt = b["t"] - a["t"]
         dv = b["v_cmd"] - a["v_cmd"]
         assert -robot.decel_mps2 * dt - 1e-9 <= dv <= robot.accel_mps2 * dt + 1e-9 or "events" in b
+        # The speed sent (the command divided by the measured speed gain) changes within accel/gain.
+        gain = b["speed_gain"]
+        du = b["v_sent"] - a["v_sent"]
+        assert -robot.decel_mps2 * dt / gain - 1e-9 <= du <= robot.accel_mps2 * dt / gain + 1e-9 or "events" in b
+    # The 3 % left motor makes the robot 1.5 % fast; the executive measured that and sent less.
+    assert steps[-1]["speed_gain"] == pytest.approx(1.015, abs=0.01)
     assert math.isfinite(run.result.min_braking_margin_m)
 
 

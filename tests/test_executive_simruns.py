@@ -102,7 +102,9 @@ class SimRun:
         mission: Mission,
         ref: ReferencePath,
         log_path: Path | None,
+        path: str = "",
     ) -> None:
+        self.path = path
         self.result, self.port, self.sim, self.create = result, port, port.sim, create
         self.mission, self.ref, self.log_path = mission, ref, log_path
 
@@ -110,7 +112,7 @@ class SimRun:
         trace = self.sim.trace
         t = np.array([row.time_s for row in trace])
         xy = np.array([[row.x_m, row.y_m] for row in trace])
-        v = np.array([(row.left_mps + row.right_mps) / 2.0 for row in trace])
+        v = np.array([row.speed_mps for row in trace])  # the body's true speed over ground
         return t, xy, v
 
     def worst_braking_violation(self) -> float:
@@ -120,6 +122,14 @@ class SimRun:
         robot = self.mission.robot
         d = braking_distance(v, robot.decel_mps2, robot.reaction_time_s)
         return float(np.max(d - clearance))
+
+    def truth_path_error(self) -> float:
+        """max over the true trace of the distance to the planned path (m)."""
+        from create_vc.executive.report import polyline_distance
+
+        _, xy, _ = self.truth_arrays()
+        planned_xy = np.array([[row[1], row[2]] for row in planned(self.path)[1]["samples"]], dtype=float)
+        return float(polyline_distance(xy, planned_xy).max())
 
     def truth_goal_error(self) -> float:
         truth = self.sim.truth
@@ -164,4 +174,4 @@ def run_on_sim(
             log=log,
             progress=progress,
         )
-    return SimRun(result, port, create, mission, ref, log_path)
+    return SimRun(result, port, create, mission, ref, log_path, str(path))

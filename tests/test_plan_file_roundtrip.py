@@ -201,3 +201,16 @@ def test_mutated_plan_data_is_an_input_error_or_loads(plan, choice, weird) -> No
         assert str(error).startswith("fuzz.json") and "\n" not in str(error)
     else:
         assert loaded.samples.shape[1] == 5
+
+
+def test_loaded_segments_reprofile_to_the_same_plan(plan, tmp_path: Path) -> None:
+    from create_vc.trajectory import certify, trajectory_from_segments
+    from create_vc.workspace import Workspace
+
+    path = tmp_path / "plan.json"
+    write_plan(plan, path)
+    loaded = load_plan(path)
+    ws = Workspace.from_mission(loaded.mission)
+    tr = trajectory_from_segments(list(loaded.segments), ws, loaded.mission.robot)
+    assert tr.travel_time_s == pytest.approx(loaded.travel_time_s, abs=1e-3)
+    assert certify(tr, ws, loaded.mission.robot).ok

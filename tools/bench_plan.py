@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
 
     header = ("vertices", "obstacles", "room m", "plan ms", "travel s", "length m")
     print(" ".join(f"{h:>9}" for h in header) + "  routes")
-    xs, ys = [], []
+    xs, ys, own = [], [], []
     for n in args.sizes:
         mission = random_mission(n, args.seed)
         t, plan = time_plan(mission, args.repeat)
@@ -124,9 +124,15 @@ def main(argv: list[str] | None = None) -> int:
         )
         xs.append(nv)
         ys.append(t)
+        own.append(plan.timings_s["trajectory"] + plan.timings_s["certify"])  # type: ignore[attr-defined]
     if len(xs) >= 2:
         slope = float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
         print(f"growth exponent (log-log least squares): {slope:.3f} (goal <= 1.2)")
+        own_slope = float(np.polyfit(np.log(xs), np.log(own), 1)[0])
+        print(
+            f"  of which trajectory + certification: exponent {own_slope:.3f}, "
+            f"{own[-1] * 1e3:.0f} ms at the largest"
+        )
         print(f"time at {xs[-1]} vertices: {ys[-1]:.3f} s (goal < 2 s at 10,000)")
     return 0
 

@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from test_executive_simruns import mission_paths, planned, run_on_sim  # noqa: E402
 
 from create_vc.executive import RunOptions, TrackingGains  # noqa: E402
-from create_vc.executive.report import _polyline_distance  # noqa: E402
+from create_vc.executive.report import polyline_distance  # noqa: E402
 
 IMPERFECT = "gain_left=1.03&slip=0.002&latency=0.015"
 
@@ -60,7 +60,7 @@ def main() -> None:
             r = run.result
             _, xy, _ = run.truth_arrays()
             samples = np.asarray(plan["samples"], dtype=float)
-            truth_max = float(_polyline_distance(xy, samples[:, 1:3]).max())
+            truth_max = float(polyline_distance(xy, samples[:, 1:3]).max())
             truth_final = run.truth_goal_error()
             outcome = "goal" if r.ok else f"{r.stop_code} s={r.final_s_m:.2f}"
             figures[mode] = (r.max_lateral_error_m, r.final_position_error_m, truth_max, truth_final, r)

@@ -59,8 +59,9 @@ def describe(m: Mission) -> str:
     """One line of the mission's parameters for captions."""
     r = m.robot
     return (
-        f"`missions/{Path(m.source).name}` ({m.name}): {r.model}, radius {r.radius_m} m, v_max {r.max_speed_mps} "
-        f"m/s, accel {r.accel_mps2} / decel {r.decel_mps2} m/s², r_min {r.min_turn_radius_m} m, "
+        f"`missions/{Path(m.source).name}` ({m.name}): {r.model}, radius {r.radius_m} m, "
+        f"v_max {r.max_speed_mps} m/s, accel {r.accel_mps2} / decel {r.decel_mps2} m/s², "
+        f"r_min {r.min_turn_radius_m} m, "
         f"start ({m.start.x_m}, {m.start.y_m}), goal ({m.goal.x_m}, {m.goal.y_m})"
     )
 
@@ -170,6 +171,7 @@ def office_sweep(deltas: list[float]) -> list[dict[str, Any]]:
         m = mission_from_dict(office_mission(d), f"office_mission({d:g})")
         exact = plan_mission(m, "exact")
         paper = plan_mission(m, "paper")
+        assert exact.shortest is not None and exact.shortest_route is not None
         t_lmin = exact.shortest.travel_time_s
         rows.append(
             {
@@ -426,7 +428,8 @@ def main(argv: list[str] | None = None) -> int:
             }
             log(
                 f"executed runs {n}: exit codes ideal {runs[n]['ideal'].get('returncode')}, imperfect "
-                f"{runs[n]['imperfect'].get('returncode')}, calibrated {runs[n]['calibrated'].get('returncode')}"
+                f"{runs[n]['imperfect'].get('returncode')}, "
+                f"calibrated {runs[n]['calibrated'].get('returncode')}"
             )
 
     refs: dict[tuple[str, str], Any] = {}
@@ -537,7 +540,8 @@ def render(
         else:
             verdict = "meets" if t_vc <= 0.6 * t_d else "misses"
             add(
-                f"- {n}: vc-method / best DWA = {t_vc / t_d:.2f} ({verdict} the ≤ 0.6 goal; the paper reports ≈ 0.5)."
+                f"- {n}: vc-method / best DWA = {t_vc / t_d:.2f} "
+                f"({verdict} the ≤ 0.6 goal; the paper reports ≈ 0.5)."
             )
     gaps = []
     for n in MISSIONS:
@@ -552,7 +556,8 @@ def render(
     sw = next((r["delta"] for r in sweep if r["switched_exact"]), None)
     add(
         f"- Fig. 13: the vc route leaves the shortest (lower) passage at δ = {fmt(sw, 1)} (paper: δ ≈ 3); "
-        f"t(vc)/t(l_min) = 1 below it and falls to {min(r['t_exact'] / r['t_lmin'] for r in sweep):.3f} at δ = {sweep[-1]['delta']:g}."
+        f"t(vc)/t(l_min) = 1 below it and falls to {min(r['t_exact'] / r['t_lmin'] for r in sweep):.3f} "
+        f"at δ = {sweep[-1]['delta']:g}."
     )
     if len(trajs) == 3:
         a, b, c = (t.travel_time_s for _, t in trajs)
@@ -658,7 +663,8 @@ def render(
     for label, tr in trajs:
         pt, pv = PAPER_TABLE2[label]
         add(
-            f"| {label} | {tr.length_m:.2f} | {tr.travel_time_s:.1f} | {tr.mean_speed_mps:.3f} | {pt:.0f} | {pv:.2f} |"
+            f"| {label} | {tr.length_m:.2f} | {tr.travel_time_s:.1f} | {tr.mean_speed_mps:.3f} "
+            f"| {pt:.0f} | {pv:.2f} |"
         )
     if len(trajs) < 3:
         add("")
@@ -703,11 +709,14 @@ def render(
         ref = refs.get((n, best))
         ok = ref is not None and ref.found
         row = f"| {n} | {e:.2f} | {p:.2f} | " + " | ".join(cols)
-        row += f" | {fmt(e / ref.travel_time_s, 3) if ok else '—'} | {fmt(p / ref.travel_time_s, 3) if ok else '—'} |"
+        r_e = fmt(e / ref.travel_time_s, 3) if ok and ref is not None else "—"
+        r_p = fmt(p / ref.travel_time_s, 3) if ok and ref is not None else "—"
+        row += f" | {r_e} | {r_p} |"
         if len(resolutions) > 1:
             c, f = refs.get((n, "coarse")), refs.get((n, "fine"))
             if c is not None and f is not None and c.found and f.found:
-                row += f" {c.travel_time_s - f.travel_time_s:+.2f} s ({(c.travel_time_s / f.travel_time_s - 1) * 100:+.1f}%) |"
+                gap = c.travel_time_s - f.travel_time_s
+                row += f" {gap:+.2f} s ({gap / f.travel_time_s * 100:+.1f}%) |"
             else:
                 row += " — |"
         add(row)
@@ -757,7 +766,8 @@ def render(
         add("")
         add(
             f"Last column: the same imperfect robot with its odometry calibrated for the gain mismatch "
-            f"(`--wheel-scale {CALIBRATION}`). Error = the simulator's ground-truth distance to the goal at the end."
+            f"(`--wheel-scale {CALIBRATION}`). Error = the simulator's ground-truth distance to the goal "
+            "at the end."
         )
         add("")
         add("| mission | planned | ideal | imperfect | imperfect, calibrated odometry |")
@@ -775,7 +785,8 @@ def render(
                     f"{what}, {fmt(r.get('travel_time'), 1)} s, error {fmt(r.get('truth_error'), 3)} m"
                 )
             add(
-                f"| {n} | {vcs[n].exact.trajectory.travel_time_s:.1f} s | {cells[0]} | {cells[1]} | {cells[2]} |"
+                f"| {n} | {vcs[n].exact.trajectory.travel_time_s:.1f} s "
+                f"| {cells[0]} | {cells[1]} | {cells[2]} |"
             )
     add("")
     return "\n".join(L) + "\n"

@@ -261,7 +261,7 @@ def _open_sim(mission: Any, model: str, heading_rad: float, realtime: bool, sim_
 def _write_truth(run_log: Any, simulator: Any, mission: Any) -> str:
     """Log the simulator's ground truth (every 4th tick) and describe the true final error."""
     trace = simulator.trace
-    rows = [[t.time_s, t.x_m, t.y_m, t.heading_rad, (t.left_mps + t.right_mps) / 2.0] for t in trace[::4]]
+    rows = [[t.time_s, t.x_m, t.y_m, t.heading_rad, t.speed_mps] for t in trace[::4]]
     truth = simulator.truth
     error = math.hypot(truth.x_m - mission.goal.x_m, truth.y_m - mission.goal.y_m)
     run_log.write(

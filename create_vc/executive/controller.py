@@ -58,7 +58,8 @@ class LoopState:
     phase: str = "align"
     leg: int = 0  # index into ReferencePath.stops(): the stop the robot is heading for
     s_m: float = 0.0
-    speed_mps: float = 0.0  # last commanded forward speed
+    speed_mps: float = 0.0  # last commanded forward speed (the real speed the governor decided)
+    sent_mps: float = 0.0  # last forward speed sent: speed_mps / speed gain, rate-limited (see step)
     wheel_mps: float = 0.0  # last commanded spin wheel speed
     target_heading_rad: float = 0.0
     progress_time_s: float = 0.0  # last time progress was made (stall detection)
@@ -110,10 +111,42 @@ def _stalled(state: LoopState, time_s: float, mark: float, improving: bool) -> t
     return state, time_s - state.progress_time_s > STALL_TIMEOUT_S
 
 
+def sent_speed(
+    state: LoopState,
+    v_mps: float,
+    v_safe_mps: float,
+    kappa: float,
+    speed_gain: float,
+    dt_s: float,
+    limits: SpeedLimits,
+) -> float:
+    """The forward speed to send so the robot really drives at ``v_mps`` with a measured speed gain.
+
+    It moves toward v/gain by at most accel·dt/gain and decel·dt/gain per step, so the robot's real
+    acceleration stays within the mission's limits while the gain estimate moves; only the braking
+    monitor may cut faster (never more than v_safe/gain), and the outer wheel stays within 0.5 m/s.
+    """
+    if v_mps <= 0.0:
+        return 0.0
+    gain = speed_gain if speed_gain > 0.0 else 1.0
+    target = v_mps / gain
+    lo = state.sent_mps - limits.decel_mps2 * dt_s / gain
+    hi = state.sent_mps + limits.accel_mps2 * dt_s / gain
+    u = min(max(target, lo), hi)
+    u = min(u, v_safe_mps / gain, WHEEL_MAX_MPS / (1.0 + abs(kappa) * limits.half_track_m))
+    return max(u, 0.0)
+
+
 def step(
-    state: LoopState, time_s: float, pose: tuple[float, float, float], dt_s: float, ctx: LoopContext
+    state: LoopState,
+    time_s: float,
+    pose: tuple[float, float, float],
+    dt_s: float,
+    ctx: LoopContext,
+    speed_gain: float = 1.0,
 ) -> StepResult:
-    """Advance the loop by one sensor frame. ``pose`` is the odometry (x, y, heading)."""
+    """Advance the loop by one sensor frame. ``pose`` is the odometry (x, y, heading); ``speed_gain`` the
+    measured ratio of real to sent forward speed (speed_gain.py), which the sent speed divides out."""
     x, y, heading = pose
     limits = ctx.limits
     record: dict[str, Any] = {"t": time_s, "phase": state.phase, "pose": [x, y, heading]}
@@ -187,6 +220,7 @@ def step(
         kappa = turn / (v * limits.half_track_m)
     else:
         turn = 0.0
+    u = sent_speed(state, v, decision.safe_speed_mps, kappa, speed_gain, dt_s, limits)
     record.update(
         s=proj.s_m,
         ref=[proj.x_m, proj.y_m, proj.heading_rad, proj.curvature_per_m],
@@ -197,6 +231,7 @@ def step(
         v_plan=v_plan,
         v_safe=decision.safe_speed_mps,
         v_cmd=v,
+        v_sent=u,
         kappa_cmd=kappa,
         limit=decision.limit,
     )
@@ -207,20 +242,26 @@ def step(
         overrides += 1
         events = (f"braking monitor cut the speed to {v:.3f} m/s (clearance {clearance:.3f} m)",)
     state = replace(
-        state, s_m=proj.s_m, speed_mps=v, brake_overrides=overrides, turn_mps=turn, travelled_m=travelled
+        state,
+        s_m=proj.s_m,
+        speed_mps=v,
+        sent_mps=u,
+        brake_overrides=overrides,
+        turn_mps=turn,
+        travelled_m=travelled,
     )
     if remaining <= limits.stop_tolerance_m and previous_speed <= limits.decel_mps2 * dt_s + 1e-12:
         # Arrived at the stop: the last step down to 0 is within decel·dt.
         record["v_cmd"] = 0.0
         if state.leg + 1 >= len(ctx.stops):
-            return StepResult(
-                replace(state, phase="done", speed_mps=0.0), STOP, record, (*events, "goal reached")
-            )
+            done = replace(state, phase="done", speed_mps=0.0, sent_mps=0.0)
+            return StepResult(done, STOP, record, (*events, "goal reached"))
         nxt = replace(
             state,
             phase="turn",
             leg=state.leg + 1,
             speed_mps=0.0,
+            sent_mps=0.0,
             wheel_mps=0.0,
             turn_mps=0.0,
             target_heading_rad=ref.heading_after(s_stop),
@@ -231,10 +272,11 @@ def step(
     state, stalled = _stalled(state, time_s, proj.s_m, proj.s_m > state.progress_mark + 1e-3)
     if stalled:
         return StepResult(
-            replace(state, speed_mps=0.0),
+            replace(state, speed_mps=0.0, sent_mps=0.0),
             STOP,
             record,
             events,
             StopReason("stalled", f"no progress for 5 s (safe speed {decision.safe_speed_mps:.3f} m/s)"),
         )
-    return StepResult(state, Command("drive", speed_mps=v, curvature_per_m=kappa), record, events)
+    command = Command("drive", speed_mps=u, curvature_per_m=kappa) if u > 0.0 else STOP
+    return StepResult(state, command, record, events)

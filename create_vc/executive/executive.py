@@ -13,8 +13,8 @@ Command encoding: Drive with a radius in mm for |r| ≤ 2 m (straight code for �
 place); gentler curves, which the Drive radius cannot express, go out as Drive Direct wheel speeds, so the
 curvature is continuous across the ±2000 mm limit. On Create 2 the wheel speeds are dithered over its
 28.5 mm/s speed steps (dither.py). The forward speed sent is the governor's divided by the measured speed
-gain (speed_gain.py), so a motor that runs fast does not make the robot faster than the braking monitor
-allowed.
+gain (speed_gain.py; controller.sent_speed), so a motor that runs fast does not make the robot faster than
+the braking monitor allowed.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import statistics
 import time
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 from create_vc.braking import braking_distance
@@ -37,7 +37,7 @@ from create_vc.driver.odometry import Pose2D
 from create_vc.errors import CreateVcError, DeviceError
 from create_vc.executive.controller import Command, LoopContext, LoopState, StepResult, step
 from create_vc.executive.dither import WheelDither
-from create_vc.executive.governor import WHEEL_MAX_MPS, SpeedLimits
+from create_vc.executive.governor import SpeedLimits
 from create_vc.executive.monitor import StopReason, frame_fault, odometry_jump
 from create_vc.executive.reference import ReferencePath
 from create_vc.executive.speed_gain import SpeedGain
@@ -169,13 +169,9 @@ class _Sender:
         self.last_time = -math.inf
         self.io_s = 0.0  # time the last send spent in the driver and port (excluded from step CPU)
 
-    def send(self, command: Command, now_s: float, speed_gain: float = 1.0) -> tuple[DriveCommand, bool]:
-        """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent).
-
-        A forward command's speed is divided by ``speed_gain`` (real / commanded speed, speed_gain.py),
-        within the firmware's wheel limit.
-        """
-        command = self._quantize(self.compensate(command, speed_gain))
+    def send(self, command: Command, now_s: float) -> tuple[DriveCommand, bool]:
+        """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent)."""
+        command = self._quantize(command)
         name, args = motion_request(command, self.half_track_m)
         oi = _PURE[name](*args)  # type: ignore[operator]
         self.io_s = 0.0
@@ -186,14 +182,6 @@ class _Sender:
         self.io_s = time.thread_time() - t0
         self.last, self.last_time = sent, now_s
         return sent, True
-
-    def compensate(self, command: Command, speed_gain: float) -> Command:
-        """The forward command the wheels must get so the robot really drives at ``command.speed_mps``."""
-        if command.kind != "drive" or command.speed_mps <= 0.0 or speed_gain == 1.0:
-            return command
-        outer = 1.0 + abs(command.curvature_per_m) * self.half_track_m
-        speed = min(command.speed_mps / speed_gain, WHEEL_MAX_MPS / outer)
-        return replace(command, speed_mps=speed)
 
     def _quantize(self, command: Command) -> Command:
         """On Create 2, a forward command becomes step-multiple wheel speeds (see dither.py)."""
@@ -387,13 +375,12 @@ def _loop(
             return 1, fault
         if state is None:
             state = ctx.initial_state(now)
-        result: StepResult = step(state, now, pose, dt, ctx)  # type: ignore[arg-type]
-        command, sent = sender.send(result.command, now, gain.gain)
-        requested = sender.compensate(result.command, gain.gain)
+        result: StepResult = step(state, now, pose, dt, ctx, gain.gain)  # type: ignore[arg-type]
+        command, sent = sender.send(result.command, now)
         gain.observe(
             _forward_travel(previous_pose, pose),  # type: ignore[arg-type]
             dt,
-            requested.speed_mps if requested.kind == "drive" else 0.0,
+            result.command.speed_mps if result.command.kind == "drive" else 0.0,
             _mean_speed(command, ctx.limits.half_track_m),
         )
         # The step's own compute time: everything from the frame to the command, less the port write.
@@ -417,9 +404,7 @@ def _loop(
             return None
 
 
-def _forward_travel(
-    previous: tuple[float, float, float] | None, pose: tuple[float, float, float]
-) -> float:
+def _forward_travel(previous: tuple[float, float, float] | None, pose: tuple[float, float, float]) -> float:
     """The odometry's travel along its mean heading between two poses (m, + forward)."""
     if previous is None:
         return 0.0

@@ -89,7 +89,7 @@ def load_run(path: str | os.PathLike[str]) -> RunData:
     return data
 
 
-def _polyline_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+def polyline_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
     """Distance of each point to a polyline (vectorised over segments, chunked over points)."""
     a, b = path[:-1], path[1:]
     d = b - a
@@ -138,7 +138,7 @@ def figures(run: RunData) -> dict[str, Any]:
         samples = np.asarray(h.get("samples") or [], dtype=float)
         trace = np.asarray(run.truth.get("trace") or [], dtype=float)
         if len(samples) >= 2 and len(trace):
-            out["truth_max_path_error"] = float(_polyline_distance(trace[:, 1:3], samples[:, 1:3]).max())
+            out["truth_max_path_error"] = float(polyline_distance(trace[:, 1:3], samples[:, 1:3]).max())
     return out
 
 

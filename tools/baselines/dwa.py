@@ -239,10 +239,9 @@ def run_dwa(
     v = 0.0
     kappa_now = 0.0
     t_sim = 0.0
-    pred_t = (
-        np.arange(1, int(round(params.window_s / params.prediction_step_s)) + 1) * params.prediction_step_s
-    )
-    sub_t = np.arange(1, params.substeps + 1) * (dt / params.substeps)
+    n_pred = int(round(params.window_s / params.prediction_step_s))
+    pred_t: FloatArray = np.arange(1, n_pred + 1, dtype=np.float64) * params.prediction_step_s
+    sub_t: FloatArray = np.arange(1, params.substeps + 1, dtype=np.float64) * (dt / params.substeps)
     rows = [[0.0, x, y, th, 0.0]]
     emergency = 0
     steps = 0

@@ -74,7 +74,7 @@ COARSE = Resolution(
     "coarse", step_m=0.2, cell_m=0.1, headings=16, curvatures_per_side=2, speed_bins_per_step=2, sample_m=0.02
 )
 FINE = Resolution(
-    "fine", step_m=0.1, cell_m=0.05, headings=32, curvatures_per_side=2, speed_bins_per_step=2, sample_m=0.01
+    "fine", step_m=0.1, cell_m=0.05, headings=24, curvatures_per_side=2, speed_bins_per_step=1, sample_m=0.01
 )
 
 
@@ -419,7 +419,7 @@ def reference_search(
 
 
 def _bang_bang_lower_bound(dist_m: float, v0: float, acc: float, dec: float, vmax: float) -> float:
-    """Least rest-ending time over a path of at least ``dist_m`` (and at least the stopping distance) from v0."""
+    """Least rest-ending time from speed v0 over a path of at least ``dist_m`` and the stopping distance."""
     dist = max(dist_m, v0 * v0 / (2.0 * dec))
     vp2 = (dist + v0 * v0 / (2.0 * acc)) / (0.5 / acc + 0.5 / dec)
     if vp2 <= vmax * vmax:
