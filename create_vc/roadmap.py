@@ -133,83 +133,6 @@ def _input_segments(workspace: Workspace, origin: FloatArray, factor: int) -> ND
     return np.array(sorted(segments), dtype=np.int64).reshape(-1, 2, 2)
 
 
-def _site(pv: pyvoronoi.Pyvoronoi, cell: object, factor: int) -> FloatArray:
-    """A cell's input site in (translated) metres: (1, 2) for a point, (2, 2) for a segment."""
-    if cell.contains_point:  # type: ignore[attr-defined]
-        return np.asarray([pv.RetrievePoint(cell)], dtype=float) / factor
-    return np.asarray(pv.RetrieveSegment(cell), dtype=float) / factor
-
-
-def _site_distance(site: FloatArray, pts: FloatArray) -> FloatArray:
-    """Distance from points (N, 2) to a point site (1, 2) or segment site (2, 2)."""
-    if len(site) == 1:
-        return np.hypot(*(pts - site[0]).T)
-    a, b = site
-    d = b - a
-    t = np.clip(((pts - a) @ d) / max(float(d @ d), 1e-300), 0.0, 1.0)
-    return np.hypot(*(pts - (a + t[:, None] * d)).T)
-
-
-def _subdivide(a: FloatArray, b: FloatArray, step: float) -> FloatArray:
-    """Points from a to b (both included) with spacing ≤ step."""
-    n = max(1, math.ceil(float(np.hypot(*(b - a))) / step))
-    return a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)
-
-
-def _parabola(focus: FloatArray, seg: FloatArray, p0: FloatArray, p1: FloatArray,
-              max_chord: float, sagitta: float) -> FloatArray:
-    """Polyline of the parabolic GVD arc from p0 to p1, equidistant from ``focus`` and segment ``seg``."""
-    a, b = seg
-    t = (b - a) / np.hypot(*(b - a))
-    n = np.array([-t[1], t[0]])
-    if (focus - a) @ n < 0:
-        n = -n
-    p = float((focus - a) @ n)  # focus height above the directrix
-    uf = float((focus - a) @ t)
-    u0, u1 = float((p0 - a) @ t), float((p1 - a) @ t)
-    if p < 1e-9:
-        return np.stack([p0, p1])
-    h_sag = math.sqrt(8.0 * p * sagitta)
-    direction = 1.0 if u1 >= u0 else -1.0
-    us = [u0]
-    u = u0
-    while (u1 - u) * direction > 0:
-        slope = abs(u - uf) / p
-        h = min(h_sag, max_chord / math.sqrt(1.0 + slope * slope))
-        # The chord is steepest at its end farther from the apex: bound its length with that slope.
-        slope = max(slope, abs(u + direction * h - uf) / p)
-        h = min(h, max_chord / math.sqrt(1.0 + slope * slope))
-        nxt = u + direction * h
-        # Put the apex (the clearance minimum of the arc) on the polyline when the arc passes it.
-        if (uf - u) * direction > 1e-12 and (nxt - uf) * direction > 0 and (u1 - uf) * direction > 1e-12:
-            nxt = uf
-        if (nxt - u1) * direction >= -1e-12:
-            break
-        us.append(nxt)
-        u = nxt
-    us.append(u1)
-    uu = np.asarray(us)
-    w = ((uu - uf) ** 2 + p * p) / (2.0 * p)
-    pts = a + uu[:, None] * t + w[:, None] * n
-    pts[0], pts[-1] = p0, p1  # keep Boost's exact vertices at the ends
-    return pts
-
-
-def _point_bisector(s1: FloatArray, s2: FloatArray, p0: FloatArray, p1: FloatArray,
-                    max_chord: float, sagitta: float) -> FloatArray:
-    """Polyline of the straight bisector of two point sites, with the clearance minimum included."""
-    mid = 0.5 * (s1 + s2)
-    d = p1 - p0
-    length2 = float(d @ d)
-    half_gap = 0.5 * float(np.hypot(*(s2 - s1)))
-    step = min(max_chord, math.sqrt(8.0 * max(half_gap, 1e-9) * sagitta))
-    tm = float((mid - p0) @ d) / length2 if length2 > 0 else 0.0
-    if 1e-9 < tm < 1 - 1e-9:
-        m = p0 + tm * d
-        return np.concatenate([_subdivide(p0, m, step)[:-1], _subdivide(m, p1, step)])
-    return _subdivide(p0, p1, step)
-
-
 @dataclass
 class _RawEdge:
     a: int
@@ -360,6 +283,218 @@ def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], pr
     return out
 
 
+def _point_segment_distances(pts: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance from each point (N, 2) to its own segment a[i]→b[i] (a point site when a[i] = b[i])."""
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.clip(np.einsum("ij,ij->i", pts - a, d) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+    return np.hypot(*(pts - (a + t[:, None] * d)).T)
+
+
+def _pieces(p0: FloatArray, p1: FloatArray, step: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
+    """Points from p0[i] to p1[i] (both included) spaced ≤ step[i], for all pieces at once.
+
+    Returns the points and the number of points of each piece (like ``_subdivide`` row by row).
+    """
+    if len(p0) == 0:
+        return np.zeros((0, 2)), np.zeros(0, dtype=np.intp)
+    n = np.maximum(1, np.ceil(np.hypot(*(p1 - p0).T) / step)).astype(np.intp)
+    owner = np.repeat(np.arange(len(n)), n + 1)
+    first = np.concatenate(([0], np.cumsum(n + 1)[:-1]))
+    frac = (np.arange(owner.size) - first[owner]) / n[owner]
+    return p0[owner] + frac[:, None] * (p1 - p0)[owner], n + 1
+
+
+def _arc_length_param(w: FloatArray) -> FloatArray:
+    """A(w) = (w·√(1+w²) + asinh w)/2: arc length (in units of p) of y = (w² + 1)/2 from its apex."""
+    return 0.5 * (w * np.sqrt(1.0 + w * w) + np.arcsinh(w))
+
+
+def _parabola_pieces(focus: FloatArray, sa: FloatArray, sb: FloatArray, p0: FloatArray, p1: FloatArray,
+                     max_chord: float, sagitta: float) -> tuple[FloatArray, NDArray[np.intp]]:
+    """Polylines of many parabolic GVD arcs at once: (points, number of points per arc).
+
+    Arc i runs from p0[i] to p1[i], equidistant from ``focus[i]`` and segment sa[i]→sb[i]. In the
+    frame of the directrix (u along it, focus height p) the arc is w ↦ (u_f + p·w, p·(w² + 1)/2). Each
+    arc is cut at its apex (w = 0, its clearance minimum, which becomes a polyline point) and every
+    piece is sampled evenly in arc length with steps ≤ min(max_chord, √(8·p·sagitta)), so every chord is
+    both ≤ max_chord and short enough that its sagitta stays under ``sagitta`` (curvature radius ≥ p).
+    The arc-length inverse is found by Newton's method. Boost's exact vertices are kept at both ends.
+    """
+    if len(focus) == 0:
+        return np.zeros((0, 2)), np.zeros(0, dtype=np.intp)
+    tan = sb - sa
+    tan = tan / np.maximum(np.hypot(*tan.T), 1e-300)[:, None]
+    nrm = np.column_stack((-tan[:, 1], tan[:, 0]))
+    height = np.einsum("ij,ij->i", focus - sa, nrm)
+    nrm *= np.where(height < 0.0, -1.0, 1.0)[:, None]
+    p = np.abs(height)
+    flat = p < 1e-9  # focus on the directrix: the arc degenerates to its chord
+    ps = np.where(flat, 1.0, p)
+    uf = np.einsum("ij,ij->i", focus - sa, tan)
+    w0 = (np.einsum("ij,ij->i", p0 - sa, tan) - uf) / ps
+    w1 = (np.einsum("ij,ij->i", p1 - sa, tan) - uf) / ps
+    apex = ~flat & (w0 * w1 < 0.0) & (np.abs(w0) * ps > 1e-12) & (np.abs(w1) * ps > 1e-12)
+    # Pieces: [w0, w1], or [w0, 0] and [0, w1] when the arc passes its apex.
+    arc = np.concatenate((np.arange(len(p)), np.flatnonzero(apex)))
+    pw0 = np.concatenate((w0, np.zeros(int(apex.sum()))))
+    pw1 = np.concatenate((np.where(apex, 0.0, w1), w1[apex]))
+    order = np.argsort(arc, kind="stable")
+    arc, pw0, pw1 = arc[order], pw0[order], pw1[order]
+    a0, a1 = _arc_length_param(pw0), _arc_length_param(pw1)
+    step = np.minimum(max_chord, np.sqrt(8.0 * ps[arc] * sagitta))
+    n = np.maximum(1, np.ceil(np.abs(a1 - a0) * ps[arc] / step)).astype(np.intp)
+    n[flat[arc]] = 1
+    owner = np.repeat(np.arange(len(n)), n + 1)
+    first = np.concatenate(([0], np.cumsum(n + 1)[:-1]))
+    frac = (np.arange(owner.size) - first[owner]) / n[owner]
+    target = a0[owner] + frac * (a1 - a0)[owner]
+    lo = np.minimum(pw0, pw1)[owner]
+    hi = np.maximum(pw0, pw1)[owner]
+    w = pw0[owner] + frac * (pw1 - pw0)[owner]  # start from the linear guess; A is increasing
+    for _ in range(30):
+        delta = (_arc_length_param(w) - target) / np.sqrt(1.0 + w * w)
+        w = np.clip(w - delta, lo, hi)
+        if float(np.max(np.abs(delta), initial=0.0)) < 1e-13:
+            break
+    arc_of = arc[owner]
+    u = uf[arc_of] + ps[arc_of] * w
+    pts = sa[arc_of] + u[:, None] * tan[arc_of] + (0.5 * ps[arc_of] * (w * w + 1.0))[:, None] * nrm[arc_of]
+    chord = flat[arc_of]
+    pts[chord] = np.where((frac[chord] < 0.5)[:, None], p0[arc_of[chord]], p1[arc_of[chord]])
+    # Boost's exact vertices at each arc's ends; drop the apex point repeated by an arc's second piece.
+    last = first + n
+    second = np.concatenate(([False], arc[1:] == arc[:-1]))
+    pts[first[~second]] = p0[arc[~second]]
+    final = np.concatenate((arc[1:] != arc[:-1], [True]))
+    pts[last[final]] = p1[arc[final]]
+    keep = np.ones(len(pts), dtype=bool)
+    keep[first[second]] = False
+    counts = np.bincount(arc_of[keep], minlength=len(p))
+    return pts[keep], counts
+
+
+def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArray, workspace: Workspace,
+                   origin: FloatArray, factor: int, max_chord: float, sagitta: float) -> list[_RawEdge]:
+    """The finite primary GVD edges in the free space that keep off the walls, discretised, as raw edges.
+
+    Everything is decided on arrays before any edge is discretised: the Boost output is read once,
+    sites come from the input segments (a cell's ``site`` indexes them; source category 1/2 is the
+    segment's start/end point), spokes (distance ≤ grid rounding at an end) and edges outside the free
+    space (tested at one interior point: a GVD edge's interior is at positive distance from every
+    wall, so it never crosses one) are dropped, and only the rest are discretised. Zero-length edges
+    (cocircular sites) are contracted with a union-find over Boost vertices.
+    """
+    edges = pv.GetEdges()
+    cells = pv.GetCells()
+    n_e = len(edges)
+    e_start = np.fromiter((e.start for e in edges), np.intp, n_e)
+    e_end = np.fromiter((e.end for e in edges), np.intp, n_e)
+    e_twin = np.fromiter((e.twin for e in edges), np.intp, n_e)
+    e_cell = np.fromiter((e.cell for e in edges), np.intp, n_e)
+    e_primary = np.fromiter((e.is_primary for e in edges), bool, n_e)
+    e_linear = np.fromiter((e.is_linear for e in edges), bool, n_e)
+    c_point = np.fromiter((c.contains_point for c in cells), bool, len(cells))
+    c_site = np.fromiter((c.site for c in cells), np.intp, len(cells)) - pv.CountPoints()
+    c_cat = np.fromiter((c.source_category for c in cells), np.intp, len(cells))
+    # Each cell's site as a segment (a, b); a point site is the segment's start (1) or end (2), a = b.
+    site_a = segs[c_site, 0].copy()
+    site_b = segs[c_site, 1].copy()
+    site_a[c_point & (c_cat == 2)] = segs[c_site[c_point & (c_cat == 2)], 1]
+    site_b[c_point] = site_a[c_point]
+    zero = 2.5 / factor  # distance to the walls that counts as touching them (grid rounding)
+
+    parent = list(range(len(vertices)))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    cand = np.flatnonzero((np.arange(n_e) < e_twin) & e_primary & (e_start >= 0) & (e_end >= 0))
+    p0, p1 = vertices[e_start[cand]], vertices[e_end[cand]]
+    short = np.hypot(*(p1 - p0).T) < _SAME_VERTEX_M
+    for i in cand[short]:
+        parent[find(int(e_start[i]))] = find(int(e_end[i]))
+    cand, p0, p1 = cand[~short], p0[~short], p1[~short]
+    ca, cb = e_cell[cand], e_cell[e_twin[cand]]
+    d0 = _point_segment_distances(p0, site_a[ca], site_b[ca])
+    d1 = _point_segment_distances(p1, site_a[ca], site_b[ca])
+    keep = np.minimum(d0, d1) > zero  # else a spoke into a concave corner: its clearance reaches 0
+    # One interior point per edge: the chord's middle, or on a parabolic arc its point half way along u.
+    probe = 0.5 * (p0 + p1)
+    curved = ~e_linear[cand]
+    focus_cell = np.where(c_point[ca], ca, cb)
+    seg_cell = np.where(c_point[ca], cb, ca)
+    fa, sa, sb = site_a[focus_cell], site_a[seg_cell], site_b[seg_cell]
+    tan = sb - sa
+    tan /= np.maximum(np.hypot(*tan.T), 1e-300)[:, None]
+    nrm = np.column_stack((-tan[:, 1], tan[:, 0]))
+    height = np.einsum("ij,ij->i", fa - sa, nrm)
+    nrm *= np.where(height < 0.0, -1.0, 1.0)[:, None]
+    height = np.abs(height)
+    uf = np.einsum("ij,ij->i", fa - sa, tan)
+    um = 0.5 * (np.einsum("ij,ij->i", p0 - sa, tan) + np.einsum("ij,ij->i", p1 - sa, tan))
+    safe_h = np.maximum(height, 1e-300)
+    on_arc = sa + um[:, None] * tan + (((um - uf) ** 2 + height**2) / (2.0 * safe_h))[:, None] * nrm
+    arc_probe = curved & (height >= 1e-9)
+    probe[arc_probe] = on_arc[arc_probe]
+    keep &= shapely.contains_xy(workspace.free_space, probe[:, 0] + origin[0], probe[:, 1] + origin[1])
+
+    # Linear edges in pieces: segment-segment bisectors in one piece of chords ≤ max_chord; point-point
+    # bisectors (convex distance profile) in two pieces split at the sites' midpoint, with chords also
+    # ≤ √(8·half gap·sagitta). Parabolic arcs: ``_parabola_pieces``, all at once.
+    lin = np.flatnonzero(keep & ~curved)
+    both_points = c_point[ca[lin]] & c_point[cb[lin]]
+    q0, q1 = p0[lin], p1[lin]
+    step = np.full(lin.size, max_chord)
+    mid = 0.5 * (site_a[ca[lin]] + site_a[cb[lin]])
+    half_gap = 0.5 * np.hypot(*(site_a[cb[lin]] - site_a[ca[lin]]).T)
+    gap = np.maximum(half_gap[both_points], 1e-9)
+    step[both_points] = np.minimum(max_chord, np.sqrt(8.0 * gap * sagitta))
+    dq = q1 - q0
+    length2 = np.einsum("ij,ij->i", dq, dq)
+    tm = np.einsum("ij,ij->i", mid - q0, dq) / np.where(length2 > 0.0, length2, 1.0)
+    split = both_points & (length2 > 0.0) & (tm > 1e-9) & (tm < 1.0 - 1e-9)
+    m_pt = q0 + tm[:, None] * dq
+    # Piece list: every linear edge's first piece ends at m_pt when split, then the second piece.
+    piece_edge = np.concatenate((np.arange(lin.size), np.flatnonzero(split)))
+    piece_p0 = np.concatenate((q0, m_pt[split]))
+    piece_p1 = np.concatenate((np.where(split[:, None], m_pt, q1), q1[split]))
+    order = np.argsort(piece_edge, kind="stable")
+    piece_edge, piece_p0, piece_p1 = piece_edge[order], piece_p0[order], piece_p1[order]
+    pts_all, counts = _pieces(piece_p0, piece_p1, step[piece_edge])
+    # Drop the repeated junction point where an edge's second piece starts.
+    second = np.concatenate(([False], piece_edge[1:] == piece_edge[:-1]))
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    keep_pt = np.ones(len(pts_all), dtype=bool)
+    keep_pt[starts[second]] = False
+    owner = np.repeat(piece_edge, counts)[keep_pt]
+    pts_all = pts_all[keep_pt]
+    sites = ca[lin][owner]
+    dist_all = _point_segment_distances(pts_all, site_a[sites], site_b[sites])
+    bounds = np.concatenate(([0], np.cumsum(np.bincount(owner, minlength=lin.size))))
+    with_d = np.column_stack((pts_all, dist_all))
+    linear_pts = {int(k): with_d[bounds[j] : bounds[j + 1]] for j, k in enumerate(lin)}
+
+    arcs = np.flatnonzero(keep & curved)
+    arc_pts, arc_counts = _parabola_pieces(fa[arcs], sa[arcs], sb[arcs], p0[arcs], p1[arcs], max_chord,
+                                           sagitta)
+    arc_owner = np.repeat(np.arange(arcs.size), arc_counts)
+    arc_d = _point_segment_distances(arc_pts, site_a[ca[arcs]][arc_owner], site_b[ca[arcs]][arc_owner])
+    arc_with_d = np.column_stack((arc_pts, arc_d))
+    arc_bounds = np.concatenate(([0], np.cumsum(arc_counts)))
+    arc_of = {int(k): arc_with_d[arc_bounds[j] : arc_bounds[j + 1]] for j, k in enumerate(arcs)}
+
+    raw: list[_RawEdge] = []
+    for k in np.flatnonzero(keep):
+        i = int(cand[k])
+        with_distance = linear_pts[k] if k in linear_pts else arc_of[int(k)]
+        raw.append(_RawEdge(find(int(e_start[i])), find(int(e_end[i])), with_distance, not bool(e_linear[i])))
+    return raw
+
+
 def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: float = 0.00025) -> Roadmap:
     """The pruned GVD of ``workspace``'s free space, with polylines and clearance profiles per edge."""
     if max_chord_m <= 0 or sagitta_m <= 0:
@@ -374,54 +509,12 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
         pv.AddSegment([[x1 / factor, y1 / factor], [x2 / factor, y2 / factor]])
     pv.Construct()
     vertices = np.array([[v.X, v.Y] for v in pv.GetVertices()], dtype=float).reshape(-1, 2)
-    edges = pv.GetEdges()
-    cells = pv.GetCells()
-    zero = 2.5 / factor  # distance to the walls that counts as touching them (grid rounding)
-
-    # Contract zero-length edges (cocircular sites) with a union-find over Boost vertices.
-    parent = list(range(len(vertices)))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    candidates = []
-    for i, e in enumerate(edges):
-        if i > e.twin or not e.is_primary or e.start < 0 or e.end < 0:
-            continue
-        if np.hypot(*(vertices[e.start] - vertices[e.end])) < _SAME_VERTEX_M:
-            parent[find(e.start)] = find(e.end)
-            continue
-        candidates.append(i)
-
-    raw: list[_RawEdge] = []
-    for i in candidates:
-        e = edges[i]
-        site_a = _site(pv, cells[e.cell], factor)
-        site_b = _site(pv, cells[edges[e.twin].cell], factor)
-        p0, p1 = vertices[e.start], vertices[e.end]
-        ends = _site_distance(site_a, np.stack([p0, p1]))
-        if ends.min() <= zero:
-            continue  # a spoke into a concave corner: its clearance reaches 0
-        if not e.is_linear:
-            focus, seg = (site_a, site_b) if len(site_a) == 1 else (site_b, site_a)
-            pts = _parabola(focus[0], seg, p0, p1, max_chord_m, sagitta_m)
-        elif len(site_a) == 1 and len(site_b) == 1:
-            pts = _point_bisector(site_a[0], site_b[0], p0, p1, max_chord_m, sagitta_m)
-        else:
-            pts = _subdivide(p0, p1, max_chord_m)
-        middle = pts[len(pts) // 2] if len(pts) > 2 else 0.5 * (pts[0] + pts[-1])
-        if not shapely.contains_xy(workspace.free_space, *(middle + origin)):
-            continue  # inside an obstacle or outside the boundary
-        with_distance = np.column_stack([pts, _site_distance(site_a, pts)])
-        raw.append(_RawEdge(find(e.start), find(e.end), with_distance, not e.is_linear))
-
+    raw = _primary_edges(pv, vertices, segments / factor, workspace, origin, factor, max_chord_m, sagitta_m)
     raw = [r for r in raw if r.a != r.b or len(r.points) > 2]
     vertex_xy = {v: vertices[v] for r in raw for v in (r.a, r.b)}
-    xy = np.array(list(vertex_xy.values())).reshape(-1, 2) + origin
-    height = dict(zip(vertex_xy, workspace.distance(xy), strict=True))
+    # A vertex's distance to the walls is its distance to the sites of its edges (equal at a vertex).
+    height = {r.a: float(r.points[0, 2]) for r in raw}
+    height.update({r.b: float(r.points[-1, 2]) for r in raw})
     merged = _merge_chains(raw, height)
     if not merged:
         return _lone_node(workspace, vertices, origin, factor)

@@ -14,8 +14,10 @@ How a route polyline becomes a trajectory (``build_trajectory``):
    intersection, or a vertex dropped) when the new lines are free, and a corner that still cannot be
    rounded, or whose arc would leave free space, becomes a stop-and-turn: brake to rest, turn in place.
 3. Profile: the final geometry is sampled every ≤ 1 cm; the limit curve is min(v_lim, max_speed,
-   √(a_lat·R) on arcs), so any radius ≥ min_turn_radius is consistent with r_min(v) and no
-   profile/radius iteration is needed. v_lim uses a lower bound of the clearance over each grid
+   √(a_lat·R) on arcs, 0.5/(1 + b/(2R)) on arcs), so any radius ≥ min_turn_radius is consistent with
+   r_min(v) and no profile/radius iteration is needed. The last term keeps the outer wheel, which runs
+   at v·(1 + b/(2R)) (b the wheel base), within the firmware's 0.5 m/s per wheel, so the executive never
+   has to cap a planned arc speed. v_lim uses a lower bound of the clearance over each grid
    interval, (c_i + c_{i+1} − Δs)/2 (clearance is 1-Lipschitz), so the braking constraint holds between
    samples too (at a cost of at most half a grid step of clearance, plus a 2 µm slack that absorbs
    the rounding of plan files). Each leg between rests is
@@ -43,6 +45,8 @@ from create_vc.clearance_field import PathClearance
 from create_vc.errors import PlanningError
 from create_vc.mission import Robot
 from create_vc.profile import max_velocity_profile, profile_times
+from firmware_protocol.commands import MAX_WHEEL_SPEED_MM_S
+from firmware_protocol.models import geometry
 
 Vec = tuple[float, float]
 FloatArray = NDArray[np.float64]
@@ -52,7 +56,9 @@ GRID_STEP_M = 0.01
 #: Douglas-Peucker tolerance for the route polyline (m).
 SIMPLIFY_TOLERANCE_M = 0.03
 #: Wheel separation per model (m); OI facts: Create 1 258 mm (libcreate), Create 2 235 mm.
-WHEEL_BASE_M = {"create1": 0.258, "create2": 0.235}
+WHEEL_BASE_M = {m: geometry(m).wheel_base_m for m in ("create1", "create2")}
+#: The firmware's per-wheel speed limit (m/s): Drive (137) and Drive Direct (145) accept ±500 mm/s.
+MAX_WHEEL_SPEED_MPS = MAX_WHEEL_SPEED_MM_S / 1000.0
 #: Wheel speed cap while spinning in place (m/s); a gentle spin keeps odometry reliable.
 SPIN_WHEEL_SPEED_MPS = 0.2
 #: Clearance held back by the profile (m): absorbs the µm-rounding of plan files (1e-6 per number), so
@@ -195,10 +201,34 @@ DriveSegment = Union[LineSegment, ArcSegment]  # noqa: UP007
 # ------------------------------------------------------------------------------------ turn timing
 
 
+def wheel_base_m(robot: Robot) -> float:
+    """The robot model's wheel separation (m)."""
+    return WHEEL_BASE_M.get(robot.model, WHEEL_BASE_M["create2"])
+
+
+def outer_wheel_factor(radius_m: ArrayLike, robot: Robot) -> FloatArray:
+    """Outer wheel speed / centre speed on an arc of radius R: 1 + b/(2R) (b the wheel base; 1 on a line).
+
+    A differential drive at centre speed v on radius R runs its wheels at v·(1 ± b/(2R)); the outer one
+    must stay within the firmware's 0.5 m/s per wheel. ``radius_m`` = inf means a straight line.
+    """
+    r = np.asarray(radius_m, dtype=float)
+    return 1.0 + wheel_base_m(robot) / (2.0 * r)
+
+
+def arc_speed_limit(radius_m: float, robot: Robot) -> float:
+    """Highest centre speed on an arc of ``radius_m`` (m/s): the outer wheel at MAX_WHEEL_SPEED_MPS, and
+    √(a_lat·R) when max_lateral_accel is set."""
+    lim = MAX_WHEEL_SPEED_MPS / float(outer_wheel_factor(radius_m, robot))
+    if robot.max_lateral_accel_mps2 is not None:
+        lim = min(lim, math.sqrt(robot.max_lateral_accel_mps2 * radius_m))
+    return lim
+
+
 def spin_limits(robot: Robot) -> tuple[float, float]:
     """(max angular rate rad/s, angular acceleration rad/s²) for a turn in place."""
-    half_base = WHEEL_BASE_M.get(robot.model, 0.235) / 2.0
-    wheel_speed = min(SPIN_WHEEL_SPEED_MPS, robot.max_speed_mps)
+    half_base = wheel_base_m(robot) / 2.0
+    wheel_speed = min(SPIN_WHEEL_SPEED_MPS, robot.max_speed_mps, MAX_WHEEL_SPEED_MPS)
     return wheel_speed / half_base, min(robot.accel_mps2, robot.decel_mps2) / half_base
 
 
@@ -366,9 +396,7 @@ def _leg_grid(
     for g in leg:
         n = max(1, math.ceil(g.length_m / grid_step_m))
         local = np.linspace(0.0, g.length_m, n + 1)
-        lim = math.inf
-        if isinstance(g, ArcSegment) and robot.max_lateral_accel_mps2 is not None:
-            lim = math.sqrt(robot.max_lateral_accel_mps2 * g.radius_m)
+        lim = arc_speed_limit(g.radius_m, robot) if isinstance(g, ArcSegment) else math.inf
         curv = np.full(n + 1, lim)
         if s_list:  # the junction sample is shared; it takes the lower limit of its two sides
             c_list[-1][-1] = min(c_list[-1][-1], lim)
@@ -783,7 +811,7 @@ def fillet_min_radius(robot: Robot) -> float:
     tighter than half the wheel base would need the inner wheel to run backwards, so corners are
     never rounded tighter than that. A larger radius still satisfies curvature ≤ 1/r_min(v).
     """
-    return max(robot.min_turn_radius_m, WHEEL_BASE_M.get(robot.model, 0.235) / 2.0)
+    return max(robot.min_turn_radius_m, wheel_base_m(robot) / 2.0)
 
 
 def build_geometry(
@@ -907,6 +935,7 @@ class Certificate:
     max_sample_gap_s: float
     samples_checked: int
     violations: tuple[str, ...] = ()
+    max_wheel_speed: float = 0.0  # m/s, the fastest wheel anywhere (outer wheel on arcs, spins)
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -918,6 +947,7 @@ class Certificate:
             "max_decel": self.max_decel,
             "max_curvature_ratio": self.max_curvature_ratio,
             "max_speed": self.max_speed,
+            "max_wheel_speed": self.max_wheel_speed,
             "max_heading_jump": self.max_heading_jump,
             "max_sample_gap_s": self.max_sample_gap_s,
             "samples_checked": self.samples_checked,
@@ -951,7 +981,7 @@ def certify(
     dt_s: float = 0.05,
     fast: ClearanceField | None = None,
 ) -> Certificate:
-    """Check c(q) ≥ d(v), |a| within limits and curvature ≤ 1/r_min(v) against the real geometry.
+    """Check c(q) ≥ d(v), |a| within limits, curvature ≤ 1/r_min(v) and every wheel ≤ 0.5 m/s.
 
     Braking is checked at every profile grid point (≤ 1 cm apart) and at the timed samples every
     ``dt_s`` (by default the plan file's 0.05 s samples, what the executive follows); between grid
@@ -1012,9 +1042,12 @@ def certify(
     if max_dec > robot.decel_mps2 * (1.0 + ACCEL_REL_TOL):
         k = int(np.argmin(a_int))
         violations.append(f"deceleration {max_dec:.4f} m/s² > {robot.decel_mps2} at s = {tr.s[k]:.3f} m")
-    # Curvature against r_min(v), per drive segment (junction samples checked on both sides).
+    # Curvature against r_min(v) and the outer wheel's speed v·(1 + b/(2R)), per arc (junction samples
+    # checked on both sides). Speed is monotone between grid samples, so the samples bound it.
     ratio = 0.0
     ratio_at = 0.0
+    wheel = float(np.max(tr.v))  # on lines both wheels run at v
+    wheel_at = float(tr.s[int(np.argmax(tr.v))])
     s0 = 0.0
     for seg in tr.drive_segments:
         if isinstance(seg, ArcSegment):
@@ -1027,9 +1060,22 @@ def certify(
             k = int(np.argmax(rr))
             if rr[k] > ratio:
                 ratio, ratio_at = float(rr[k]), float(local[k])
+            w = v_loc * float(outer_wheel_factor(seg.radius_m, robot))
+            k = int(np.argmax(w))
+            if w[k] > wheel:
+                wheel, wheel_at = float(w[k]), float(local[k])
         s0 += seg.length_m
     if ratio > 1.0 + CURVATURE_TOL:
         violations.append(f"turn radius below r_min(v) by a factor {ratio:.4f} at s = {ratio_at:.3f} m")
+    half_base = wheel_base_m(robot) / 2.0
+    for turn in tr.turns:  # a spin runs both wheels at ±ω·b/2
+        omega, alpha = spin_limits(robot)
+        wheel = max(wheel, min(omega, math.sqrt(abs(turn.sweep_rad) * alpha)) * half_base)
+    if wheel > MAX_WHEEL_SPEED_MPS * (1.0 + 1e-9):
+        violations.append(
+            f"outer wheel speed {wheel:.4f} m/s above the firmware's {MAX_WHEEL_SPEED_MPS} m/s "
+            f"at s = {wheel_at:.3f} m"
+        )
     # Speed cap, rest at both ends and during turns, heading continuity.
     v_max = float(np.max(tr.v))
     if v_max > robot.max_speed_mps * (1.0 + 1e-9):
@@ -1056,6 +1102,7 @@ def certify(
         max_sample_gap_s=gap,
         samples_checked=int(pts.shape[0]),
         violations=tuple(violations),
+        max_wheel_speed=wheel,
     )
 
 

@@ -40,7 +40,6 @@ from typing import Literal
 import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from create_vc.errors import PlanningError
 from create_vc.mission import Pose
@@ -196,21 +195,29 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
     """Add ``pose`` as a node joined to the nearest visible roadmap point; return (node, connector edge)."""
     p = np.array([pose.x_m, pose.y_m], dtype=float)
     where = f"{label} ({pose.x_m:g}, {pose.y_m:g})"
-    owners = [(i, k) for i, e in enumerate(builder.edges) for k in range(len(e.points))]
-    points = [builder.edges[i].points[k] for i, k in owners]
     used = {v for e in builder.edges for v in (e.u, e.v)}
     lone = [n for n in range(len(builder.nodes)) if n not in used]
-    points += [builder.nodes[n] for n in lone]
-    owners += [(-1, n) for n in lone]
-    if not points:
+    counts = np.array([len(e.points) for e in builder.edges], dtype=np.intp)
+    edge_of = np.concatenate((np.repeat(np.arange(len(counts)), counts), np.full(len(lone), -1)))
+    first = np.concatenate(([0], np.cumsum(counts)[:-1])) if len(counts) else np.zeros(0, dtype=np.intp)
+    index_in = np.concatenate((np.arange(int(counts.sum())) - np.repeat(first, counts), np.array(lone)))
+    chunks = [e.points for e in builder.edges] + [builder.nodes[n][None, :] for n in lone]
+    if not chunks:
         raise PlanningError(f"{where}: the free space around it has no roadmap (too small for the robot?)")
-    distances, indices = cKDTree(np.array(points)).query(p, k=len(points))
-    distances, indices = np.atleast_1d(distances), np.atleast_1d(indices)
-    for dist, idx in zip(distances, indices, strict=True):
-        target = np.asarray(points[idx], dtype=float)
+    points = np.concatenate(chunks).reshape(-1, 2)
+    dist_all = np.hypot(points[:, 0] - p[0], points[:, 1] - p[1])
+    # Nearest points first: a partial sort of the closest few, the full order only if all fail.
+    near = min(64, len(points))
+    head = np.argpartition(dist_all, near - 1)[:near] if near < len(points) else np.arange(len(points))
+    head = head[np.lexsort((head, dist_all[head]))]
+    tried = set(head.tolist())
+    rest = (j for j in np.lexsort((np.arange(len(points)), dist_all)) if j not in tried)
+    for idx in itertools.chain(head.tolist(), rest):
+        dist = float(dist_all[idx])
+        target = points[idx]
         if dist > _SAME_POINT_M and not workspace.is_free_segment(p, target):
             continue
-        edge_index, k = owners[idx]
+        edge_index, k = int(edge_of[idx]), int(index_in[idx])
         anchor = k if edge_index < 0 else builder.attach_point(edge_index, k, workspace)
         if dist <= _SAME_POINT_M:
             return anchor, None
@@ -313,6 +320,23 @@ def _edge_time_estimate(e: RoadmapEdge, workspace: Workspace) -> float:
     return float(np.sum(seg * 0.5 * (1.0 / v[:-1] + 1.0 / v[1:])))
 
 
+def _edge_time_estimates(edges: tuple[RoadmapEdge, ...] | list[RoadmapEdge], workspace: Workspace
+                         ) -> FloatArray:
+    """``_edge_time_estimate`` of every edge at once (one pass over the concatenated polylines)."""
+    if not edges:
+        return np.zeros(0)
+    counts = np.array([len(e.points) for e in edges])
+    pts = np.concatenate([e.points for e in edges])
+    v = np.maximum(workspace.speed_limit_for_clearance(np.concatenate([e.clearance for e in edges])),
+                   _SPEED_FLOOR_MPS)
+    piece = np.hypot(*np.diff(pts, axis=0).T) * 0.5 * (1.0 / v[:-1] + 1.0 / v[1:])
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    piece = np.append(piece, 0.0)
+    piece[starts[1:] - 1] = 0.0  # the step from one edge's last point to the next edge's first
+    piece[-1] = 0.0
+    return np.add.reduceat(piece, starts)
+
+
 def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> Route:
     rm = vc.roadmap
     pieces: list[FloatArray] = []
@@ -399,17 +423,55 @@ def _require_connected(vc: VcGraph) -> ConnectedRoadmap:
     return con
 
 
+def _sparse_dijkstra_path(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray,
+                          source: int, target: int) -> list[int] | None:
+    """Least-weight directed path source → target (node indices), scipy's Dijkstra; None if none.
+
+    Parallel arcs keep their cheapest weight (a sparse matrix would add them up); zero weights become
+    1e-15 s, since a sparse matrix drops explicit zeros.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    order = np.lexsort((weight, dst, src))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = (src[order][1:] != src[order][:-1]) | (dst[order][1:] != dst[order][:-1])
+    keep = order[first]
+    mat = csr_matrix((np.maximum(weight[keep], 1e-15), (src[keep], dst[keep])), shape=(n, n))
+    dist, pred = dijkstra(mat, directed=True, indices=source, return_predecessors=True)
+    if not np.isfinite(dist[target]):
+        return None
+    path = [target]
+    while path[-1] != source:
+        path.append(int(pred[path[-1]]))
+    return path[::-1]
+
+
+def _dijkstra_cells(g: nx.MultiDiGraph, source: object, target: object) -> list | None:  # type: ignore[type-arg]
+    """nx.dijkstra_path(g, source, target, weight="weight") on G^v, through scipy (5x faster)."""
+    if source not in g or target not in g:
+        return None
+    nodes = list(g.nodes)
+    index = {c: i for i, c in enumerate(nodes)}
+    arcs = [(index[a], index[b], w) for a, b, w in g.edges(data="weight")]
+    if not arcs:
+        return [source] if source == target else None
+    table = np.array(arcs, dtype=float)
+    found = _sparse_dijkstra_path(len(nodes), table[:, 0].astype(np.intp), table[:, 1].astype(np.intp),
+                                  table[:, 2], index[source], index[target])
+    return None if found is None else [nodes[i] for i in found]
+
+
 def search_paper(vc: VcGraph) -> Route:
     """The route of least §5.1 cost over G^v from the start cell to the goal cell."""
     con = _require_connected(vc)
     source, target = (con.start_node, 0), (con.goal_node, 0)
     if con.start_node == con.goal_node:
         return _route_from_edges(vc, [con.start_node], [])
-    try:
-        path = nx.dijkstra_path(vc.graph, source, target, weight="weight")
-    except nx.NetworkXNoPath:
+    path = _dijkstra_cells(vc.graph, source, target)
+    if path is None:
         _raise_unreachable(vc)
-        raise  # unreachable: _raise_unreachable always raises
+        raise AssertionError  # unreachable: _raise_unreachable always raises
     node_ids = [path[0][0]]
     edge_ids: list[int] = []
     for a, b in zip(path[:-1], path[1:], strict=True):
@@ -421,34 +483,109 @@ def search_paper(vc: VcGraph) -> Route:
     return _route_from_edges(vc, node_ids, edge_ids)
 
 
-def _passable_multigraph(vc: VcGraph) -> nx.MultiGraph:
-    rm = vc.roadmap
-    g = nx.MultiGraph()
-    g.add_nodes_from(range(len(rm.nodes)))
-    for i, e in enumerate(rm.edges):
-        if _passable(e):
-            g.add_edge(e.u, e.v, key=i, index=i, length=e.length_m,
-                       time=_edge_time_estimate(e, vc.workspace))
-    return g
-
-
-def _path_to_route(vc: VcGraph, g: nx.MultiGraph, nodes: list[int], weight: str) -> Route:
-    edge_ids = [min(g[a][b].values(), key=lambda d: d[weight])["index"]
-                for a, b in zip(nodes[:-1], nodes[1:], strict=True)]
-    return _route_from_edges(vc, nodes, edge_ids)
-
-
 def shortest_route(vc: VcGraph) -> Route:
     """The geometrically shortest route on the roadmap among edges the robot can pass."""
     con = _require_connected(vc)
-    g = _passable_multigraph(vc)
-    try:
-        nodes = nx.dijkstra_path(g, con.start_node, con.goal_node, weight=lambda a, b, d: min(
-            x["length"] for x in d.values()))
-    except nx.NetworkXNoPath:
+    rm = vc.roadmap
+    idx = np.array([i for i, e in enumerate(rm.edges) if _passable(e)], dtype=np.intp)
+    u = np.array([rm.edges[i].u for i in idx], dtype=np.intp)
+    v = np.array([rm.edges[i].v for i in idx], dtype=np.intp)
+    length = np.array([rm.edges[i].length_m for i in idx], dtype=float)
+    nodes = None
+    if con.start_node == con.goal_node:
+        nodes = [con.start_node]
+    elif idx.size:
+        nodes = _sparse_dijkstra_path(len(rm.nodes), np.concatenate((u, v)), np.concatenate((v, u)),
+                                      np.concatenate((length, length)), con.start_node, con.goal_node)
+    if nodes is None:
         _raise_unreachable(vc)
-        raise
-    return _path_to_route(vc, g, nodes, "length")
+        raise AssertionError  # unreachable: _raise_unreachable always raises
+    best: dict[tuple[int, int], int] = {}
+    for j in np.argsort(length, kind="stable")[::-1]:  # the shortest parallel edge wins
+        best[(min(int(u[j]), int(v[j])), max(int(u[j]), int(v[j])))] = int(idx[j])
+    edge_ids = [best[(min(a, b), max(a, b))] for a, b in zip(nodes[:-1], nodes[1:], strict=True)]
+    return _route_from_edges(vc, nodes, edge_ids)
+
+
+#: Roadmaps with more passable edges than this get their candidates from via-edge alternatives, not Yen.
+YEN_MAX_EDGES = 200
+#: Via-edge alternatives examined per requested route before giving up (bounds the search).
+_VIA_EXAMINED_PER_ROUTE = 200
+
+
+def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
+    """Up to k distinct simple routes by the via-edge method, in increasing time estimate.
+
+    Two Dijkstra trees (from the start and from the goal, scipy.sparse.csgraph, weights Σ ds/v_lim per
+    edge) give, for every passable edge (a, b), the best route forced through it: the start tree's path
+    to a, the edge, the goal tree's path from b. Those are sorted by cost and the first k distinct
+    simple ones are kept. The first is the fastest-estimate route, as with Yen's k-shortest paths; the
+    others are the best route through each alternative passage. Cost O(E log E) against Yen's
+    O(k · route length · E log E): what keeps large roadmaps (10,000 obstacle vertices) fast.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    con = _require_connected(vc)
+    rm = vc.roadmap
+    s, t = con.start_node, con.goal_node
+    if s == t:
+        return []
+    idx = np.array([i for i, e in enumerate(rm.edges) if _passable(e)], dtype=np.intp)
+    if idx.size == 0:
+        return []
+    w = np.maximum(_edge_time_estimates([rm.edges[i] for i in idx], vc.workspace), 1e-12)
+    u = np.array([rm.edges[i].u for i in idx], dtype=np.intp)
+    v = np.array([rm.edges[i].v for i in idx], dtype=np.intp)
+    lo, hi = np.minimum(u, v), np.maximum(u, v)
+    order = np.lexsort((w, hi, lo))  # per node pair, the cheapest parallel edge first
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = (lo[order][1:] != lo[order][:-1]) | (hi[order][1:] != hi[order][:-1])
+    tree = order[first & (lo[order] != hi[order])]
+    n = len(rm.nodes)
+    mat = csr_matrix((np.concatenate((w[tree], w[tree])),
+                      (np.concatenate((lo[tree], hi[tree])), np.concatenate((hi[tree], lo[tree])))),
+                     shape=(n, n))
+    dist, pred = dijkstra(mat, directed=True, indices=[s, t], return_predecessors=True)
+    ds, dt = dist[0], dist[1]
+    pair_edge = {(int(lo[j]), int(hi[j])): int(idx[j]) for j in tree}
+    forward = ds[u] + w + dt[v]
+    backward = ds[v] + w + dt[u]
+    cost = np.minimum(forward, backward)
+    a_end = np.where(forward <= backward, u, v)
+    b_end = np.where(forward <= backward, v, u)
+
+    def tree_path(p: NDArray[np.int32], node: int, root: int) -> list[int] | None:
+        out = [node]
+        while node != root:
+            node = int(p[node])
+            if node < 0:
+                return None
+            out.append(node)
+        return out
+
+    routes: list[Route] = []
+    seen: set[tuple[int, ...]] = set()
+    for j in np.argsort(cost, kind="stable")[: _VIA_EXAMINED_PER_ROUTE * max(k, 1)]:
+        if not np.isfinite(cost[j]) or len(routes) >= k:
+            break
+        a, b = int(a_end[j]), int(b_end[j])
+        to_a = tree_path(pred[0], a, s)
+        from_b = tree_path(pred[1], b, t)
+        if to_a is None or from_b is None:
+            continue
+        nodes = to_a[::-1] + from_b
+        if len(set(nodes)) != len(nodes):
+            continue  # the two tree paths meet: not a simple route
+        via = len(to_a) - 1  # the position of the via edge (a, b) in the node list
+        edge_ids = [int(idx[j]) if m == via else pair_edge[(min(x, y), max(x, y))]
+                    for m, (x, y) in enumerate(zip(nodes[:-1], nodes[1:], strict=True))]
+        key = tuple(edge_ids)
+        if key in seen:
+            continue
+        seen.add(key)
+        routes.append(_route_from_edges(vc, nodes, edge_ids))
+    return routes
 
 
 def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
@@ -456,7 +593,8 @@ def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
     """Up to k distinct simple routes by increasing travel-time estimate, always incl. paper and shortest.
 
     Routes come from Yen's k-shortest simple paths (networkx.shortest_simple_paths) weighted by the
-    estimate Σ ds/v_lim(s) per edge; the paper route and the shortest route are added if missing, so
+    estimate Σ ds/v_lim(s) per edge, or on roadmaps of more than YEN_MAX_EDGES passable edges from
+    ``via_edge_routes``; the paper route and the shortest route are added if missing, so
     the list may hold k + 2 routes when k is small. A roadmap edge parallel to an earlier one (same two
     nodes) is routed through a mid-edge vertex of its own, so simple paths tell them apart. ``paper``
     and ``shortest`` may be passed in when already computed.
@@ -464,6 +602,11 @@ def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
     con = _require_connected(vc)
     paper = paper if paper is not None else search_paper(vc)
     shortest = shortest if shortest is not None else shortest_route(vc)
+    if sum(1 for e in vc.roadmap.edges if _passable(e)) > YEN_MAX_EDGES:
+        chosen = {r.edges: r for r in via_edge_routes(vc, k)}
+        chosen.setdefault(paper.edges, paper)
+        chosen.setdefault(shortest.edges, shortest)
+        return sorted(chosen.values(), key=lambda r: r.time_estimate_s)
     g = nx.Graph()
     rm = vc.roadmap
     for i, e in enumerate(rm.edges):

@@ -6,9 +6,9 @@ them, every query works with the distance to the nearest wall or obstacle edge a
 v_lim(q) = min(max_speed, d⁻¹(clearance(q))) with d(v) from create_vc.braking (DESIGN.md, "The method").
 
 Distances are signed: positive in the free space, negative inside an obstacle or outside the boundary.
-Vectorized queries use shapely.distance against the prepared wall geometry: on 5000 points it measured
-2 ms (8 wall segments) to 56 ms (3600 segments), faster than a numpy point-to-segment kernel over all
-segments (3 ms to 920 ms), so there is a single code path.
+Vectorized queries ask an STRtree of the wall segments for each point's nearest segment (exact, O(log S)
+per point); shapely.distance against the whole wall geometry is O(S) per point and took 0.47 s for
+5000 points among 10,000 segments.
 """
 
 from __future__ import annotations
@@ -57,6 +57,8 @@ class Workspace:
         self._segments: FloatArray = (
             np.concatenate(segments, axis=0) if segments else np.zeros((0, 2, 2))
         )  # (S, 2, 2): start and end of every wall segment
+        # One tree of the wall segments: nearest-segment queries cost O(log S) per point.
+        self._tree = shapely.STRtree(shapely.linestrings(self._segments)) if len(self._segments) else None
 
     @classmethod
     def from_mission(cls, mission: Mission) -> Workspace:
@@ -87,8 +89,11 @@ class Workspace:
     # ---- point queries ---------------------------------------------------------------------------
 
     def _unsigned_distance(self, pts: FloatArray) -> FloatArray:
-        """Euclidean distance from each point (N, 2) to the nearest wall segment."""
-        return np.asarray(shapely.distance(self.walls, shapely.points(pts)), dtype=float)
+        """Euclidean distance from each point (N, 2) to the nearest wall segment (STRtree nearest)."""
+        if self._tree is None or len(pts) == 0:
+            return np.asarray(shapely.distance(self.walls, shapely.points(pts)), dtype=float).reshape(-1)
+        _, dist = self._tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)
+        return np.asarray(dist, dtype=float)
 
     def distance(self, points: ArrayLike) -> FloatArray:
         """Signed distance in m from each point to the nearest wall or obstacle edge.

@@ -188,3 +188,23 @@ def test_ctrl_c_during_a_realtime_run_stops_with_exit_1(plan_file: Path, tmp_pat
     lines = [json.loads(line) for line in log.read_text().splitlines()]
     summary = next(line for line in lines if line["kind"] == "summary")
     assert summary["stop_code"] == "interrupted"
+
+
+@pytest.mark.parametrize(
+    ("fault", "code", "words"),
+    [
+        # A pulled cable is a device failure (exit 3): nothing can stop the robot any more, and it says so.
+        ("disconnect_at=5", 3, ("lost the connection", "createsim://", "s=", "switch it off")),
+        ("disconnect_at=0.01", 3, ("lost the connection", "before the first step", "switch it off")),
+        # A stream that stops while the port still works is a safety stop (exit 1): the wheels are stopped.
+        ("stop_stream_at=5", 1, ("lost sensor stream", "3 stream periods", "s=")),
+    ],
+)
+def test_lost_connection_exits_3_and_lost_stream_exits_1_in_one_line(
+    monkeypatch, capsys, fault: str, code: int, words: tuple[str, ...]
+) -> None:
+    got, _, err = cli(monkeypatch, capsys, "run", str(MISSION), "--sim", "--quiet", "--sim-opts", fault)
+    assert got == code, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    for word in words:
+        assert word in err

@@ -111,7 +111,7 @@ def test_create2_encoder_wrap_forwards_and_backwards() -> None:
 def test_create2_with_wheel_gain_needs_calibration() -> None:
     # A 3% larger right wheel makes the robot drift; the driver's per-wheel scale corrects it.
     for right_scale, tolerance in ((1.0, None), (1.03, 0.01)):
-        port = sim_port("create2", gain_right=1.03)
+        port = sim_port("create2", scale_right=1.03)  # a wheel-size error: invisible to the encoders
         sim = port.sim
         with Create(port, right_scale=right_scale) as robot:
             robot.full()

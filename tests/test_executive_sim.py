@@ -97,6 +97,22 @@ def test_closed_loop_is_at_least_5x_better_than_open_loop(name: str) -> None:
     assert open_loop.worst_braking_violation() <= 0.01
 
 
+def test_create1_with_slip_and_latency_reaches_the_goal_safely() -> None:
+    """The Create 1 path (packets 19/20, remainder dropped) under the invisible and timing imperfections.
+
+    No motor gain here: Create 1 reports integer mm and degrees per read and drops the remainder, so a
+    3 % gain's slow turn (0.03° per 15 ms frame) reads 0 every frame and no odometry can see it.
+    """
+    path = next(p for p in MISSIONS if p.stem == "paper_experiment")
+    _, plan, ref = planned(str(path))
+    run = run_on_sim(path, f"slip={SLIP}&latency=0.015", seed=7, model="create1")
+    assert run.result.exit_code == 0, run.result.message()
+    assert run.result.max_lateral_error_m <= GOAL_M and run.result.final_position_error_m <= GOAL_M
+    drift = slip_drift_sigma_m(ref.length_m, plan["mean_speed"], SLIP, geometry("create1").wheel_base_m)
+    assert run.truth_goal_error() <= GOAL_M + 3.0 * drift
+    assert run.worst_braking_violation() <= 0.01
+
+
 def test_invisible_wheel_scale_error_needs_the_calibration() -> None:
     """A 3 % larger left wheel (``scale_left``): the encoders cannot see it, so only ``--wheel-scale``
     (the odometry calibration) removes it; calibrated, the truth meets the 3 cm goals."""
@@ -203,7 +219,11 @@ def test_commanded_speed_respects_accel_and_decel(tmp_path: Path) -> None:
         # The speed sent (the command divided by the measured speed gain) changes within accel/gain.
         gain = b["speed_gain"]
         du = b["v_sent"] - a["v_sent"]
-        assert -robot.decel_mps2 * dt / gain - 1e-9 <= du <= robot.accel_mps2 * dt / gain + 1e-9 or "events" in b
+        slack = 1e-6  # the log rounds to 7 digits
+        assert (
+            -robot.decel_mps2 * dt / gain - slack <= du <= robot.accel_mps2 * dt / gain + slack
+            or "events" in b
+        )
     # The 3 % left motor makes the robot 1.5 % fast; the executive measured that and sent less.
     assert steps[-1]["speed_gain"] == pytest.approx(1.015, abs=0.01)
     assert math.isfinite(run.result.min_braking_margin_m)

@@ -49,6 +49,8 @@ def test_the_disc_never_enters_the_wall_and_the_wheels_keep_turning() -> None:
     room = Room(ROOM)
     assert min(room.nearest(t.x_m, t.y_m)[0] for t in sim.trace) >= 0.17 - 1e-9
     assert sim.truth.left_mps == pytest.approx(0.1995)  # pushing against the wall, slipping
+    assert sim.truth.speed_mps == 0.0  # while the body stands still against it
+    assert max(t.speed_mps for t in sim.trace) == pytest.approx(0.1995)  # it drove at wheel speed before
 
 
 def test_backing_away_clears_the_bumpers_and_turning_in_contact_is_allowed() -> None:

@@ -40,7 +40,7 @@ MISSIONS = ("paper_experiment", "office", "cluster_i", "cluster_ii", "city_block
 TABLE1 = ("cluster_i", "cluster_ii", "city_blocks")
 PAPER_TABLE1 = {"cluster_i": "≈ ½", "cluster_ii": "≈ ½", "city_blocks": "≈ ½"}  # the paper: vc ≈ half of DWA
 PAPER_TABLE2 = {"shortest": (45.0, 0.08), "intermediate": (32.0, 0.14), "vc-method": (26.0, 0.26)}
-IMPERFECT_SIM = "gain_left=1.03&slip=0.01&latency=0.015"
+IMPERFECT_SIM = "scale_left=1.03&slip=0.01&latency=0.015"  # scale: a wheel-size error
 CALIBRATION = "1.03,1.0"  # --wheel-scale: the odometry calibration that matches the 3% left gain
 CMD = ".venv/bin/python tools/reproduce_paper.py"
 _T0 = time.perf_counter()
@@ -155,6 +155,18 @@ def samples_profile(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(s, v) of [t, x, y, heading, v] samples."""
     ds = np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2]))
     return np.concatenate(([0.0], np.cumsum(ds))), samples[:, 4]
+
+
+def narrowest(vc: VcResult, samples: np.ndarray) -> float:
+    """Smallest robot clearance (m) at the given [t, x, y, heading, v] samples."""
+    return float(np.min(vc.exact.workspace.clearance(samples[:, 1:3])))
+
+
+def turn_time(tr: Any) -> float:
+    """Seconds a planner Trajectory spends turning in place."""
+    from create_vc.trajectory import turn_duration_s
+
+    return float(sum(turn_duration_s(t.sweep_rad, tr.robot) for t in tr.turns))
 
 
 def traj_xy(tr: Any) -> np.ndarray:
@@ -568,6 +580,63 @@ def render(
         )
     add("")
 
+    add("### Where a goal is missed, and why (from this run's numbers)")
+    add("")
+    for n in TABLE1:
+        e = vcs[n].exact.trajectory
+        reached = [(g, r) for g, r in dwas[n].items() if r.reached]
+        failed = [(g, r) for g, r in dwas[n].items() if not r.reached]
+        if failed:
+            add(
+                f"- {n}: DWA "
+                + ", ".join(
+                    f"{g} ended '{r.outcome}' at ({r.samples[-1, 1]:.1f}, "
+                    f"{r.samples[-1, 2]:.1f}) after {r.travel_time_s:.0f} s"
+                    for g, r in failed
+                )
+                + ": greedy for speed under the braking rule it runs into open corners or circles the goal, "
+                "and with r_min = 0.3 m and no reversing it cannot get out (reported as is, not tuned)."
+            )
+        for g, r in reached:
+            c_d, c_v = narrowest(vcs[n], r.samples), float(e.clearance.min())
+            way = "the same wide way as the vc-method" if c_d >= 0.5 * c_v else "a narrower passage"
+            add(
+                f"- {n}: DWA-{g} took {way} (narrowest clearance {c_d * 100:.0f} cm vs the vc-method's "
+                f"{c_v * 100:.0f} cm), so the two differ only by how they drive it (vc / DWA = "
+                f"{e.travel_time_s / r.travel_time_s:.2f}). The paper's DWA squeezed through the narrow "
+                "passages; "
+                "ours, held to the same c(q) ≥ d(v) and rewarded for clearance by its dst term, does not."
+            )
+    for n in MISSIONS:
+        r = refs.get((n, best))
+        if r is None or not r.found:
+            continue
+        e = vcs[n].exact.trajectory
+        gap = e.travel_time_s / r.travel_time_s
+        if gap > 1.05:
+            spin = turn_time(e)
+            add(
+                f"- {n}: exact is {100 * (gap - 1):.1f}% above the reference ({e.travel_time_s:.1f} s vs "
+                f"{r.travel_time_s:.1f} s, length {e.length_m:.2f} vs {r.length_m:.2f} m). "
+                "The vc path spends "
+                f"{spin:.1f} s turning in place (the mission fixes the start heading and the path must leave "
+                "along a Voronoi edge) and keeps to the Voronoi edges, whose corners it rounds at r_min; the "
+                "reference turns while driving and cuts across open floor where clearance allows more speed."
+            )
+        elif gap < 1.0:
+            add(
+                f"- {n}: the reference ({r.travel_time_s:.1f} s) is slower than the vc-method "
+                f"({e.travel_time_s:.1f} s): its lattice has not converged here (coarse − fine = "
+                + (
+                    f"{refs[(n, 'coarse')].travel_time_s - r.travel_time_s:.1f} s"
+                    if refs.get((n, "coarse")) is not None and best != "coarse"
+                    else "unknown"
+                )
+                + "); its narrow passages need finer headings and cells than this lattice has. "
+                "Treat its ratio as a bound, not a measurement."
+            )
+    add("")
+
     # Fig 12/13
     add("## Figs. 12–13: office, t(vc)/t(l_min) against δ")
     add("")
@@ -614,13 +683,23 @@ def render(
         cells = []
         for guide in ("goal", "navfn"):
             r = dwas[n][guide]
-            cells.append(f"{r.outcome}, {r.travel_time_s:.1f} / {r.length_m:.2f}")
+            cells.append(
+                f"{r.outcome}, {r.travel_time_s:.1f} / {r.length_m:.2f} (narrowest "
+                f"{narrowest(vcs[n], r.samples) * 100:.0f} cm)"
+            )
         reached = [r.travel_time_s for r in dwas[n].values() if r.reached]
         ratio = f"{e.travel_time_s / min(reached):.2f}" if reached else "— (DWA failed)"
         add(
-            f"| {n} | {e.travel_time_s:.1f} / {e.length_m:.2f} | {p.travel_time_s:.1f} / {p.length_m:.2f} | "
-            f"{cells[0]} | {cells[1]} | {ratio} | {PAPER_TABLE1[n]} |"
+            f"| {n} | {e.travel_time_s:.1f} / {e.length_m:.2f} "
+            f"(narrowest {float(e.clearance.min()) * 100:.0f} cm) | {p.travel_time_s:.1f} / {p.length_m:.2f} "
+            f"| {cells[0]} | {cells[1]} | {ratio} | {PAPER_TABLE1[n]} |"
         )
+    add("")
+    add(
+        "Narrowest = the smallest robot clearance c(q) along the path: the paper's DWA threads the "
+        "low-clearance passages; a DWA whose narrowest clearance is close to the vc-method's took the wide "
+        "way as well."
+    )
     add("")
     add(
         "DWA on the other missions: "
@@ -690,7 +769,7 @@ def render(
         "resolutions estimates its own resolution error. " + f"Regenerate: `{command}`."
     )
     add("")
-    hdr = "| mission | vc exact | vc paper | " + " | ".join(f"ref {r}" for r in resolutions)
+    hdr = "| mission | vc exact (turns in place) | vc paper | " + " | ".join(f"ref {r}" for r in resolutions)
     hdr += " | exact / ref | paper / ref |" + (
         " resolution error (coarse − fine) |" if len(resolutions) > 1 else ""
     )
@@ -708,7 +787,7 @@ def render(
             )
         ref = refs.get((n, best))
         ok = ref is not None and ref.found
-        row = f"| {n} | {e:.2f} | {p:.2f} | " + " | ".join(cols)
+        row = f"| {n} | {e:.2f} ({turn_time(vcs[n].exact.trajectory):.1f} s) | {p:.2f} | " + " | ".join(cols)
         r_e = fmt(e / ref.travel_time_s, 3) if ok and ref is not None else "—"
         r_p = fmt(p / ref.travel_time_s, 3) if ok and ref is not None else "—"
         row += f" | {r_e} | {r_p} |"

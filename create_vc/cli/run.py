@@ -180,7 +180,12 @@ def run(
     device = port
     if sim:
         serial_port = _open_sim(
-            mission, robot_model, start_pose(mission, ref).heading_rad, realtime, sim_opts
+            mission,
+            robot_model,
+            start_pose(mission, ref).heading_rad,
+            realtime,
+            sim_opts,
+            source if how == "planned now" else None,
         )
         device = "createsim"
     if log_path is not None and not log_path.parent.exists():
@@ -238,22 +243,30 @@ def run(
     raise SafetyStop(result.message())
 
 
-def _open_sim(mission: Any, model: str, heading_rad: float, realtime: bool, sim_opts: str) -> Any:
-    """The simulated port, built from the mission written to a temporary file (removed once loaded)."""
+def _open_sim(
+    mission: Any, model: str, heading_rad: float, realtime: bool, sim_opts: str, mission_file: Path | None
+) -> Any:
+    """The simulated port on the mission's file, or (for a plan file) on the embedded mission written to a
+    temporary file, removed once loaded; the URL is the device name in every message."""
     import serial
     import yaml
 
     from create_vc.mission import mission_to_dict
 
-    fd, path = tempfile.mkstemp(prefix="create-vc-sim-", suffix=".yaml")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            yaml.safe_dump(mission_to_dict(mission), stream)
+    def open_on(path: str) -> Any:
         url = sim_url(mission, path, model, heading_rad, realtime, sim_opts)
         try:
             return serial.serial_for_url(url, baudrate=115200 if model == "create2" else 57600, timeout=0.1)
         except (serial.SerialException, ValueError) as error:
             raise InputError(f"--sim: {error}") from None
+
+    if mission_file is not None:
+        return open_on(str(mission_file))
+    fd, path = tempfile.mkstemp(prefix="create-vc-sim-", suffix=".yaml")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            yaml.safe_dump(mission_to_dict(mission), stream)
+        return open_on(path)
     finally:
         os.unlink(path)
 

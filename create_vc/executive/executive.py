@@ -89,6 +89,7 @@ class RunResult:
     step_cpu_p99_s: float
     brake_overrides: int
     warnings: tuple[str, ...] = ()
+    phase: str = "track"  # the loop's phase at the end; "connect" if it never ran a step
 
     @property
     def ok(self) -> bool:
@@ -98,13 +99,19 @@ class RunResult:
         """One line for the user."""
         x, y, h = self.final_pose
         where = f"at x={x:.3f} y={y:.3f} heading={math.degrees(h):.1f}° s={self.final_s_m:.3f} m"
+        if self.phase == "connect":
+            where = "before the first step, at the start pose"
         if self.ok:
             return (
                 f"goal reached in {self.travel_time_s:.2f} s (plan {self.plan_time_s:.2f} s), final position "
                 f"error {self.final_position_error_m * 1000:.1f} mm (odometry), max lateral error "
                 f"{self.max_lateral_error_m * 1000:.1f} mm"
             )
-        return f"run stopped: {self.reason} {where}"
+        text = f"run stopped: {self.reason} {where}"
+        if self.stop_code == "connection":
+            # The wheels keep the last command (oi_facts §7.5) and nothing can reach the robot any more.
+            text += "; the robot may still be moving: switch it off"
+        return text
 
 
 def speed_limits(mission: Mission, model: str | None = None) -> SpeedLimits:
@@ -298,9 +305,7 @@ def execute(
             result = tracker.result(outcome[0], outcome[1].detail, outcome[1].code, create.pose, warnings)
     except ConnectionLost as error:
         _safe_stop(create)
-        result = tracker.result(
-            3, f"{error} (the robot may still be moving: switch it off)", "connection", create.pose, warnings
-        )
+        result = tracker.result(3, " ".join(str(error).split()), "connection", create.pose, warnings)
     except KeyboardInterrupt:
         _safe_stop(create)
         result = tracker.result(1, "interrupted (Ctrl-C)", "interrupted", create.pose, warnings)
@@ -375,7 +380,8 @@ def _loop(
             return 1, fault
         if state is None:
             state = ctx.initial_state(now)
-        result: StepResult = step(state, now, pose, dt, ctx, gain.gain)  # type: ignore[arg-type]
+        used_gain = gain.gain
+        result: StepResult = step(state, now, pose, dt, ctx, used_gain)  # type: ignore[arg-type]
         command, sent = sender.send(result.command, now)
         gain.observe(
             _forward_travel(previous_pose, pose),  # type: ignore[arg-type]
@@ -389,7 +395,7 @@ def _loop(
         record["cmd"] = _command_fields(command)
         record["sent"] = sent
         record["v_meas"] = create.odometry.velocity.v_mps
-        record["speed_gain"] = gain.gain
+        record["speed_gain"] = used_gain  # the estimate this step's sent speed divided out
         if result.events:
             record["events"] = list(result.events)
         log.write("step", **record)
@@ -505,6 +511,7 @@ class _Tracker:
             step_cpu_p99_s=p99,
             brake_overrides=self.overrides,
             warnings=tuple(warnings),
+            phase=self.phase,
         )
 
     def summary(self, result: RunResult) -> dict[str, Any]:

@@ -20,13 +20,14 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class TrackingGains:
-    """Gains of the law, tuned on the imperfect simulator (3 % gain, slip 0.002, 15 ms latency, steps).
+    """Gains of the law, tuned on the imperfect simulator (Create 2 with speed steps, 3 % left motor gain
+    the executive is not told about, slip 0.005, 15 ms latency; seed 7, every mission).
 
-    Worst max lateral error / final position error over the missions (odometry frame, seed 3):
-    ω = 3 /m: 2.0 / 1.7 cm; 4.5: 1.3 / 0.6 cm; 6: 1.2 / 0.35 cm; 8: 1.05 / 0.25 cm; ζ 0.6-1.3 changes
-    little. ω = 6 /m (a lateral offset settles within ~0.5 m of travel) with ζ = 0.9 keeps a margin
-    against a real robot's extra latency. The correction is capped so a large error (after a slip) is not
-    met with a spin-like turn.
+    Worst odometry-frame max lateral / final position error over the missions: ω = 3 /m: 2.2 / 1.7 cm;
+    4.5: 1.4 / 0.75 cm; 6: 1.2 / 0.5 cm; 8: 1.05 / 0.3 cm (ζ 0.6-0.9 changes little; ζ = 1.3 at ω = 8
+    overshoots to 2.3 cm). ω = 6 /m (a lateral offset settles within ~0.5 m of travel) with ζ = 0.9 keeps a
+    margin against a real robot's extra latency. The correction is capped so a large error (after a slip)
+    is not met with a spin-like turn.
     """
 
     wavenumber_per_m: float = 6.0
