@@ -43,9 +43,11 @@ CANDIDATE_ROUTES = 8
 def candidate_count(n_edges: int, k_max: int = CANDIDATE_ROUTES) -> int:
     """How many candidate routes to ask for: k_max·√(1000/E), clipped to [2, k_max].
 
-    Yen's k-shortest paths costs about k × (route length in edges) × E log E; routes grow like √E in
-    these worlds, so k ∝ 1/√E keeps the search near-linear. On the paper's missions and on random
-    worlds, k = 2…20 chose the same route (the paper and shortest routes are always candidates).
+    On small roadmaps the candidates come from Yen's k-shortest paths, which costs about k × (route
+    length in edges) × E log E; routes grow like √E in these worlds, so k ∝ 1/√E keeps it near-linear.
+    Large roadmaps use the via-edge search (vcgraph.via_edge_routes, O(E log E) for any k). On the
+    paper's missions and on random worlds, k = 2…20 chose the same route (the paper and shortest
+    routes are always candidates, and each candidate only costs a cheap estimate).
     """
     k = round(k_max * math.sqrt(1000.0 / max(n_edges, 1)))
     return int(min(k_max, max(2, k)))
@@ -66,7 +68,7 @@ class Plan:
     shortest_route: Route | None = None
     routes_realized: int = 1
     routes_considered: int = 1
-    timings_s: dict[str, float] = field(default_factory=dict, compare=False)  # routes, trajectory, certify
+    timings_s: dict[str, float] = field(default_factory=dict, compare=False)  # s; roadmap is part of routes
 
     @property
     def route_points(self) -> tuple[tuple[float, float], ...]:
@@ -116,6 +118,7 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
     t0 = time.perf_counter()
     ws = Workspace.from_mission(mission)
     roadmap = build_roadmap(ws)
+    t_roadmap = time.perf_counter()
     if k is None:
         k = candidate_count(len(roadmap.edges))
     routes: RouteSet = plan_routes(ws, mission.start, mission.goal, k=k, roadmap=roadmap)
@@ -183,5 +186,6 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
         shortest_route=routes.shortest,
         routes_realized=len(realized),
         routes_considered=len(routes.candidates),
-        timings_s={"routes": t1 - t0, "trajectory": t2 - t1, "certify": time.perf_counter() - t2},
+        timings_s={"roadmap": t_roadmap - t0, "routes": t1 - t0, "trajectory": t2 - t1,
+                   "certify": time.perf_counter() - t2},
     )

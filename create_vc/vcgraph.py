@@ -8,6 +8,10 @@ What P2 (trajectory/planner) should call::
     routes.candidates   # up to k distinct simple Routes (always incl. paper and shortest), ordered by a
                         # travel-time estimate; re-rank them by the realized profile time (``--cost exact``)
 
+Searches run on scipy.sparse.csgraph (Dijkstra) over plain arrays; the networkx G^v (``VcGraph.graph``)
+is built on first use. Candidates come from Yen's k-shortest simple paths on roadmaps of up to
+YEN_MAX_EDGES passable edges, and from the via-edge method (``via_edge_routes``) beyond.
+
 It raises PlanningError when the goal cannot be reached at any speed, naming the narrowest gap.
 
 Model (DESIGN.md, "The method"):
@@ -35,6 +39,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import networkx as nx
@@ -118,11 +123,26 @@ class VcGraph:
     edge_speed_mps: FloatArray  # v_e per roadmap edge (0 for edges the robot cannot pass)
     critical_points: tuple[CriticalPoint, ...]
     cells: dict[int, tuple[Cell, ...]]  # stack of cells per roadmap node
-    graph: nx.MultiDiGraph = field(repr=False)  # G^v: vertices (node, level); edge attr weight, kind, edge
+    # G^v as plain lists: vertices ((node, level), attributes) and arcs (a, b, key, attributes).
+    cell_vertices: tuple[tuple[tuple[int, int], dict[str, object]], ...] = field(repr=False, compare=False)
+    cell_arcs: tuple[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]], ...] = field(
+        repr=False, compare=False)
 
     @property
     def roadmap(self) -> Roadmap:
         return self.connected.roadmap
+
+    @cached_property
+    def graph(self) -> nx.MultiDiGraph:
+        """G^v (networkx): vertices (node, level); arc attributes weight, kind, edge, forward, paper_cost.
+
+        Built on first use: the search itself runs on the arc lists, and building the networkx graph
+        took 0.3 s of the 2 s budget at 10,000 obstacle vertices.
+        """
+        g = nx.MultiDiGraph()
+        g.add_nodes_from(self.cell_vertices)
+        g.add_edges_from(self.cell_arcs)
+        return g
 
 
 @dataclass(frozen=True)
@@ -281,18 +301,21 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         if e.v != e.u:
             incident[e.v].append(i)
     cells: dict[int, tuple[Cell, ...]] = {}
-    g = nx.MultiDiGraph()
+    vertices: list[tuple[tuple[int, int], dict[str, object]]] = []
+    arcs: list[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]]] = []
+    edge_speed_list = edge_speed.tolist()
+    node_pos = [tuple(p) for p in rm.nodes.tolist()]
     for n in range(len(rm.nodes)):
         vn = float(node_speed[n])
-        bounds = sorted({float(edge_speed[i]) for i in incident[n] if 0.0 < edge_speed[i] < vn})
+        bounds = sorted({edge_speed_list[i] for i in incident[n] if 0.0 < edge_speed_list[i] < vn})
         levels = [0.0, *bounds, vn]
         stack = tuple(Cell(n, k, lo, hi) for k, (lo, hi) in enumerate(itertools.pairwise(levels)))
         cells[n] = stack
         for c in stack:
-            g.add_node((n, c.level), cell=c, pos=tuple(rm.nodes[n]), speed=c.speed_mid_mps)
+            vertices.append(((n, c.level), {"cell": c, "pos": node_pos[n], "speed": c.speed_mid_mps}))
         for lower, upper in itertools.pairwise(stack):
-            g.add_edge((n, lower.level), (n, upper.level), kind="B", weight=0.0, edge=None)
-            g.add_edge((n, upper.level), (n, lower.level), kind="B", weight=0.0, edge=None)
+            arcs.append(((n, lower.level), (n, upper.level), 0, {"kind": "B", "weight": 0.0, "edge": None}))
+            arcs.append(((n, upper.level), (n, lower.level), 0, {"kind": "B", "weight": 0.0, "edge": None}))
 
     def cell_below(n: int, speed: float) -> int:
         stack = cells[n]
@@ -305,10 +328,11 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         for a, b, forward in ((e.u, e.v, True), (e.v, e.u, False)):
             va, vb = float(node_speed[a]), float(node_speed[b])
             cost = _type_a_cost(va, vb, ve, robot.decel_mps2, robot.accel_mps2)
-            g.add_edge((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))),
-                       key=(i, forward), kind="A", edge=i, forward=forward, paper_cost=cost,
-                       weight=cost + _TIE_BREAK_S_PER_M * e.length_m)
-    return VcGraph(connected, workspace, node_speed, edge_speed, tuple(critical), cells, g)
+            arcs.append(((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))), (i, forward),
+                         {"kind": "A", "edge": i, "forward": forward, "paper_cost": cost,
+                          "weight": cost + _TIE_BREAK_S_PER_M * e.length_m}))
+    return VcGraph(connected, workspace, node_speed, edge_speed, tuple(critical), cells, tuple(vertices),
+                   tuple(arcs))
 
 
 # ---- routes ----------------------------------------------------------------------------------------
@@ -447,18 +471,19 @@ def _sparse_dijkstra_path(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], 
     return path[::-1]
 
 
-def _dijkstra_cells(g: nx.MultiDiGraph, source: object, target: object) -> list | None:  # type: ignore[type-arg]
-    """nx.dijkstra_path(g, source, target, weight="weight") on G^v, through scipy (5x faster)."""
-    if source not in g or target not in g:
-        return None
-    nodes = list(g.nodes)
+def _dijkstra_cells(vc: VcGraph, source: tuple[int, int], target: tuple[int, int]
+                    ) -> list[tuple[int, int]] | None:
+    """nx.dijkstra_path(vc.graph, source, target, weight="weight"), on the arc lists through scipy."""
+    nodes = [c for c, _ in vc.cell_vertices]
     index = {c: i for i, c in enumerate(nodes)}
-    arcs = [(index[a], index[b], w) for a, b, w in g.edges(data="weight")]
-    if not arcs:
+    if source not in index or target not in index:
+        return None
+    if not vc.cell_arcs:
         return [source] if source == target else None
-    table = np.array(arcs, dtype=float)
-    found = _sparse_dijkstra_path(len(nodes), table[:, 0].astype(np.intp), table[:, 1].astype(np.intp),
-                                  table[:, 2], index[source], index[target])
+    src = np.array([index[a] for a, _, _, _ in vc.cell_arcs], dtype=np.intp)
+    dst = np.array([index[b] for _, b, _, _ in vc.cell_arcs], dtype=np.intp)
+    weight = np.array([float(d["weight"]) for _, _, _, d in vc.cell_arcs])  # type: ignore[arg-type]
+    found = _sparse_dijkstra_path(len(nodes), src, dst, weight, index[source], index[target])
     return None if found is None else [nodes[i] for i in found]
 
 
@@ -468,17 +493,22 @@ def search_paper(vc: VcGraph) -> Route:
     source, target = (con.start_node, 0), (con.goal_node, 0)
     if con.start_node == con.goal_node:
         return _route_from_edges(vc, [con.start_node], [])
-    path = _dijkstra_cells(vc.graph, source, target)
+    path = _dijkstra_cells(vc, source, target)
     if path is None:
         _raise_unreachable(vc)
         raise AssertionError  # unreachable: _raise_unreachable always raises
+    steps = {(a, b) for a, b in zip(path[:-1], path[1:], strict=True) if a[0] != b[0]}
+    best: dict[tuple[tuple[int, int], tuple[int, int]], tuple[float, int]] = {}
+    for a, b, _, d in vc.cell_arcs:  # the cheapest of parallel Type A arcs (first one on a tie)
+        w = float(d["weight"])  # type: ignore[arg-type]
+        if (a, b) in steps and ((a, b) not in best or w < best[(a, b)][0]):
+            best[(a, b)] = (w, int(d["edge"]))  # type: ignore[call-overload]
     node_ids = [path[0][0]]
     edge_ids: list[int] = []
     for a, b in zip(path[:-1], path[1:], strict=True):
         if a[0] == b[0]:
             continue  # Type B: change speed in place
-        best = min(vc.graph[a][b].values(), key=lambda d: d["weight"])
-        edge_ids.append(best["edge"])
+        edge_ids.append(best[(a, b)][1])
         node_ids.append(b[0])
     return _route_from_edges(vc, node_ids, edge_ids)
 

@@ -121,9 +121,11 @@ def test_create1_slow_turn_is_not_lost_to_truncation() -> None:
     assert truth == pytest.approx(math.radians(90.0), abs=1e-6)
     # The remaining error is the prediction's ramp-up (this synthetic robot turns at full rate at once).
     assert odo.pose.heading_rad == pytest.approx(truth, abs=math.radians(1.0))
-    raw = Odometry("create1", truncation="keep")  # naive summing of the same reports sees no turn
+    # Taking these dropped-remainder reports for firmware that keeps the remainder loses the turn: the
+    # estimate cannot pass the first unit the reports never confirm.
+    raw = Odometry("create1", truncation="keep")
     _create1_slow_turn(raw, math.radians(20.0), 4.5)
-    assert raw.pose.heading_rad == 0.0
+    assert abs(raw.pose.heading_rad) <= math.radians(1.0) + 1e-9
 
 
 def test_create1_without_a_command_uses_reports_as_they_are() -> None:

@@ -8,7 +8,10 @@ from typing import Any
 import pytest
 import serial
 
-from create_vc.driver import Create
+from create_vc.driver import DEFAULT_STREAM_IDS, Create, Model
+
+#: A Create 1 stream that carries distance/angle itself (so they are read every frame).
+C1_STREAM_WITH_ODOMETRY = (*DEFAULT_STREAM_IDS[Model.CREATE1], 19, 20)
 
 
 def sim_port(model: str, **params: object) -> Any:
@@ -127,11 +130,12 @@ def test_create2_with_wheel_gain_needs_calibration() -> None:
 
 
 def test_create1_slow_turn_with_dropped_remainders() -> None:
+    """The per-frame path: a stream that carries 19/20 itself, read (and truncated) every 15 ms."""
     port = sim_port("create1")  # remainder=drop is the Create 1 default
     sim = port.sim
     with Create(port, model="create1") as robot:
         robot.full()
-        robot.start_stream()
+        robot.start_stream(C1_STREAM_WITH_ODOMETRY)
         settle(robot, 3)
         zero_angle_frames = 0
         robot.spin(0.02)  # 0.155 rad/s = 8.9 deg/s: 0.13 deg per 15 ms frame, every report reads 0
@@ -161,12 +165,13 @@ def test_create1_square_with_dropped_remainders() -> None:
 
 
 def test_create1_naive_summing_would_fail_the_same_turn() -> None:
-    """The control for the test above: with the reports summed as sent, the slow turn is lost."""
+    """The control for the slow-turn test: read every frame as if the firmware kept the remainder (it
+    drops it), the estimate never passes the first unreported degree and the slow turn is lost."""
     port = sim_port("create1")
     sim = port.sim
     with Create(port, model="create1", remainder="keep") as robot:
         robot.full()
-        robot.start_stream()
+        robot.start_stream(C1_STREAM_WITH_ODOMETRY)
         robot.spin(0.02)
         t_end = robot.clock.now() + 5.0
         while robot.clock.now() < t_end:

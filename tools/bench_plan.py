@@ -102,7 +102,10 @@ def main(argv: list[str] | None = None) -> int:
     if paper.exists():
         t, plan = time_plan(load_mission(paper), max(args.repeat, 5))
         tr = plan.trajectory  # type: ignore[attr-defined]
-        print(f"paper_experiment.yaml: {t * 1e3:.1f} ms (goal < 50 ms), travel {tr.travel_time_s:.2f} s")
+        print(
+            f"paper_experiment.yaml: {t * 1e3:.1f} ms (goal < 50 ms: {t / 0.05:.2f} of it), "
+            f"travel {tr.travel_time_s:.2f} s"
+        )
     else:
         print(f"{paper} not found: skipping the paper-experiment timing")
 
@@ -118,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{nv:9d} {len(mission.world.obstacles):9d} {size:7.1f} {t * 1e3:9.1f} {tr.travel_time_s:9.2f} "
             f"{tr.length_m:9.2f} {plan.routes_realized:>3}/{plan.routes_considered:<3}"  # type: ignore[attr-defined]
-            + "  (routes {routes:.0f} / trajectory {trajectory:.0f} / certify {certify:.0f} ms)".format(
+            + "  (routes {routes:.0f} [roadmap {roadmap:.0f}] / trajectory {trajectory:.0f} / certify "
+            "{certify:.0f} ms)".format(
                 **{k: 1e3 * v for k, v in plan.timings_s.items()}  # type: ignore[attr-defined]
             )
         )
@@ -133,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
             f"  of which trajectory + certification: exponent {own_slope:.3f}, "
             f"{own[-1] * 1e3:.0f} ms at the largest"
         )
-        print(f"time at {xs[-1]} vertices: {ys[-1]:.3f} s (goal < 2 s at 10,000)")
+        print(f"time at {xs[-1]} vertices: {ys[-1]:.3f} s (goal < 2 s at 10,000: {ys[-1] / 2.0:.2f} of it)")
     return 0
 
 

@@ -704,7 +704,13 @@ def render(
     add(
         "DWA on the other missions: "
         + "; ".join(
-            f"{n}: " + ", ".join(f"{g} {r.outcome} {r.travel_time_s:.1f} s" for g, r in dwas[n].items())
+            f"{n}: "
+            + ", ".join(f"{g} {r.outcome} {r.travel_time_s:.1f} s" for g, r in dwas[n].items())
+            + (
+                f" (vc / best DWA = {vcs[n].exact.trajectory.travel_time_s / min(reached_times):.2f})"
+                if (reached_times := [r.travel_time_s for r in dwas[n].values() if r.reached])
+                else ""
+            )
             for n in MISSIONS
             if n not in TABLE1
         )

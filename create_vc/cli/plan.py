@@ -35,7 +35,8 @@ def summary_lines(plan) -> list[str]:  # type: ignore[no-untyped-def]
     lines.append(
         f"  certificate   : {'ok' if cert.ok else 'FAILED'}, "
         f"min braking margin {cert.min_braking_margin:.4f} m, "
-        f"max accel {cert.max_accel:.3f}/{cert.max_decel:.3f} m/s², {cert.samples_checked} samples"
+        f"max accel {cert.max_accel:.3f}/{cert.max_decel:.3f} m/s², "
+        f"max wheel {cert.max_wheel_speed:.3f} m/s, {cert.samples_checked} samples"
     )
     return lines
 

@@ -9,6 +9,14 @@ One-shot reads while a stream runs: the stream is paused (150 0), the bytes stil
 the stream parser (so no frame is lost), the input is flushed, the Query List is sent and its reply read,
 and the stream is resumed (150 1). The stall clock restarts at the resume, so the pause itself never
 counts as a stall. Each such read costs about one stream period plus the reply.
+
+Create 1 odometry (odometry.py): its stream carries no 19/20 (every read drops the fractions, so 15 ms
+reads hide slow turns); read_frame() instead queries them every ``odometry_read_s`` (default 0.5 s)
+together with every packet of the stream, and hands that reply out as a frame of its own
+(``SensorFrame.queried``), so the safety packets never pause for longer than the stream does: about two
+periods plus the link's latency. Between reads the odometry dead-reckons each frame from the commands.
+A reply that is short or implausible (a Query List reply has no checksum) is not used: that interval
+keeps its prediction. A stream that includes 19/20 itself is read every frame as before.
 """
 
 from __future__ import annotations
@@ -51,11 +59,17 @@ START_SETTLE_S = 0.05
 MODE_SETTLE_S = 0.03
 #: Handshake attempts (each waits ``timeout_s`` for the one-byte reply).
 CONNECT_ATTEMPTS = 3
+#: Create 1: read distance/angle (19/20) this often while streaming (s). Longer reads bound the hidden
+#: drift better (1 degree per read) but leave longer stretches to the prediction.
+ODOMETRY_READ_S = 0.5
+#: A queried 19/20 beyond what wheels at this speed (m/s) could do, plus a margin, is taken as corrupt.
+_PLAUSIBLE_WHEEL_MPS = 0.8
+_ODOMETRY_IDS = (19, 20)
 
-#: Default stream sets: bumps/drops, cliffs, battery, OI mode, requested velocities, and each model's
-#: odometry source (distance/angle on Create 1, encoders on Create 2). 47 bytes per frame on both.
+#: Default stream sets: bumps/drops, cliffs, battery, OI mode, requested velocities, and on Create 2 the
+#: encoders (47 bytes per frame). Create 1's distance/angle (19/20) are queried rarely instead (41 bytes).
 DEFAULT_STREAM_IDS: dict[Model, tuple[int, ...]] = {
-    Model.CREATE1: (7, 9, 10, 11, 12, 19, 20, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42),
+    Model.CREATE1: (7, 9, 10, 11, 12, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42),
     Model.CREATE2: (7, 9, 10, 11, 12, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42, 43, 44),
 }
 #: The group holding every packet of a model: 6 (ids 7..42) on Create 1, 100 (ids 7..58) on Create 2.
@@ -83,7 +97,8 @@ class Create:
     the model's: 57600 on Create 1, 115200 on Create 2) or an open pyserial port, which the Create then
     owns, sets to that baud, and closes. ``clock`` defaults to the port's ``clock`` attribute (the
     simulated port's time), else the monotonic wall clock; every wait goes through it. ``remainder``
-    says whether Create 1 firmware drops ("drop", the default) or keeps the fractions of packets 19/20.
+    says whether Create 1 firmware drops ("drop", the default) or keeps the fractions of packets 19/20;
+    ``odometry_read_s`` is how often a Create 1 stream queries them (0: never, the stream alone).
     """
 
     def __init__(
@@ -99,6 +114,7 @@ class Create:
         right_scale: float = 1.0,
         mode_report_workaround: bool | None = None,
         remainder: Truncation = "drop",
+        odometry_read_s: float = ODOMETRY_READ_S,
     ) -> None:
         try:
             self.model = as_model(model)
@@ -109,6 +125,9 @@ class Create:
             raise InputError(str(error)) from None
         if not timeout_s > 0:
             raise InputError(f"timeout_s must be positive, got {timeout_s!r}")
+        if not (math.isfinite(odometry_read_s) and odometry_read_s >= 0):
+            raise InputError(f"odometry_read_s must be 0 or more seconds, got {odometry_read_s!r}")
+        self.odometry_read_s = float(odometry_read_s)
         self.timeout_s = float(timeout_s)
         self.baud = baud if baud is not None else DEFAULT_BAUD[self.model]
         if isinstance(port, str):
@@ -144,6 +163,11 @@ class Create:
         # Odometry bookkeeping: clock time of the last reading fed to it.
         self._odometry_time_s: float | None = None
         self._frames_consecutive = False  # the last odometry reading was a frame of the running stream
+        self._odometry_read_due_s: float | None = None  # Create 1: next query of 19/20 (None: none)
+        self._counters_read_s: float | None = None  # clock time 19/20 were last read (reset on the robot)
+        self._read_phase = 0.0
+        self.odometry_reads = 0  # Create 1: queries of 19/20 used / rejected while streaming
+        self.odometry_reads_rejected = 0
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -434,8 +458,11 @@ class Create:
                 raise ValueError(f"{pid!r} is not a sensor packet or group on {self.model.value}")
         return checked
 
-    def _exchange(self, request: bytes, size: int, what: str) -> bytes:
-        """Send a request and read exactly ``size`` reply bytes, pausing a running stream around it."""
+    def _exchange(self, request: bytes, size: int, what: str, *, allow_short: bool = False) -> bytes:
+        """Send a request and read exactly ``size`` reply bytes, pausing a running stream around it.
+
+        A short reply is a DeviceError unless ``allow_short`` (then the caller gets what came).
+        """
         self._check_open()
         paused = self._streaming
         if paused:
@@ -449,7 +476,7 @@ class Create:
             if paused:
                 self._write(commands.pause_resume(True))
                 self._restart_stall_clock()
-        if len(data) < size:
+        if len(data) < size and not allow_short:
             raise DeviceError(
                 f"short reply from the robot on {self.port_name} to {what}: {len(data)} of {size} bytes "
                 f"within {self.timeout_s:g} s"
@@ -492,6 +519,14 @@ class Create:
             )
         data = commands.stream(self.model, chosen)
         self._check_open()
+        sparse = (
+            self.model is Model.CREATE1
+            and self.odometry_read_s > 0
+            and not any(pid in chosen for pid in (*_ODOMETRY_IDS, 1, 2, 6))
+        )
+        if sparse:
+            self._start_odometry_interval()
+        self._odometry_read_due_s = self.clock.now() + self.odometry_read_s if sparse else None
         self._flush_input()
         self._write(data)
         self._retire_parser()
@@ -508,6 +543,55 @@ class Create:
         self._write(commands.pause_resume(False))
         self._streaming = False
         self._pending.clear()
+        self._odometry_read_due_s = None
+
+    def _start_odometry_interval(self) -> None:
+        """Read 19/20 before a Create 1 stream starts, so the first interval starts now.
+
+        Counts from before any command (since power-on, a robot pushed by hand) are a baseline only.
+        """
+        values = self.query(_ODOMETRY_IDS) if self.odometry.commanded else None
+        if values is None:
+            self._exchange(commands.query_list(self.model, _ODOMETRY_IDS), 4, "Query List [19, 20]")
+            self._odometry_time_s = self._counters_read_s = self.clock.now()
+
+    def _read_odometry(self) -> None:
+        """Create 1: query 19/20 with every packet of the stream; queue the reply as a frame (see top)."""
+        ids = [*self._stream_ids, *_ODOMETRY_IDS]
+        size = sum(reply_size(self.model, pid) for pid in ids)
+        data = self._exchange(commands.query_list(self.model, ids), size, "Query List", allow_short=True)
+        now = self.clock.now()
+        self._odometry_read_due_s = now + self._next_read_interval()
+        dt = 0.0 if self._odometry_time_s is None else max(now - self._odometry_time_s, 0.0)
+        since = now - (self._counters_read_s if self._counters_read_s is not None else now)
+        self._counters_read_s = now
+        values = decode_query(self.model, ids, data) if len(data) == size else None
+        if values is None or not self._plausible(values[19], values[20], since):
+            self.odometry_reads_rejected += 1
+            self.odometry.skip_read(dt)  # the robot reset its counters: keep the prediction
+            self._odometry_time_s = now
+            self._frames_consecutive = False
+            return
+        self.odometry_reads += 1
+        self._absorb(values)
+        self._pending.append(
+            SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset, queried=True)
+        )
+
+    def _next_read_interval(self) -> float:
+        """``odometry_read_s`` varied over 0.75..1.25 of itself (a golden-ratio sequence, deterministic).
+
+        Steady motion over equal intervals would leave the same truncated fraction in every read; varied
+        intervals spread the fractions, so the odometry's gain fit averages them out instead of keeping
+        the same bias.
+        """
+        self._read_phase = (self._read_phase + 0.6180339887498949) % 1.0
+        return self.odometry_read_s * (0.75 + 0.5 * self._read_phase)
+
+    def _plausible(self, distance_mm: int, angle_deg: int, dt_s: float) -> bool:
+        reach_m = _PLAUSIBLE_WHEEL_MPS * dt_s + 0.02
+        turn_deg = math.degrees(2.0 * reach_m / self.odometry.wheel_base_m)
+        return abs(distance_mm) <= reach_m * 1000.0 and abs(angle_deg) <= turn_deg
 
     @property
     def streaming(self) -> bool:
@@ -545,6 +629,9 @@ class Create:
         self._check_open()
         if not self._streaming or self._parser is None:
             raise RuntimeError("read_frame() needs a running stream: call start_stream() first")
+        due = self._odometry_read_due_s
+        if not self._pending and due is not None and self.clock.now() >= due:
+            self._read_odometry()
         deadline = self._last_frame_s + STALL_PERIODS * STREAM_PERIOD_S + self._stall_grace_s
         while not self._pending:
             remaining = deadline - self.clock.now()
@@ -616,16 +703,24 @@ class Create:
         """
         stream_frame = time_s is not None
         now = self.clock.now() if time_s is None else time_s
+        if 19 in values or 20 in values:
+            self._counters_read_s = now
         if 35 in values:
             mode = self._modes.decode(values[35])
             if mode in (Mode.OFF, Mode.PASSIVE):
                 self.odometry.command(0.0, 0.0)  # the firmware stops the wheels in Passive
-        if Odometry.uses(values):
-            if stream_frame and self._frames_consecutive:
+        dead_reckon = stream_frame and self._odometry_read_due_s is not None and not Odometry.uses(values)
+        if Odometry.uses(values) or dead_reckon:
+            # Dead reckoning between Create 1 reads takes the clock's time (a lost frame must not lose
+            # time from the prediction the next read is compared with).
+            if stream_frame and self._frames_consecutive and not dead_reckon:
                 dt = STREAM_PERIOD_S
             else:
                 dt = 0.0 if self._odometry_time_s is None else max(now - self._odometry_time_s, 0.0)
-            self.odometry.update(values, dt)
+            if Odometry.uses(values):
+                self.odometry.update(values, dt)
+            else:  # a Create 1 frame between reads of 19/20
+                self.odometry.predict(dt)
             self._odometry_time_s = now
             self._frames_consecutive = stream_frame
         return values

@@ -15,12 +15,14 @@ class SensorFrame:
     """One valid stream frame: packet id -> value, stamped with the clock time it was parsed.
 
     ``mode_offset`` is the driver's correction for firmware that reports packet 35 one too high
-    (see create_vc.driver.modes); ``mode`` applies it.
+    (see create_vc.driver.modes); ``mode`` applies it. ``queried`` marks a Create 1 odometry read's
+    reply (the stream's packets plus 19/20, from a Query List: no checksum) handed out between frames.
     """
 
     time_s: float
     values: dict[int, int]
     mode_offset: int = field(default=0, repr=False)
+    queried: bool = False
 
     @property
     def bumps(self) -> BumpsWheelDrops:
