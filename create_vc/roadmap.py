@@ -20,8 +20,8 @@ lines and parabolic arcs are sampled in bulk; at 10,000 obstacle vertices that i
 edge at a time.
 
 Discretisation tolerance: every edge is a polyline with chords ≤ ``max_chord_m``. Parabolic arcs
-(point site vs segment site, focus distance p) are sampled evenly in arc length on each side of their
-apex, with chords h ≤ √(8·p·sagitta_m) too, so the chord's
+(point site vs segment site, focus distance p) also use steps h ≤ √(8·p·sagitta_m) along the directrix,
+so the chord's
 sagitta h²/(8·curvature radius) stays under ``sagitta_m``; the same bound is applied to the convex
 distance profile of point-point bisectors. With the default sagitta_m = 0.25 mm, the clearance
 linearly interpolated between polyline points is within 0.5 mm of the true clearance of the polyline
@@ -37,6 +37,7 @@ narrow for the robot) are kept in the topology with their saddle clearance; the 
 from __future__ import annotations
 
 import itertools
+import operator
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -317,73 +318,68 @@ def _pieces(p0: FloatArray, p1: FloatArray, step: FloatArray) -> tuple[FloatArra
     return p0[owner] + frac[:, None] * (p1 - p0)[owner], n + 1
 
 
-def _arc_length_param(w: FloatArray) -> FloatArray:
-    """A(w) = (w·√(1+w²) + asinh w)/2: arc length (in units of p) of y = (w² + 1)/2 from its apex."""
-    return 0.5 * (w * np.sqrt(1.0 + w * w) + np.arcsinh(w))
-
-
 def _parabola_pieces(focus: FloatArray, sa: FloatArray, sb: FloatArray, p0: FloatArray, p1: FloatArray,
                      max_chord: float, sagitta: float) -> tuple[FloatArray, NDArray[np.intp]]:
     """Polylines of many parabolic GVD arcs at once: (points, number of points per arc).
 
     Arc i runs from p0[i] to p1[i], equidistant from ``focus[i]`` and segment sa[i]→sb[i]. In the
-    frame of the directrix (u along it, focus height p) the arc is w ↦ (u_f + p·w, p·(w² + 1)/2). Each
-    arc is cut at its apex (w = 0, its clearance minimum, which becomes a polyline point) and every
-    piece is sampled evenly in arc length with steps ≤ min(max_chord, √(8·p·sagitta)), so every chord is
-    both ≤ max_chord and short enough that its sagitta stays under ``sagitta`` (curvature radius ≥ p).
-    The arc-length inverse is found by Newton's method. Boost's exact vertices are kept at both ends.
+    directrix frame (u along it, focus height p) it is u ↦ (u, ((u − u_f)² + p²)/(2p)). Steps in u are
+    h ≤ √(8·p·sagitta) (the sagitta of a chord is h²/(8p·√(1+w²)) ≤ sagitta, w the slope) and short
+    enough that the chord, at the slope of its end farther from the apex, is ≤ max_chord. The apex
+    (the arc's clearance minimum) is made a polyline point when the arc passes it, and Boost's exact
+    vertices are kept at both ends. All arcs advance one step per round (numpy over the arcs still
+    going), so the cost is a few array operations per point of the longest arc.
     """
     if len(focus) == 0:
         return np.zeros((0, 2)), np.zeros(0, dtype=np.intp)
-    tan = sb - sa
-    tan = tan / np.maximum(np.hypot(*tan.T), 1e-300)[:, None]
-    nrm = np.column_stack((-tan[:, 1], tan[:, 0]))
-    height = np.einsum("ij,ij->i", focus - sa, nrm)
-    nrm *= np.where(height < 0.0, -1.0, 1.0)[:, None]
-    p = np.abs(height)
+    d = sb - sa
+    t = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+    nrm = np.column_stack((-t[:, 1], t[:, 0]))
+    fa = focus - sa
+    nrm *= np.where(fa[:, 0] * nrm[:, 0] + fa[:, 1] * nrm[:, 1] < 0.0, -1.0, 1.0)[:, None]
+    p = fa[:, 0] * nrm[:, 0] + fa[:, 1] * nrm[:, 1]
+    uf = fa[:, 0] * t[:, 0] + fa[:, 1] * t[:, 1]
+    u0 = (p0[:, 0] - sa[:, 0]) * t[:, 0] + (p0[:, 1] - sa[:, 1]) * t[:, 1]
+    u1 = (p1[:, 0] - sa[:, 0]) * t[:, 0] + (p1[:, 1] - sa[:, 1]) * t[:, 1]
     flat = p < 1e-9  # focus on the directrix: the arc degenerates to its chord
     ps = np.where(flat, 1.0, p)
-    uf = np.einsum("ij,ij->i", focus - sa, tan)
-    w0 = (np.einsum("ij,ij->i", p0 - sa, tan) - uf) / ps
-    w1 = (np.einsum("ij,ij->i", p1 - sa, tan) - uf) / ps
-    apex = ~flat & (w0 * w1 < 0.0) & (np.abs(w0) * ps > 1e-12) & (np.abs(w1) * ps > 1e-12)
-    # Pieces: [w0, w1], or [w0, 0] and [0, w1] when the arc passes its apex.
-    arc = np.concatenate((np.arange(len(p)), np.flatnonzero(apex)))
-    pw0 = np.concatenate((w0, np.zeros(int(apex.sum()))))
-    pw1 = np.concatenate((np.where(apex, 0.0, w1), w1[apex]))
-    order = np.argsort(arc, kind="stable")
-    arc, pw0, pw1 = arc[order], pw0[order], pw1[order]
-    a0, a1 = _arc_length_param(pw0), _arc_length_param(pw1)
-    step = np.minimum(max_chord, np.sqrt(8.0 * ps[arc] * sagitta))
-    n = np.maximum(1, np.ceil(np.abs(a1 - a0) * ps[arc] / step)).astype(np.intp)
-    n[flat[arc]] = 1
-    owner = np.repeat(np.arange(len(n)), n + 1)
-    first = np.concatenate(([0], np.cumsum(n + 1)[:-1]))
-    frac = (np.arange(owner.size) - first[owner]) / n[owner]
-    target = a0[owner] + frac * (a1 - a0)[owner]
-    lo = np.minimum(pw0, pw1)[owner]
-    hi = np.maximum(pw0, pw1)[owner]
-    w = pw0[owner] + frac * (pw1 - pw0)[owner]  # start from the linear guess; A is increasing
-    for _ in range(30):
-        delta = (_arc_length_param(w) - target) / np.sqrt(1.0 + w * w)
-        w = np.clip(w - delta, lo, hi)
-        if float(np.max(np.abs(delta), initial=0.0)) < 1e-13:
-            break
-    arc_of = arc[owner]
-    u = uf[arc_of] + ps[arc_of] * w
-    pts = sa[arc_of] + u[:, None] * tan[arc_of] + (0.5 * ps[arc_of] * (w * w + 1.0))[:, None] * nrm[arc_of]
-    chord = flat[arc_of]
-    pts[chord] = np.where((frac[chord] < 0.5)[:, None], p0[arc_of[chord]], p1[arc_of[chord]])
-    # Boost's exact vertices at each arc's ends; drop the apex point repeated by an arc's second piece.
-    last = first + n
-    second = np.concatenate(([False], arc[1:] == arc[:-1]))
-    pts[first[~second]] = p0[arc[~second]]
-    final = np.concatenate((arc[1:] != arc[:-1], [True]))
-    pts[last[final]] = p1[arc[final]]
-    keep = np.ones(len(pts), dtype=bool)
-    keep[first[second]] = False
-    counts = np.bincount(arc_of[keep], minlength=len(p))
-    return pts[keep], counts
+    h_sag = np.sqrt(8.0 * ps * sagitta)
+    direction = np.where(u1 >= u0, 1.0, -1.0)
+    u = u0.copy()
+    rec_arc: list[NDArray[np.intp]] = []
+    rec_u: list[FloatArray] = []
+    live = np.flatnonzero(~flat)
+    while live.size:
+        dr, uu, uf_l, p_l, u1_l = direction[live], u[live], uf[live], ps[live], u1[live]
+        going = (u1_l - uu) * dr > 0
+        slope = np.abs(uu - uf_l) / p_l
+        h = np.minimum(h_sag[live], max_chord / np.sqrt(1.0 + slope * slope))
+        slope = np.maximum(slope, np.abs(uu + dr * h - uf_l) / p_l)
+        h = np.minimum(h, max_chord / np.sqrt(1.0 + slope * slope))
+        nxt = uu + dr * h
+        to_apex = ((uf_l - uu) * dr > 1e-12) & ((nxt - uf_l) * dr > 0) & ((u1_l - uf_l) * dr > 1e-12)
+        nxt = np.where(to_apex, uf_l, nxt)
+        going &= (nxt - u1_l) * dr < -1e-12
+        live = live[going]
+        rec_arc.append(live)
+        rec_u.append(nxt[going])
+        u[live] = nxt[going]
+    inner_arc = np.concatenate(rec_arc) if rec_arc else np.zeros(0, dtype=np.intp)
+    inner_u = np.concatenate(rec_u) if rec_u else np.zeros(0)
+    # Per arc: u0, its inner points in the order found (a stable sort by arc keeps it), then u1.
+    n_arcs = len(p)
+    arc_ids = np.concatenate((np.arange(n_arcs), inner_arc, np.arange(n_arcs)))
+    rank = np.concatenate((np.zeros(n_arcs), np.ones(inner_arc.size), np.full(n_arcs, 2.0)))
+    values = np.concatenate((u0, inner_u, u1))
+    order = np.lexsort((rank, arc_ids))
+    arc_ids, values = arc_ids[order], values[order]
+    w = ((values - uf[arc_ids]) ** 2 + ps[arc_ids] ** 2) / (2.0 * ps[arc_ids])
+    pts = sa[arc_ids] + values[:, None] * t[arc_ids] + w[:, None] * nrm[arc_ids]
+    counts = np.bincount(arc_ids, minlength=n_arcs)
+    first = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    pts[first] = p0
+    pts[first + counts - 1] = p1
+    return pts, counts
 
 
 def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArray, workspace: Workspace,
@@ -520,7 +516,9 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
     for (x1, y1), (x2, y2) in segments:
         pv.AddSegment([[x1 / factor, y1 / factor], [x2 / factor, y2 / factor]])
     pv.Construct()
-    vertices = np.array([[v.X, v.Y] for v in pv.GetVertices()], dtype=float).reshape(-1, 2)
+    boost_vertices = pv.GetVertices()
+    vertices = np.fromiter(itertools.chain.from_iterable(map(operator.attrgetter("X", "Y"), boost_vertices)),
+                           float, 2 * len(boost_vertices)).reshape(-1, 2)
     raw = _primary_edges(pv, vertices, segments / factor, workspace, origin, factor, max_chord_m, sagitta_m)
     raw = [r for r in raw if r.a != r.b or len(r.points) > 2]
     vertex_xy = {v: vertices[v] for r in raw for v in (r.a, r.b)}

@@ -6,9 +6,9 @@ them, every query works with the distance to the nearest wall or obstacle edge a
 v_lim(q) = min(max_speed, d⁻¹(clearance(q))) with d(v) from create_vc.braking (DESIGN.md, "The method").
 
 Distances are signed: positive in the free space, negative inside an obstacle or outside the boundary.
-Vectorized queries ask an STRtree of the wall segments for each point's nearest segment (exact, O(log S)
-per point); shapely.distance against the whole wall geometry is O(S) per point and took 0.47 s for
-5000 points among 10,000 segments.
+Vectorized queries use shapely.distance against the prepared wall geometry, which is fastest up to about
+2000 wall segments; beyond, an STRtree of the segments gives each point's nearest segment (exact, and
+4x faster at 10,000 segments).
 """
 
 from __future__ import annotations
@@ -34,6 +34,12 @@ def _rings(geometry: shapely.Geometry) -> list[FloatArray]:
         rings.append(np.asarray(polygon.exterior.coords, dtype=float))
         rings.extend(np.asarray(hole.coords, dtype=float) for hole in polygon.interiors)
     return rings
+
+
+#: Above this many wall segments, distance queries go through an STRtree of the segments. On 5000
+#: points: shapely.distance against the prepared walls 1.2 ms (8 segments), 14 ms (1000), 35 ms (3000),
+#: 102 ms (10,000); the tree's nearest query about 20-25 ms at any size.
+_TREE_MIN_SEGMENTS = 2000
 
 
 def _merge_obstacles(polygons: list[shapely.Polygon]) -> shapely.Geometry:
@@ -70,8 +76,9 @@ class Workspace:
         self._segments: FloatArray = (
             np.concatenate(segments, axis=0) if segments else np.zeros((0, 2, 2))
         )  # (S, 2, 2): start and end of every wall segment
-        # One tree of the wall segments: nearest-segment queries cost O(log S) per point.
-        self._tree = shapely.STRtree(shapely.linestrings(self._segments)) if len(self._segments) else None
+        # Many walls: a tree of the segments answers nearest-segment queries in O(log S) per point.
+        many = len(self._segments) > _TREE_MIN_SEGMENTS
+        self._tree = shapely.STRtree(shapely.linestrings(self._segments)) if many else None
 
     @classmethod
     def from_mission(cls, mission: Mission) -> Workspace:
@@ -102,7 +109,7 @@ class Workspace:
     # ---- point queries ---------------------------------------------------------------------------
 
     def _unsigned_distance(self, pts: FloatArray) -> FloatArray:
-        """Euclidean distance from each point (N, 2) to the nearest wall segment (STRtree nearest)."""
+        """Euclidean distance from each point (N, 2) to the nearest wall segment."""
         if self._tree is None or len(pts) == 0:
             return np.asarray(shapely.distance(self.walls, shapely.points(pts)), dtype=float).reshape(-1)
         _, dist = self._tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)

@@ -1,4 +1,4 @@
-"""Bulk sampling of parabolic GVD arcs: points on the parabola, chord bounds, apex and exact end points."""
+"""Bulk sampling of parabolic GVD arcs: points on the parabola, chord and sagitta bounds, apex, end points."""
 
 from __future__ import annotations
 
@@ -60,10 +60,15 @@ def test_parabola_pieces_lie_on_the_arc_within_the_chord_bounds(arcs) -> None:
         to_line = (poly - arrays[1][k]) @ n
         np.testing.assert_allclose(to_focus, to_line, atol=1e-9 * (1.0 + to_line.max()))
         chords = np.hypot(*np.diff(poly, axis=0).T)
-        bound = min(MAX_CHORD, math.sqrt(8.0 * heights[k] * SAGITTA))
-        assert chords.max() <= bound * (1 + 1e-9) + 1e-12
+        assert chords.max() <= MAX_CHORD * (1 + 1e-9) + 1e-12
         u = (poly - arrays[1][k]) @ t
         assert np.all(np.diff(u) * np.sign(ws[k][1] - ws[k][0]) > 0), "monotone along the directrix"
+        # Steps along the directrix ≤ √(8·p·sagitta): the chord's sagitta h²/(8p√(1+w²)) ≤ sagitta.
+        assert np.abs(np.diff(u)).max() <= math.sqrt(8.0 * heights[k] * SAGITTA) * (1 + 1e-9) + 1e-12
+        mid = 0.5 * (poly[:-1] + poly[1:])
+        # Focus distance minus directrix distance at chord middles: at most twice the chord's sagitta.
+        sag = np.abs(np.hypot(*(mid - arrays[0][k]).T) - (mid - arrays[1][k]) @ n)
+        assert sag.max() <= 2.0 * SAGITTA * (1 + 1e-6) + 1e-12
         w0, w1 = ws[k]
         if w0 * w1 < 0 and min(abs(w0), abs(w1)) * heights[k] > 1e-9:
             apex = arrays[0][k] - 0.5 * heights[k] * n  # the apex lies half way from focus to directrix

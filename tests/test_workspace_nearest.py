@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from roadmap_worlds import ROBOT, box
 
+from create_vc import workspace as workspace_module
 from create_vc.mission import World
 from create_vc.workspace import Workspace, _merge_obstacles
 
@@ -17,10 +18,18 @@ from create_vc.workspace import Workspace, _merge_obstacles
        st.integers(0, 2**31 - 1))
 def test_tree_distance_equals_the_distance_to_the_whole_wall(boxes, seed) -> None:
     obstacles = tuple(box(x, y, min(x + s, 5.8), min(y + s, 3.8)) for x, y, s in boxes)
-    ws = Workspace(World(box(0, 0, 6, 4), obstacles), ROBOT)
+    world = World(box(0, 0, 6, 4), obstacles)
+    saved = workspace_module._TREE_MIN_SEGMENTS
+    workspace_module._TREE_MIN_SEGMENTS = 0  # force the tree path on this small world
+    try:
+        ws = Workspace(world, ROBOT)
+    finally:
+        workspace_module._TREE_MIN_SEGMENTS = saved
+    assert ws._tree is not None
     pts = np.random.default_rng(seed).uniform([-0.5, -0.5], [6.5, 4.5], (200, 2))
     truth = shapely.distance(ws.walls, shapely.points(pts))
     np.testing.assert_allclose(ws._unsigned_distance(pts), truth, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(Workspace(world, ROBOT)._unsigned_distance(pts), truth, rtol=0, atol=1e-12)
 
 
 def test_merge_is_the_union_for_disjoint_and_for_overlapping_obstacles() -> None:

@@ -64,16 +64,24 @@ def random_mission(n_vertices: int, seed: int = 0) -> Mission:
     )
 
 
+#: Best CPU time (process_time) of the last ``time_plan`` call: less sensitive than wall time to other
+#: processes sharing the cores (this machine has two, often shared).
+LAST_CPU_S = math.nan
+
+
 def time_plan(mission: Mission, repeat: int) -> tuple[float, object]:
-    """Best wall time of ``repeat`` runs after a warm-up, and the plan of that run."""
+    """Best wall time of ``repeat`` runs after a warm-up, and the plan of that run (CPU: LAST_CPU_S)."""
+    global LAST_CPU_S
     plan_mission(mission)  # warm-up
-    best, plan = math.inf, None
+    best, plan, cpu = math.inf, None, math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = plan_mission(mission)
         elapsed = time.perf_counter() - t0
+        cpu = min(cpu, time.process_time() - c0)
         if elapsed < best:
             best, plan = elapsed, result
+    LAST_CPU_S = cpu
     return best, plan
 
 
@@ -103,15 +111,15 @@ def main(argv: list[str] | None = None) -> int:
         t, plan = time_plan(load_mission(paper), max(args.repeat, 5))
         tr = plan.trajectory  # type: ignore[attr-defined]
         print(
-            f"paper_experiment.yaml: {t * 1e3:.1f} ms (goal < 50 ms: {t / 0.05:.2f} of it), "
-            f"travel {tr.travel_time_s:.2f} s"
+            f"paper_experiment.yaml: {t * 1e3:.1f} ms (goal < 50 ms: {t / 0.05:.2f} of it; CPU "
+            f"{LAST_CPU_S * 1e3:.1f} ms), travel {tr.travel_time_s:.2f} s"
         )
     else:
         print(f"{paper} not found: skipping the paper-experiment timing")
 
-    header = ("vertices", "obstacles", "room m", "plan ms", "travel s", "length m")
+    header = ("vertices", "obstacles", "room m", "plan ms", "cpu ms", "travel s", "length m")
     print(" ".join(f"{h:>9}" for h in header) + "  routes")
-    xs, ys, own = [], [], []
+    xs, ys, own, cpus = [], [], [], []
     for n in args.sizes:
         mission = random_mission(n, args.seed)
         t, plan = time_plan(mission, args.repeat)
@@ -119,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         nv = sum(len(o) for o in mission.world.obstacles)
         size = mission.world.boundary[1][0]
         print(
-            f"{nv:9d} {len(mission.world.obstacles):9d} {size:7.1f} {t * 1e3:9.1f} {tr.travel_time_s:9.2f} "
+            f"{nv:9d} {len(mission.world.obstacles):9d} {size:9.1f} {t * 1e3:9.1f} {LAST_CPU_S * 1e3:9.1f} "
+            f"{tr.travel_time_s:9.2f} "
             f"{tr.length_m:9.2f} {plan.routes_realized:>3}/{plan.routes_considered:<3}"  # type: ignore[attr-defined]
             + "  (routes {routes:.0f} [roadmap {roadmap:.0f}] / trajectory {trajectory:.0f} / certify "
             "{certify:.0f} ms)".format(
@@ -128,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         xs.append(nv)
         ys.append(t)
+        cpus.append(LAST_CPU_S)
         own.append(plan.timings_s["trajectory"] + plan.timings_s["certify"])  # type: ignore[attr-defined]
     if len(xs) >= 2:
         slope = float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
@@ -137,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
             f"  of which trajectory + certification: exponent {own_slope:.3f}, "
             f"{own[-1] * 1e3:.0f} ms at the largest"
         )
-        print(f"time at {xs[-1]} vertices: {ys[-1]:.3f} s (goal < 2 s at 10,000: {ys[-1] / 2.0:.2f} of it)")
+        print(f"time at {xs[-1]} vertices: {ys[-1]:.3f} s (goal < 2 s at 10,000: {ys[-1] / 2.0:.2f} of it; "
+              f"CPU {cpus[-1]:.3f} s, exponent {float(np.polyfit(np.log(xs), np.log(cpus), 1)[0]):.3f})")
     return 0
 
 

@@ -69,12 +69,20 @@ def describe(m: Mission) -> str:
 # ------------------------------------------------------------------------------------------ files
 
 
+def _public_mode(tmp: str) -> None:
+    """mkstemp creates 0600 files; give the result the usual mode (0666 minus the umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+
+
 def write_text_atomic(path: Path, text: str) -> None:
     """Write a text file via a temp file in the same folder and os.replace (never half-written)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             stream.write(text)
+        _public_mode(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -87,6 +95,7 @@ def save_figure(fig: Any, path: Path) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, format="png")
+        _public_mode(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -805,6 +814,8 @@ def render(
             else:
                 row += " — |"
         add(row)
+    add("")
+    add("![Reference paths on the experiment and office missions](reference_paths.png)")
     add("")
     add(
         "Reference braking margin (min c(q) − d(v) at its samples, exact clearance): "

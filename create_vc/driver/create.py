@@ -60,8 +60,10 @@ MODE_SETTLE_S = 0.03
 #: Handshake attempts (each waits ``timeout_s`` for the one-byte reply).
 CONNECT_ATTEMPTS = 3
 #: Create 1: read distance/angle (19/20) this often while streaming (s). Longer reads bound the hidden
-#: drift better (1 degree per read) but leave longer stretches to the prediction.
+#: drift better (1 degree per read) but leave longer stretches to the prediction. The angle, whose
+#: truncation hides a slow turn, is read less often than the distance (``angle_read_s``).
 ODOMETRY_READ_S = 0.5
+ANGLE_READ_S = 3.0
 #: A queried 19/20 beyond what wheels at this speed (m/s) could do, plus a margin, is taken as corrupt.
 _PLAUSIBLE_WHEEL_MPS = 0.8
 _ODOMETRY_IDS = (19, 20)
@@ -115,6 +117,7 @@ class Create:
         mode_report_workaround: bool | None = None,
         remainder: Truncation = "drop",
         odometry_read_s: float = ODOMETRY_READ_S,
+        angle_read_s: float = ANGLE_READ_S,
     ) -> None:
         try:
             self.model = as_model(model)
@@ -127,7 +130,10 @@ class Create:
             raise InputError(f"timeout_s must be positive, got {timeout_s!r}")
         if not (math.isfinite(odometry_read_s) and odometry_read_s >= 0):
             raise InputError(f"odometry_read_s must be 0 or more seconds, got {odometry_read_s!r}")
+        if not (math.isfinite(angle_read_s) and angle_read_s >= odometry_read_s):
+            raise InputError(f"angle_read_s must be at least odometry_read_s, got {angle_read_s!r}")
         self.odometry_read_s = float(odometry_read_s)
+        self.angle_read_s = float(angle_read_s)
         self.timeout_s = float(timeout_s)
         self.baud = baud if baud is not None else DEFAULT_BAUD[self.model]
         if isinstance(port, str):
@@ -164,8 +170,9 @@ class Create:
         self._odometry_time_s: float | None = None
         self._frames_consecutive = False  # the last odometry reading was a frame of the running stream
         self._odometry_read_due_s: float | None = None  # Create 1: next query of 19/20 (None: none)
-        self._counters_read_s: float | None = None  # clock time 19/20 were last read (reset on the robot)
-        self._read_phase = 0.0
+        self._angle_read_due_s = 0.0  # Create 1: the next odometry read that includes 20
+        self._counters_read_s: dict[int, float] = {}  # clock time 19 / 20 were last read (reset then)
+        self._read_phase = [0.0, 0.0]
         self.odometry_reads = 0  # Create 1: queries of 19/20 used / rejected while streaming
         self.odometry_reads_rejected = 0
 
@@ -526,7 +533,8 @@ class Create:
         )
         if sparse:
             self._start_odometry_interval()
-        self._odometry_read_due_s = self.clock.now() + self.odometry_read_s if sparse else None
+        self._odometry_read_due_s = self.clock.now() + self._next_read_interval(0) if sparse else None
+        self._angle_read_due_s = self.clock.now() + self._next_read_interval(1)
         self._flush_input()
         self._write(data)
         self._retire_parser()
@@ -553,45 +561,61 @@ class Create:
         values = self.query(_ODOMETRY_IDS) if self.odometry.commanded else None
         if values is None:
             self._exchange(commands.query_list(self.model, _ODOMETRY_IDS), 4, "Query List [19, 20]")
-            self._odometry_time_s = self._counters_read_s = self.clock.now()
+            self._odometry_time_s = self.clock.now()
+            self._counters_read_s = dict.fromkeys(_ODOMETRY_IDS, self._odometry_time_s)
 
     def _read_odometry(self) -> None:
-        """Create 1: query 19/20 with every packet of the stream; queue the reply as a frame (see top)."""
-        ids = [*self._stream_ids, *_ODOMETRY_IDS]
+        """Create 1: query 19 (and 20 when due) with every packet of the stream; the reply is a frame."""
+        angle = self.clock.now() >= self._angle_read_due_s
+        counters = _ODOMETRY_IDS if angle else _ODOMETRY_IDS[:1]
+        ids = [*self._stream_ids, *counters]
         size = sum(reply_size(self.model, pid) for pid in ids)
         data = self._exchange(commands.query_list(self.model, ids), size, "Query List", allow_short=True)
         now = self.clock.now()
-        self._odometry_read_due_s = now + self._next_read_interval()
+        self._odometry_read_due_s = now + self._next_read_interval(0)
+        if angle:
+            self._angle_read_due_s = now + self._next_read_interval(1)
         dt = 0.0 if self._odometry_time_s is None else max(now - self._odometry_time_s, 0.0)
-        since = now - (self._counters_read_s if self._counters_read_s is not None else now)
-        self._counters_read_s = now
+        since = {pid: now - self._counters_read_s.get(pid, now) for pid in counters}
         values = decode_query(self.model, ids, data) if len(data) == size else None
-        if values is None or not self._plausible(values[19], values[20], since):
+        bad = (
+            counters
+            if values is None
+            else tuple(p for p in counters if not self._plausible(p, values[p], since[p]))
+        )
+        if bad:
             self.odometry_reads_rejected += 1
-            self.odometry.skip_read(dt)  # the robot reset its counters: keep the prediction
+            self.odometry.skip_read(dt, bad)  # the robot reset those counters: keep the prediction
             self._odometry_time_s = now
             self._frames_consecutive = False
+            for pid in bad:
+                self._counters_read_s[pid] = now
+        if values is None:
             return
         self.odometry_reads += 1
-        self._absorb(values)
+        self._absorb({pid: v for pid, v in values.items() if pid not in bad})
         self._pending.append(
             SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset, queried=True)
         )
 
-    def _next_read_interval(self) -> float:
-        """``odometry_read_s`` varied over 0.75..1.25 of itself (a golden-ratio sequence, deterministic).
+    def _next_read_interval(self, which: int) -> float:
+        """The distance (0) or angle (1) read interval, varied over 0.75..1.25 of its setting by a
+        golden-ratio sequence (deterministic).
 
         Steady motion over equal intervals would leave the same truncated fraction in every read; varied
         intervals spread the fractions, so the odometry's gain fit averages them out instead of keeping
         the same bias.
         """
-        self._read_phase = (self._read_phase + 0.6180339887498949) % 1.0
-        return self.odometry_read_s * (0.75 + 0.5 * self._read_phase)
+        self._read_phase[which] = (self._read_phase[which] + 0.6180339887498949) % 1.0
+        base = self.odometry_read_s if which == 0 else self.angle_read_s
+        return base * (0.75 + 0.5 * self._read_phase[which])
 
-    def _plausible(self, distance_mm: int, angle_deg: int, dt_s: float) -> bool:
-        reach_m = _PLAUSIBLE_WHEEL_MPS * dt_s + 0.02
-        turn_deg = math.degrees(2.0 * reach_m / self.odometry.wheel_base_m)
-        return abs(distance_mm) <= reach_m * 1000.0 and abs(angle_deg) <= turn_deg
+    def _plausible(self, packet: int, value: int, since_s: float) -> bool:
+        """Whether a queried 19 (mm) or 20 (degrees) is within what the wheels could do in ``since_s``."""
+        reach_m = _PLAUSIBLE_WHEEL_MPS * since_s + 0.02
+        if packet == 19:
+            return abs(value) <= reach_m * 1000.0
+        return abs(value) <= math.degrees(2.0 * reach_m / self.odometry.wheel_base_m)
 
     @property
     def streaming(self) -> bool:
@@ -703,8 +727,9 @@ class Create:
         """
         stream_frame = time_s is not None
         now = self.clock.now() if time_s is None else time_s
-        if 19 in values or 20 in values:
-            self._counters_read_s = now
+        for pid in _ODOMETRY_IDS:
+            if pid in values:
+                self._counters_read_s[pid] = now
         if 35 in values:
             mode = self._modes.decode(values[35])
             if mode in (Mode.OFF, Mode.PASSIVE):

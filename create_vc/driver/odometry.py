@@ -39,7 +39,6 @@ the motion since the last read. Reports taken before any command are summed as t
 from __future__ import annotations
 
 import math
-import os
 from collections import deque
 from collections.abc import Mapping
 from typing import Literal, NamedTuple
@@ -53,8 +52,13 @@ Truncation = Literal["drop", "keep"]
 VELOCITY_WINDOW_S = 0.1
 #: Create 1 wheel-gain fit: reads are forgotten with this time constant (s of read intervals), and a
 #: gain is only used once the fit holds this much commanded travel (m, root of the weighted squares).
-GAIN_MEMORY_S = float(os.environ.get('ODO_MEM', '30'))
-GAIN_MIN_TRAVEL_M = 0.1
+GAIN_MEMORY_S = 60.0
+#: The prior's weight: a gain of 1 known to about 2 % (1 / 0.02^2), so that a direction the reads have
+#: not yet measured (all straight driving, say) stays at 1.
+GAIN_PRIOR_WEIGHT = 2500.0
+#: Standard deviation of a truncated report's reading (a uniform unit: 1/sqrt(12)), in m and rad.
+_SIGMA_M = 0.001 / math.sqrt(12.0)
+_SIGMA_RAD = math.radians(1.0) / math.sqrt(12.0)
 #: A learned gain never leaves this band: beyond it the wheel is blocked or broken, not mismatched.
 GAIN_BAND = (0.8, 1.25)
 
@@ -86,16 +90,6 @@ def reconcile_truncated(reported: int, predicted: float) -> float:
     if reported < 0:
         return min(max(predicted, reported - 1.0), float(reported))
     return min(max(predicted, -1.0), 1.0)
-
-
-import os
-MODE = os.environ.get("ODO_MODE", "clamp")
-def OBSERVE(report, counter, pred):
-    if MODE == "clamp":
-        return counter
-    if MODE == "hybrid":
-        return counter if counter == pred else _interval_middle(report, counter)
-    return _interval_middle(report, counter)
 
 
 def _interval_middle(report: int, counter: float) -> float:
@@ -163,13 +157,17 @@ class Odometry:
         self._last_direction = [1.0, 1.0]  # each wheel's last direction of motion (model)
         self._recent: deque[tuple[float, float, float]] = deque()
         self._recent_dt = 0.0
-        # Create 1 interval since the last 19/20 read: its start pose and its predicted steps, each
-        # (dt_s, left_m, right_m, left_cmd_m, right_cmd_m) in counter space (before the calibration
-        # scales): predicted travel with the learned gain, and commanded-model travel without it.
-        self._interval_start = self._pose
-        self._steps: list[tuple[float, float, float, float, float]] = []
+        # Create 1: the steps since the older of the last distance and angle reads, from ``_base_pose``;
+        # each [dt_s, distance_mm, angle_deg, left_cmd_m, right_cmd_m] in counter space (before the
+        # calibration scales): the best estimate so far, and the commanded-model travel (no gain).
+        # ``_open[c]`` is the index of the first step channel c (0 distance, 1 angle) has not measured.
+        self._base_pose = self._pose
+        self._steps: list[list[float]] = []
+        self._open = [0, 0]
         self._remainder = [0.0, 0.0]  # the robot's kept fractions of 19 (mm) and 20 (deg), estimated
-        self._gain_fit = [[0.0, 0.0], [0.0, 0.0]]  # per wheel: sum(w c y), sum(w c^2), metres
+        # Gain fit: normal equations of weighted least squares in (left gain, right gain), with a prior.
+        self._normal = [[GAIN_PRIOR_WEIGHT, 0.0], [0.0, GAIN_PRIOR_WEIGHT]]
+        self._rhs = [GAIN_PRIOR_WEIGHT, GAIN_PRIOR_WEIGHT]
         self._gain = [1.0, 1.0]
 
     # --- state -------------------------------------------------------------------------------------
@@ -202,8 +200,9 @@ class Odometry:
         self._model_mps = [0.0, 0.0]
         self._recent.clear()
         self._recent_dt = 0.0
-        self._interval_start = self._pose
+        self._base_pose = self._pose
         self._steps.clear()
+        self._open = [0, 0]
 
     def command(self, left_mps: float, right_mps: float) -> None:
         """Tell the odometry the wheel speeds the robot was commanded (the Create 1 prediction's input)."""
@@ -214,17 +213,20 @@ class Odometry:
         """True once a command was given (the Create 1 prediction has an input)."""
         return self._command is not None
 
-    def skip_read(self, dt_s: float) -> Pose2D:
-        """A Create 1 read was lost (the robot reset its counters): the interval keeps its prediction."""
+    def skip_read(self, dt_s: float, channels: tuple[int, ...] = (19, 20)) -> Pose2D:
+        """A Create 1 read of ``channels`` was lost (the robot reset those counters): keep the prediction."""
         self.predict(dt_s)
-        self._interval_start, self._steps = self._pose, []
-        self._remainder = [0.0, 0.0]
+        for packet in channels:
+            channel = packet - 19
+            self._open[channel] = len(self._steps)
+            self._remainder[channel] = 0.0
+        self._trim()
         return self._pose
 
     @staticmethod
     def uses(values: Mapping[int, int]) -> bool:
-        """True if a frame holds what an update needs: encoders 43+44, or distance 19 + angle 20."""
-        return (43 in values and 44 in values) or (19 in values and 20 in values)
+        """True if a frame holds what an update needs: encoders 43+44, or distance 19 and/or angle 20."""
+        return (43 in values and 44 in values) or 19 in values or 20 in values
 
     # --- integration -------------------------------------------------------------------------------
 
@@ -235,8 +237,8 @@ class Odometry:
         """
         if 43 in frame_values and 44 in frame_values:
             left_m, right_m = self._from_encoders(frame_values[43], frame_values[44], dt_s)
-        elif 19 in frame_values and 20 in frame_values:
-            return self._measure(frame_values[19], frame_values[20], dt_s)
+        elif (19 in frame_values or 20 in frame_values) and self._prev_counts is None:
+            return self._measure(frame_values.get(19), frame_values.get(20), dt_s)
         else:
             return self._pose
         left_m *= self.left_scale
@@ -267,86 +269,105 @@ class Odometry:
     def predict(self, dt_s: float) -> Pose2D:
         """Dead-reckon ``dt_s`` from the commanded wheel speeds (Create 1 between reads of 19/20).
 
-        Nothing moves before the first command. The step is kept until the next read corrects it.
+        Nothing moves before the first command. The step is kept until the reads have corrected it.
         """
         if self._command is None or dt_s <= 0:
             return self._pose
         left_cmd, right_cmd = self._predict_travel(dt_s)
         left, right = left_cmd * self._gain[0], right_cmd * self._gain[1]
-        self._steps.append((dt_s, left, right, left_cmd, right_cmd))
-        distance, dtheta = self._body_motion(left, right)
+        step = [dt_s, (left + right) / 2.0 * 1000.0, math.degrees((right - left) / self.wheel_base_m)]
+        self._steps.append([*step, left_cmd, right_cmd])
+        distance, dtheta = self._body_motion(step[1], step[2])
         self._pose = advance(self._pose, distance, dtheta)
         self._remember(dt_s, distance, dtheta)
         return self._pose
 
-    def _body_motion(self, left_m: float, right_m: float) -> tuple[float, float]:
-        """Counter-space wheel travel to (distance, heading change), through the calibration scales."""
-        left_m *= self.left_scale
-        right_m *= self.right_scale
-        return (left_m + right_m) / 2.0, (right_m - left_m) / self.wheel_base_m
-
-    def _measure(self, distance_mm: int, angle_deg: int, dt_s: float) -> Pose2D:
-        """Close the interval since the last read with its reports of 19 (mm) and 20 (degrees)."""
-        self.predict(dt_s)
-        if self._command is None:  # never commanded: nothing to reconcile with, sum as reported
-            left, right = self._wheels(float(distance_mm), float(angle_deg))
-            distance, dtheta = self._body_motion(left, right)
-            self._pose = advance(self._pose, distance, dtheta)
-            self._remember(dt_s, distance, dtheta)
-            self._interval_start, self._steps = self._pose, []
-            return self._pose
-        steps = self._steps
-        left_p = sum(s[1] for s in steps)
-        right_p = sum(s[2] for s in steps)
-        predicted = ((left_p + right_p) / 2.0 * 1000.0, math.degrees((right_p - left_p) / self.wheel_base_m))
-        estimate: list[float] = []
-        observed: list[float] = []
-        for i, (report, p) in enumerate(zip((distance_mm, angle_deg), predicted, strict=True)):
-            kept = self._remainder[i] if self.truncation == "keep" else 0.0
-            counter = reconcile_truncated(report, kept + p)
-            estimate.append(counter - kept)
-            if self.truncation == "keep":
-                self._remainder[i] = counter - report
-                observed.append(float(report))  # kept remainders telescope: the sum of reports is exact
-            else:
-                observed.append(OBSERVE(report, counter, kept + p))
-        self._fit_gains(self._wheels(*observed), steps)
-        # Re-integrate the interval with the corrections spread in proportion to each step's wheel travel.
-        weights = [abs(s[1]) + abs(s[2]) for s in steps]
-        total = sum(weights)
-        if total <= 0.0:
-            weights, total = [s[0] for s in steps], sum(s[0] for s in steps)
-        if total <= 0.0 or not steps:
-            steps = [(0.0, 0.0, 0.0, 0.0, 0.0)]
-            weights, total = [1.0], 1.0
-        d_fix, a_fix = estimate[0] - predicted[0], estimate[1] - predicted[1]
-        pose = self._interval_start
-        for step, weight in zip(steps, weights, strict=True):
-            share = weight / total
-            d_mm = (step[1] + step[2]) / 2.0 * 1000.0 + d_fix * share
-            a_deg = math.degrees((step[2] - step[1]) / self.wheel_base_m) + a_fix * share
-            pose = advance(pose, *self._body_motion(*self._wheels(d_mm, a_deg)))
-        self._pose = pose
-        self._interval_start, self._steps = pose, []
-        return pose
-
-    def _wheels(self, distance_mm: float, angle_deg: float) -> tuple[float, float]:
-        """(distance mm, angle deg) to each wheel's travel in metres (counter space)."""
+    def _body_motion(self, distance_mm: float, angle_deg: float) -> tuple[float, float]:
+        """Counter-space (distance mm, angle deg) to the body's (distance m, heading change rad), through
+        each wheel's calibration scale."""
         d = distance_mm / 1000.0
         half_diff = self.wheel_base_m * math.radians(angle_deg) / 2.0
-        return d - half_diff, d + half_diff
+        left_m, right_m = (d - half_diff) * self.left_scale, (d + half_diff) * self.right_scale
+        return (left_m + right_m) / 2.0, (right_m - left_m) / self.wheel_base_m
 
-    def _fit_gains(self, observed: tuple[float, float], steps: list[tuple[float, ...]]) -> None:
-        """Fold one read into each wheel's forgetting least-squares gain (observed ~ gain * commanded)."""
-        duration = sum(s[0] for s in steps)
-        forget = math.exp(-duration / GAIN_MEMORY_S)
-        for wheel in (0, 1):
-            commanded = sum(s[3 + wheel] for s in steps)
-            fit = self._gain_fit[wheel]
-            fit[0] = forget * fit[0] + commanded * observed[wheel]
-            fit[1] = forget * fit[1] + commanded * commanded
-            if fit[1] >= GAIN_MIN_TRAVEL_M**2:
-                self._gain[wheel] = min(GAIN_BAND[1], max(GAIN_BAND[0], fit[0] / fit[1]))
+    def _measure(self, distance_mm: int | None, angle_deg: int | None, dt_s: float) -> Pose2D:
+        """Close the distance and/or angle interval since their last reads with the reports (mm, degrees)."""
+        self.predict(dt_s)
+        if self._command is None:  # never commanded: nothing to reconcile with, sum as reported
+            distance, dtheta = self._body_motion(float(distance_mm or 0), float(angle_deg or 0))
+            self._pose = advance(self._pose, distance, dtheta)
+            self._remember(dt_s, distance, dtheta)
+            self._base_pose, self._steps, self._open = self._pose, [], [0, 0]
+            return self._pose
+        for channel, report in enumerate((distance_mm, angle_deg)):
+            if report is not None:
+                self._close(channel, report)
+        # Re-integrate every step still held from the base pose with the corrected motions.
+        pose = self._base_pose
+        for step in self._steps:
+            pose = advance(pose, *self._body_motion(step[1], step[2]))
+        self._pose = pose
+        self._trim()
+        return pose
+
+    def _close(self, channel: int, report: int) -> None:
+        """Reconcile one channel's interval with its report, spread the correction, fold it into the fit."""
+        steps = self._steps[self._open[channel] :]
+        self._open[channel] = len(self._steps)
+        if not steps:
+            return
+        predicted = sum(step[1 + channel] for step in steps)
+        kept = self._remainder[channel] if self.truncation == "keep" else 0.0
+        counter = reconcile_truncated(report, kept + predicted)
+        estimate = counter - kept
+        if self.truncation == "keep":
+            self._remainder[channel] = counter - report
+            observed = float(report)  # kept remainders telescope: the sum of reports is exact
+        elif counter == kept + predicted:
+            observed = estimate  # the prediction agrees with the report: nothing to learn
+        else:  # the report contradicts the prediction: the middle of its interval is an unbiased reading
+            observed = _interval_middle(report, counter)
+        weights = [abs(step[3]) + abs(step[4]) for step in steps]
+        total = sum(weights)
+        if total <= 0.0:
+            weights, total = [step[0] for step in steps], sum(step[0] for step in steps)
+        fix = estimate - predicted
+        for step, weight in zip(steps, weights, strict=True):
+            step[1 + channel] += fix * weight / total
+        left = sum(step[3] for step in steps)
+        right = sum(step[4] for step in steps)
+        if channel == 0:  # distance (m) = (gL l + gR r) / 2
+            row, y, sigma = (left / 2.0, right / 2.0), observed / 1000.0, _SIGMA_M
+        else:  # angle (rad) = (gR r - gL l) / wheel base
+            row, y = (-left / self.wheel_base_m, right / self.wheel_base_m), math.radians(observed)
+            sigma = _SIGMA_RAD
+        self._fit(row, y, 1.0 / sigma**2, sum(step[0] for step in steps))
+
+    def _fit(self, row: tuple[float, float], y: float, weight: float, duration_s: float) -> None:
+        """One observation y ~ row . (gL, gR) into the forgetting least squares; solve for the gains."""
+        forget = math.exp(-duration_s / GAIN_MEMORY_S)
+        a, b = self._normal, self._rhs
+        for i in (0, 1):
+            b[i] = forget * b[i] + (1.0 - forget) * GAIN_PRIOR_WEIGHT + weight * row[i] * y
+            for j in (0, 1):
+                prior = GAIN_PRIOR_WEIGHT if i == j else 0.0
+                a[i][j] = forget * a[i][j] + (1.0 - forget) * prior + weight * row[i] * row[j]
+        det = a[0][0] * a[1][1] - a[0][1] * a[1][0]
+        if det <= 0.0:
+            return
+        gains = ((a[1][1] * b[0] - a[0][1] * b[1]) / det, (a[0][0] * b[1] - a[1][0] * b[0]) / det)
+        self._gain = [min(GAIN_BAND[1], max(GAIN_BAND[0], g)) for g in gains]
+
+    def _trim(self) -> None:
+        """Fold the steps both channels have measured into the base pose."""
+        done = min(self._open)
+        if done:
+            pose = self._base_pose
+            for step in self._steps[:done]:
+                pose = advance(pose, *self._body_motion(step[1], step[2]))
+            self._base_pose = pose
+            del self._steps[:done]
+            self._open = [i - done for i in self._open]
 
     def _predict_travel(self, dt_s: float) -> tuple[float, float]:
         """Each wheel's travel over ``dt_s`` as its speed ramps toward the command (trapezoid rule)."""
