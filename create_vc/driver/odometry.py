@@ -56,6 +56,8 @@ GAIN_MEMORY_S = 60.0
 #: The prior's weight: a gain of 1 known to about 2 % (1 / 0.02^2), so that a direction the reads have
 #: not yet measured (all straight driving, say) stays at 1.
 GAIN_PRIOR_WEIGHT = 2500.0
+#: A prediction this far (units) outside a report's interval is wrong, not just late or early by a few ms.
+CONTRADICTION_UNITS = float(__import__("os").environ.get("CU", "0.3"))
 #: Standard deviation of a truncated report's reading (a uniform unit: 1/sqrt(12)), in m and rad.
 _SIGMA_M = 0.001 / math.sqrt(12.0)
 _SIGMA_RAD = math.radians(1.0) / math.sqrt(12.0)
@@ -323,8 +325,10 @@ class Odometry:
         if self.truncation == "keep":
             self._remainder[channel] = counter - report
             observed = float(report)  # kept remainders telescope: the sum of reports is exact
-        elif counter == kept + predicted:
-            observed = estimate  # the prediction agrees with the report: nothing to learn
+        elif abs(counter - kept - predicted) <= CONTRADICTION_UNITS:
+            # The prediction agrees with the report, or nearly (timing: the robot reads its counters a
+            # reply's transmit time before the host sees them): learn only the clamp's correction.
+            observed = estimate
         else:  # the report contradicts the prediction: the middle of its interval is an unbiased reading
             observed = _interval_middle(report, counter)
         weights = [abs(step[3]) + abs(step[4]) for step in steps]
