@@ -11,13 +11,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 
-def braking_distance(speed_mps: ArrayLike, decel_mps2: float, reaction_time_s: float = 0.0) -> NDArray[np.float64]:
+def braking_distance(
+    speed_mps: ArrayLike, decel_mps2: float, reaction_time_s: float = 0.0
+) -> NDArray[np.float64]:
     """Distance in m needed to stop from ``speed_mps`` at ``decel_mps2`` after ``reaction_time_s``."""
     v = np.abs(np.asarray(speed_mps, dtype=float))
     return v * v / (2.0 * decel_mps2) + reaction_time_s * v
 
 
-def stoppable_speed(clearance_m: ArrayLike, decel_mps2: float, reaction_time_s: float = 0.0) -> NDArray[np.float64]:
+def stoppable_speed(
+    clearance_m: ArrayLike, decel_mps2: float, reaction_time_s: float = 0.0
+) -> NDArray[np.float64]:
     """Highest speed in m/s whose braking distance fits in ``clearance_m`` (0 where clearance ≤ 0)."""
     c = np.maximum(np.asarray(clearance_m, dtype=float), 0.0)
     a, t = decel_mps2, reaction_time_s

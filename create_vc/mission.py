@@ -19,6 +19,7 @@ import shapely.validation
 import yaml
 
 from create_vc.errors import InputError
+from create_vc.files import read_text
 
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
@@ -293,13 +294,7 @@ def mission_from_dict(data: object, source: str) -> Mission:
 def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read and validate a mission YAML file; raises InputError with a one-line message on any problem."""
     source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8") as stream:
-            text = stream.read()
-    except OSError as error:
-        raise InputError(f"{source}: cannot read the mission file ({error.strerror or error})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{source}: not a text (UTF-8) file") from None
+    text = read_text(source, "mission file")
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:

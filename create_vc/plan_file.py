@@ -14,16 +14,16 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from create_vc.errors import CreateVcError, InputError
+from create_vc.errors import InputError
+from create_vc.files import read_text, write_atomic
 from create_vc.mission import Mission, mission_from_dict, mission_to_dict
 from create_vc.trajectory import ArcSegment, LineSegment, Segment, TurnInPlace
 
@@ -109,47 +109,6 @@ def _jsonable(value: Any) -> Any:
         f = float(value)
         return _r(f) if math.isfinite(f) else None
     return value
-
-
-def write_atomic(
-    path: str | os.PathLike[str], write: Callable[[IO[bytes]], object], what: str = "file"
-) -> None:
-    """Write a file through ``write`` into a temp file beside it, then os.replace: never half-written."""
-    target = Path(os.fspath(path))
-    directory = target.parent if str(target.parent) else Path(".")
-    try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    except OSError as error:
-        raise InputError(f"{target}: cannot write the {what} ({error.strerror or error})") from None
-    try:
-        os.chmod(tmp_name, 0o666 & ~_current_umask())  # mkstemp makes 0600; give the usual mode
-        with os.fdopen(fd, "wb") as stream:
-            write(stream)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(tmp_name, target)
-    except CreateVcError:
-        _unlink(tmp_name)
-        raise
-    except OSError as error:
-        _unlink(tmp_name)
-        raise InputError(f"{target}: cannot write the {what} ({error.strerror or error})") from None
-    except BaseException:
-        _unlink(tmp_name)
-        raise
-
-
-def _current_umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _unlink(name: str) -> None:
-    try:
-        os.unlink(name)
-    except OSError:
-        pass
 
 
 def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
@@ -356,13 +315,7 @@ def plan_from_dict(data: Any, source: str) -> PlanFile:
 def load_plan(path: str | os.PathLike[str]) -> PlanFile:
     """Read and validate a plan file; raises InputError (one line, naming file and field) on any problem."""
     source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8") as stream:
-            text = stream.read()
-    except OSError as error:
-        raise InputError(f"{source}: cannot read the plan file ({error.strerror or error})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{source}: not a text (UTF-8) file") from None
+    text = read_text(source, "plan file")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:

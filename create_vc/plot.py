@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from create_vc.errors import InputError
-from create_vc.plan_file import write_atomic
+from create_vc.files import write_atomic
 
 if TYPE_CHECKING:
     from create_vc.planner import Plan

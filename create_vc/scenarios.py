@@ -9,10 +9,11 @@ never drift apart.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import yaml
+
+from create_vc.files import write_text_atomic
 
 Point = list[float]
 
@@ -197,11 +198,4 @@ def write_mission(path: str | os.PathLike[str], mission: dict[str, object], comm
     target = Path(path)
     header = "".join(f"# {line}".rstrip() + "\n" for line in comment.strip().splitlines())
     text = header + yaml.safe_dump(mission, sort_keys=False, default_flow_style=None, width=100)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(target, text, "mission file")

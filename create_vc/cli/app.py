@@ -6,8 +6,6 @@ Subcommand modules in this package import ``app`` from here and register with ``
 
 from __future__ import annotations
 
-from typing import Optional
-
 import typer
 
 from create_vc import __version__
@@ -38,7 +36,7 @@ def _show_version(value: bool) -> None:
 
 @app.callback()
 def _root(
-    version: Optional[bool] = typer.Option(  # noqa: UP007 - typer needs Optional on 3.10
+    version: bool | None = typer.Option(
         None, "--version", callback=_show_version, is_eager=True, help="Show the version and exit."
     ),
     debug: bool = typer.Option(False, "--debug", help="Show a traceback on errors."),

@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ import numpy as np
 from create_vc.braking import braking_distance
 from create_vc.errors import InputError
 from create_vc.executive.telemetry import FORMAT
+from create_vc.files import read_text, write_atomic
 
 
 @dataclass
@@ -40,13 +40,7 @@ class RunData:
 def load_run(path: str | os.PathLike[str]) -> RunData:
     """Parse a JSONL run log; InputError naming the file and line on anything malformed."""
     source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8") as stream:
-            lines = stream.readlines()
-    except OSError as error:
-        raise InputError(f"{source}: cannot read the run log ({error.strerror or error})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{source}: not a text (UTF-8) file; expected a create-vc run log") from None
+    lines = read_text(source, "create-vc run log").splitlines(keepends=True)
     header: dict[str, Any] | None = None
     data = RunData(source, {}, [])
     for number, line in enumerate(lines, 1):
@@ -228,14 +222,7 @@ def plot_run(run: RunData, path: str | os.PathLike[str]) -> None:
     ax_speed.legend(loc="best", fontsize=8)
     fig.suptitle(format_summary(run).splitlines()[0], fontsize=10)
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(prefix=".report-", suffix="." + suffix, dir=str(target.parent))
-    os.close(fd)
     try:
-        fig.savefig(tmp, format=suffix, dpi=110)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        write_atomic(target, lambda stream: fig.savefig(stream, format=suffix, dpi=110), "report figure")
     finally:
         plt.close(fig)
