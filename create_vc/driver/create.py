@@ -173,6 +173,7 @@ class Create:
         self._angle_read_due_s = 0.0  # Create 1: the next odometry read that includes 20
         self._counters_read_s: dict[int, float] = {}  # clock time 19 / 20 were last read (reset then)
         self._read_phase = [0.0, 0.0]
+        self._tick_s: float | None = None  # a robot tick time (the last stream frame's, less its transmit)
         self.odometry_reads = 0  # Create 1: queries of 19/20 used / rejected while streaming
         self.odometry_reads_rejected = 0
 
@@ -575,7 +576,16 @@ class Create:
         self._odometry_read_due_s = now + self._next_read_interval(0)
         if angle:
             self._angle_read_due_s = now + self._next_read_interval(1)
-        dt = 0.0 if self._odometry_time_s is None else max(now - self._odometry_time_s, 0.0)
+        # The robot's counters move at its 15 ms ticks: the reply holds the motion up to the last tick
+        # before the query was served. Frames are stamped on arrival (tick + their transmit time), so
+        # the read is stamped on that grid too, or the interval would claim up to a tick of motion that
+        # belongs to the next one.
+        stamp = now
+        if self._tick_s is not None:
+            served = now - size * 10.0 / self.baud
+            ticks = math.floor((served - self._tick_s) / STREAM_PERIOD_S + 1e-6)
+            stamp = min(now, self._tick_s + ticks * STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud)
+        dt = 0.0 if self._odometry_time_s is None else max(stamp - self._odometry_time_s, 0.0)
         since = {pid: now - self._counters_read_s.get(pid, now) for pid in counters}
         values = decode_query(self.model, ids, data) if len(data) == size else None
         bad = (
@@ -586,14 +596,14 @@ class Create:
         if bad:
             self.odometry_reads_rejected += 1
             self.odometry.skip_read(dt, bad)  # the robot reset those counters: keep the prediction
-            self._odometry_time_s = now
+            self._odometry_time_s = stamp
             self._frames_consecutive = False
             for pid in bad:
                 self._counters_read_s[pid] = now
         if values is None:
             return
         self.odometry_reads += 1
-        self._absorb({pid: v for pid, v in values.items() if pid not in bad})
+        self._absorb({pid: v for pid, v in values.items() if pid not in bad}, read_time_s=stamp)
         self._pending.append(
             SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset, queried=True)
         )
@@ -697,6 +707,7 @@ class Create:
                     self._modes.decode(values[35])  # a raw 4 latches the +1 correction
                 self._pending.append(SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset))
                 self._absorb(values, now)
+            self._tick_s = now - self._frame_bytes * 10.0 / self.baud
             self._last_frame_s = now
             self._stall_grace_s = 0.0
 
@@ -718,7 +729,9 @@ class Create:
         """The odometry pose (``odometry.pose``)."""
         return self.odometry.pose
 
-    def _absorb(self, values: dict[int, int], time_s: float | None = None) -> dict[int, int]:
+    def _absorb(
+        self, values: dict[int, int], time_s: float | None = None, *, read_time_s: float | None = None
+    ) -> dict[int, int]:
         """Feed a reading to the odometry (every read of 19/20 resets them on the robot, so none is lost).
 
         Consecutive stream frames are one OI cycle apart on the robot, so their interval is taken as
@@ -727,6 +740,8 @@ class Create:
         """
         stream_frame = time_s is not None
         now = self.clock.now() if time_s is None else time_s
+        if read_time_s is not None:
+            now = read_time_s
         for pid in _ODOMETRY_IDS:
             if pid in values:
                 self._counters_read_s[pid] = now

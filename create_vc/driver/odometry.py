@@ -57,7 +57,11 @@ GAIN_MEMORY_S = 60.0
 #: not yet measured (all straight driving, say) stays at 1.
 GAIN_PRIOR_WEIGHT = 2500.0
 #: A prediction this far (units) outside a report's interval is wrong, not just late or early by a few ms.
-CONTRADICTION_UNITS = float(__import__("os").environ.get("CU", "0.3"))
+#: Angle intervals kept for re-estimation when the gains change (about a minute at 3 s reads).
+ANGLE_HISTORY = 20
+#: A learned gain is used once it differs from 1 by this many of its standard deviations.
+GAIN_SIGNIFICANCE = 3.0
+CONTRADICTION_UNITS = 0.3
 #: Standard deviation of a truncated report's reading (a uniform unit: 1/sqrt(12)), in m and rad.
 _SIGMA_M = 0.001 / math.sqrt(12.0)
 _SIGMA_RAD = math.radians(1.0) / math.sqrt(12.0)
@@ -160,8 +164,9 @@ class Odometry:
         self._recent: deque[tuple[float, float, float]] = deque()
         self._recent_dt = 0.0
         # Create 1: the steps since the older of the last distance and angle reads, from ``_base_pose``;
-        # each [dt_s, distance_mm, angle_deg, left_cmd_m, right_cmd_m] in counter space (before the
-        # calibration scales): the best estimate so far, and the commanded-model travel (no gain).
+        # each [dt_s, distance_mm, angle_deg, left_cmd_m, right_cmd_m, revision] in counter space (before
+        # the calibration scales): the best estimate so far, the commanded-model travel (no gain), and
+        # 1.0 for a heading revision (_revise_headings), which no read reconciles.
         # ``_open[c]`` is the index of the first step channel c (0 distance, 1 angle) has not measured.
         self._base_pose = self._pose
         self._steps: list[list[float]] = []
@@ -171,6 +176,9 @@ class Odometry:
         self._normal = [[GAIN_PRIOR_WEIGHT, 0.0], [0.0, GAIN_PRIOR_WEIGHT]]
         self._rhs = [GAIN_PRIOR_WEIGHT, GAIN_PRIOR_WEIGHT]
         self._gain = [1.0, 1.0]
+        # Recent closed angle intervals ("drop" only): [report, left_cmd_m, right_cmd_m, estimate_deg],
+        # re-estimated when the gains change (see _revise_headings).
+        self._angle_history: deque[list[float]] = deque(maxlen=ANGLE_HISTORY)
 
     # --- state -------------------------------------------------------------------------------------
 
@@ -278,7 +286,7 @@ class Odometry:
         left_cmd, right_cmd = self._predict_travel(dt_s)
         left, right = left_cmd * self._gain[0], right_cmd * self._gain[1]
         step = [dt_s, (left + right) / 2.0 * 1000.0, math.degrees((right - left) / self.wheel_base_m)]
-        self._steps.append([*step, left_cmd, right_cmd])
+        self._steps.append([*step, left_cmd, right_cmd, 0.0])
         distance, dtheta = self._body_motion(step[1], step[2])
         self._pose = advance(self._pose, distance, dtheta)
         self._remember(dt_s, distance, dtheta)
@@ -318,7 +326,7 @@ class Odometry:
         self._open[channel] = len(self._steps)
         if not steps:
             return
-        predicted = sum(step[1 + channel] for step in steps)
+        predicted = sum(step[1 + channel] for step in steps if not step[5])
         kept = self._remainder[channel] if self.truncation == "keep" else 0.0
         counter = reconcile_truncated(report, kept + predicted)
         estimate = counter - kept
@@ -337,7 +345,7 @@ class Odometry:
             weights, total = [step[0] for step in steps], sum(step[0] for step in steps)
         fix = estimate - predicted
         for step, weight in zip(steps, weights, strict=True):
-            step[1 + channel] += fix * weight / total
+            step[1 + channel] += fix * weight / total if total > 0.0 else 0.0
         left = sum(step[3] for step in steps)
         right = sum(step[4] for step in steps)
         if channel == 0:  # distance (m) = (gL l + gR r) / 2
@@ -345,7 +353,29 @@ class Odometry:
         else:  # angle (rad) = (gR r - gL l) / wheel base
             row, y = (-left / self.wheel_base_m, right / self.wheel_base_m), math.radians(observed)
             sigma = _SIGMA_RAD
+        if channel == 1 and self.truncation == "drop":
+            self._angle_history.append([float(report), left, right, estimate])
+        before = tuple(self._gain)
         self._fit(row, y, 1.0 / sigma**2, sum(step[0] for step in steps))
+        if tuple(self._gain) != before:
+            self._revise_headings()
+
+    def _revise_headings(self) -> None:
+        """Re-estimate the recent angle intervals with the new gains, each kept within its own report.
+
+        A turn hidden before the gains were known (a mismatched motor during the first seconds) is
+        otherwise never recovered: later reads only measure later increments. The change of heading is
+        applied as a turn at the current pose: rotating the past would move the pose by centimetres at once.
+        """
+        delta = 0.0
+        for entry in self._angle_history:
+            report, left, right, used = entry
+            predicted = math.degrees((self._gain[1] * right - self._gain[0] * left) / self.wheel_base_m)
+            revised = reconcile_truncated(int(report), predicted)
+            delta += revised - used
+            entry[3] = revised
+        if delta:  # a turn in place now (a marked step no read reconciles), so no position jumps
+            self._steps.append([0.0, 0.0, delta, 0.0, 0.0, 1.0])
 
     def _fit(self, row: tuple[float, float], y: float, weight: float, duration_s: float) -> None:
         """One observation y ~ row . (gL, gR) into the forgetting least squares; solve for the gains."""
@@ -360,7 +390,12 @@ class Odometry:
         if det <= 0.0:
             return
         gains = ((a[1][1] * b[0] - a[0][1] * b[1]) / det, (a[0][0] * b[1] - a[1][0] * b[0]) / det)
-        self._gain = [min(GAIN_BAND[1], max(GAIN_BAND[0], g)) for g in gains]
+        sigmas = (math.sqrt(a[1][1] / det), math.sqrt(a[0][0] / det))  # from the inverse normal matrix
+        # A gain is used only once it differs from nominal significantly: perfect wheels stay exact.
+        self._gain = [
+            min(GAIN_BAND[1], max(GAIN_BAND[0], g)) if abs(g - 1.0) > GAIN_SIGNIFICANCE * sigma else 1.0
+            for g, sigma in zip(gains, sigmas, strict=True)
+        ]
 
     def _trim(self) -> None:
         """Fold the steps both channels have measured into the base pose."""
