@@ -203,3 +203,110 @@ def test_reversal_keeps_the_old_direction_until_the_wheel_passes_zero(true_accel
     assert naive_error > 0.03  # the firmware's counting really misleads a plain difference
     tolerance = 0.002 if true_accel == 1.5 else 0.02  # a wrong ramp guess errs only near zero speed
     assert odo.pose.x_m == pytest.approx(truth, abs=tolerance)
+
+
+# --- Create 1 sparse reads (predict between reads, reconcile at a read) -------------------------------
+
+
+class _SlowTurnRobot:
+    """A synthetic Create 1 driving straight while its left wheel runs ``gain`` times the command.
+
+    Its counters accumulate the true motion; a read returns them truncated toward zero and drops
+    (or keeps) the fraction, like the firmware.
+    """
+
+    def __init__(self, odo: Odometry, gain: float, keep: bool = False, speed: float = 0.3) -> None:
+        self.odo, self.gain, self.keep, self.speed = odo, gain, keep, speed
+        self.heading_deg = 0.0
+        self.truth = Pose2D(0.0, 0.0, 0.0)
+        self._counter = [0.0, 0.0]
+        odo.command(speed, speed)
+
+    def run(self, seconds: float, read_every: int, angle_every: int, dt: float = 0.015) -> None:
+        base = self.odo.wheel_base_m
+        for frame in range(1, round(seconds / dt) + 1):
+            left, right = self.speed * self.gain * dt, self.speed * dt
+            turn = math.degrees((right - left) / base)
+            self.heading_deg += turn
+            self.truth = advance(self.truth, (left + right) / 2, math.radians(turn))
+            self._counter[0] += (left + right) / 2 * 1000.0
+            self._counter[1] += turn
+            report: dict[int, int] = {}
+            if frame % read_every == 0:
+                report[19] = self._read(0)
+            if frame % angle_every == 0:
+                report[20] = self._read(1)
+            if report:
+                self.odo.update(report, dt)
+            else:
+                self.odo.predict(dt)
+
+    def _read(self, channel: int) -> int:
+        value = math.trunc(self._counter[channel])
+        self._counter[channel] = self._counter[channel] - value if self.keep else 0.0
+        return value
+
+
+def test_create1_sparse_reads_see_the_turn_that_frame_reads_lose() -> None:
+    wheel_accel_mps2 = 1e9  # the synthetic robot is at speed at once
+    sparse = Odometry("create1", wheel_accel_mps2=wheel_accel_mps2)
+    robot = _SlowTurnRobot(sparse, gain=1.03)
+    robot.run(20.0, read_every=33, angle_every=200)
+    assert robot.heading_deg < -35.0  # the mismatch really turned the robot
+    # Within 1.5 deg and 8 cm after 20 s (6 m): the first angle read (3 s of unknown drift) costs up to
+    # one degree; the heading revision after learning cannot move the positions already passed.
+    assert math.degrees(sparse.pose.heading_rad) == pytest.approx(robot.heading_deg, abs=1.5)
+    assert (
+        math.hypot(sparse.pose.x_m - robot.truth.x_m, sparse.pose.y_m - robot.truth.y_m) < 0.08
+    )  # over 4.4-6 m of travel
+    left, right = sparse.wheel_gains
+    assert left / right == pytest.approx(1.03, abs=0.003)
+    every_frame = Odometry("create1", wheel_accel_mps2=wheel_accel_mps2)
+    control = _SlowTurnRobot(every_frame, gain=1.03)
+    control.run(20.0, read_every=1, angle_every=1)
+    assert abs(math.degrees(every_frame.pose.heading_rad)) < 1.0  # 0.03 deg per frame: all reads 0
+
+
+@pytest.mark.parametrize("keep", [False, True])
+def test_create1_sparse_reads_with_either_remainder_rule(keep: bool) -> None:
+    odo = Odometry("create1", truncation="keep" if keep else "drop", wheel_accel_mps2=1e9)
+    robot = _SlowTurnRobot(odo, gain=0.97, keep=keep)
+    robot.run(15.0, read_every=33, angle_every=150)
+    assert math.degrees(odo.pose.heading_rad) == pytest.approx(robot.heading_deg, abs=1.5)
+    assert (
+        math.hypot(odo.pose.x_m - robot.truth.x_m, odo.pose.y_m - robot.truth.y_m) < 0.08
+    )  # over 4.4-6 m of travel
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    truth_deg=st.floats(-40.0, 40.0),
+    commanded_deg=st.floats(-40.0, 40.0),
+    steps=st.integers(1, 200),
+)
+def test_one_read_bounds_the_interval_whatever_the_prediction(
+    truth_deg: float, commanded_deg: float, steps: int
+) -> None:
+    """A read puts the interval's turn within one degree of the truth (two for a 0 report), and the
+    heading it ends with is the reconciled estimate whatever the prediction said."""
+    odo = Odometry("create1", wheel_accel_mps2=1e9)
+    base, dt = odo.wheel_base_m, 0.015
+    omega = math.radians(commanded_deg) / (steps * dt)
+    odo.command(-omega * base / 2, omega * base / 2)
+    for _ in range(steps - 1):
+        odo.predict(dt)
+    odo.update({19: 0, 20: math.trunc(truth_deg)}, dt)
+    width = 2.0 if math.trunc(truth_deg) == 0 else 1.0
+    assert abs(math.degrees(odo.pose.heading_rad) - truth_deg) <= width + 1e-6
+
+
+def test_a_lost_read_keeps_the_prediction_and_the_next_interval_starts_fresh() -> None:
+    odo = Odometry("create1", wheel_accel_mps2=1e9)
+    odo.command(0.2, 0.2)
+    for _ in range(10):
+        odo.predict(0.015)
+    odo.skip_read(0.015)
+    predicted = 0.2 * (0.165 - 0.015 / 2)  # the first step ramps from rest (trapezoid)
+    assert odo.pose.x_m == pytest.approx(predicted)
+    odo.update({19: 30, 20: 0}, 0.15)  # the next read covers only the time since the lost one
+    assert odo.pose.x_m == pytest.approx(predicted + 0.030, abs=1e-3)

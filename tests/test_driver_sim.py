@@ -156,7 +156,8 @@ def test_stream_frames_carry_the_default_packets() -> None:
     with Create(sim_port("create1"), model="create1") as robot:
         robot.start_stream()
         frame = robot.read_frame()
-        assert set(frame.values) == {7, 9, 10, 11, 12, 19, 20, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42}
+        # Create 1 streams no distance/angle: they are queried every ~0.5 s instead (create.py).
+        assert set(frame.values) == {7, 9, 10, 11, 12, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42}
         assert frame.mode is Mode.PASSIVE and not frame.cliff and not frame.wheel_drop
         assert not frame.bumps.any_bump
 

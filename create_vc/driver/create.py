@@ -10,13 +10,17 @@ the stream parser (so no frame is lost), the input is flushed, the Query List is
 and the stream is resumed (150 1). The stall clock restarts at the resume, so the pause itself never
 counts as a stall. Each such read costs about one stream period plus the reply.
 
-Create 1 odometry (odometry.py): its stream carries no 19/20 (every read drops the fractions, so 15 ms
-reads hide slow turns); read_frame() instead queries them every ``odometry_read_s`` (default 0.5 s)
-together with every packet of the stream, and hands that reply out as a frame of its own
-(``SensorFrame.queried``), so the safety packets never pause for longer than the stream does: about two
-periods plus the link's latency. Between reads the odometry dead-reckons each frame from the commands.
-A reply that is short or implausible (a Query List reply has no checksum) is not used: that interval
-keeps its prediction. A stream that includes 19/20 itself is read every frame as before.
+Create 1 odometry (odometry.py): its default stream carries no 19/20 (every read drops the fractions,
+so 15 ms reads hide slow turns); read_frame() instead queries 19 every ``odometry_read_s`` (default
+0.5 s) and 20 every ``angle_read_s`` (default 3 s), each varied over 0.75..1.25 of itself, together with
+every packet of the stream, and hands that reply out as a frame of its own (``SensorFrame.queried``), so
+the safety packets are never silent for long: at most 35 ms between frames on the simulator, plus the
+link's one-way latency (the stall check's grace covers the resume). Between reads the odometry
+dead-reckons each frame from the commands. A reply that is short or implausible (a Query List reply has
+no checksum) is not used: its interval keeps the prediction. A stream that includes 19/20 (or a group
+holding them) is read every frame instead, as before; ``odometry_read_s=0`` turns the queries off.
+start_stream() on Create 1 first reads 19/20 once, so counts from before the first command (a robot
+pushed by hand) are only a baseline.
 """
 
 from __future__ import annotations
@@ -64,6 +68,10 @@ CONNECT_ATTEMPTS = 3
 #: truncation hides a slow turn, is read less often than the distance (``angle_read_s``).
 ODOMETRY_READ_S = 0.5
 ANGLE_READ_S = 3.0
+#: Where on the tick grid a read's counters end, relative to a frame's arrival stamp (s). The robot's
+#: exact instant is not observable from the host; -2 ms was chosen on the simulator, where it leaves the
+#: perfect-wheel missions within 4 mm (0 ms: up to 11 mm; no grid at all: up to 18 mm).
+READ_STAMP_OFFSET_S = -0.002
 #: A queried 19/20 beyond what wheels at this speed (m/s) could do, plus a margin, is taken as corrupt.
 _PLAUSIBLE_WHEEL_MPS = 0.8
 _ODOMETRY_IDS = (19, 20)
@@ -584,7 +592,8 @@ class Create:
         if self._tick_s is not None:
             served = now - size * 10.0 / self.baud
             ticks = math.floor((served - self._tick_s) / STREAM_PERIOD_S + 1e-6)
-            stamp = min(now, self._tick_s + ticks * STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud)
+            stamp = self._tick_s + ticks * STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud
+            stamp = min(now, stamp + READ_STAMP_OFFSET_S)
         dt = 0.0 if self._odometry_time_s is None else max(stamp - self._odometry_time_s, 0.0)
         since = {pid: now - self._counters_read_s.get(pid, now) for pid in counters}
         values = decode_query(self.model, ids, data) if len(data) == size else None

@@ -15,25 +15,33 @@ sent since connect) the counts are taken as they come.
 Create 1 (packets 19 distance / 20 angle, integers since the last read): the firmware truncates each
 report toward zero and, as users report and the simulator does by default, drops the remainder, so at a
 15 ms stream a slow turn reads 0 degrees every frame, and a 3 % motor mismatch (a ~2 deg/s drift at
-0.3 m/s) is never seen. So the counters are read rarely (the driver queries them every ~0.5 s, see
-create.py) and the pose is dead-reckoned in between (:meth:`Odometry.predict`) from the commanded wheel
-speeds, each ramping toward its command at ``wheel_accel_mps2`` and multiplied by a learned per-wheel
-gain. A read (:meth:`Odometry.update` with 19/20) closes the interval: the robot's counter is the
-interval's motion plus, with ``truncation="keep"``, the remainder it kept from the last read (estimated
-here, 0 with "drop"). The predicted counter is clamped into the interval the truncated report allows
-(n > 0: [n, n + 1); n < 0: (n - 1, n]; n = 0: (-1, 1)), and the interval's predicted arc is
-re-integrated from the interval's start pose with the distance and heading corrections spread over its
-steps in proportion to their wheel travel, so the measured motion replaces the predicted one.
+0.3 m/s) is never seen. So the counters are read rarely (the driver queries 19 every ~0.5 s and 20 every
+~3 s, see create.py) and the pose is dead-reckoned in between (:meth:`Odometry.predict`) from the
+commanded wheel speeds, each ramping toward its command at ``wheel_accel_mps2`` and multiplied by a
+learned per-wheel gain. A read (:meth:`Odometry.update` with 19 and/or 20) closes that channel's
+interval: the robot's counter is the interval's motion plus, with ``truncation="keep"``, the remainder it
+kept from the last read (estimated here; 0 with "drop"). The predicted counter is clamped into what the
+truncated report allows (n > 0: [n, n + 1); n < 0: (n - 1, n]; n = 0: (-1, 1)), the correction is spread
+over the interval's steps in proportion to their wheel travel, and the held steps are re-integrated, so
+the measured motion replaces the predicted one.
 
-Bounds: the interval's estimate is within one unit of the truth (1 mm, 1 degree; two if a 0 report
-meets a prediction of the wrong sign) whatever the prediction, so an unmodelled drift costs at most
-1 degree per read instead of per frame. The per-wheel gains (the ratio of true to commanded wheel
-travel) are a forgetting least-squares fit of the reads against the commanded travel (the read taken as
-the middle of its truncation interval with "drop", as reported with "keep", both unbiased), so after a
-few reads the prediction follows a mismatched motor and the clamp rarely acts. A wrong ``truncation``
-costs up to a unit per read (keep-firmware read as "drop" over-counts, the reverse under-counts); a
-wheel held (stalled) while commanded accrues up to a unit per read; a reset() while moving misplaces
-the motion since the last read. Reports taken before any command are summed as they are.
+Wheel gains (true / commanded wheel travel): a forgetting weighted least-squares fit (60 s memory, a
+weak prior at 1) of the reads against the commanded travel. A read the prediction agrees with (to
+0.3 unit) teaches only the clamp's correction; one it contradicts is taken as the middle of its
+interval, unbiased because the driver varies the read intervals so the dropped fractions spread. A gain
+is used only once it differs from 1 by 3 standard deviations, so perfect wheels stay exact. When the
+gains change, the last ~20 angle intervals are re-estimated with them (each still within its report) and
+the difference is applied as a turn at the current pose: the turn hidden before the mismatch was known
+is recovered, without moving the pose at once.
+
+Bounds and limits: an interval's estimate is within one unit of the truth (1 mm, 1 degree; two if a 0
+report meets a prediction of the wrong sign) whatever the prediction, so an unlearned drift costs at
+most 1 degree per angle read instead of per frame; once learned, the residual is the gain's error. A
+turn that stays inside (-1, 1) degree per read (a small mismatch, or one the tracking loop offsets) can
+never be observed with "drop". A wrong ``truncation`` costs up to a unit per read; a wheel held (stalled)
+while commanded accrues up to a unit per read; command latency is not modelled (the reads absorb it); a
+reset() while moving misplaces the motion since the last read. Reports before any command are summed as
+they are. A stream carrying 19/20 itself is handled the same way, one frame per interval.
 """
 
 from __future__ import annotations
