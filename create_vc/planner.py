@@ -5,7 +5,9 @@ candidate routes by the travel time of the realized trajectory: every candidate 
 (the maximal profile on its raw polyline, 5 cm grid), the best few plus the paper route are realized
 in full (smoothing + maximal profile), and the fastest wins. Both costs use the same trajectory
 builder, and the paper and shortest routes are always realized for ``exact``, so exact is never
-slower than either.
+slower than either. ``exact`` then tries time-saving chords across open floor and a driven start turn
+on the winner (create_vc.shortcut) and keeps them only if the realized trajectory is faster; ``paper``
+keeps the paper's trajectory rules exactly (GVD edges, corners at nodes), for reproducing its figures.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from create_vc.clearance_field import PathClearance
 from create_vc.errors import InputError, PlanningError
 from create_vc.mission import Mission
 from create_vc.roadmap import Roadmap, build_roadmap
+from create_vc.shortcut import shorten_polyline
 from create_vc.trajectory import (
     Certificate,
     ClearanceField,
@@ -36,6 +39,8 @@ CostName = Literal["exact", "paper"]
 COSTS: tuple[str, ...] = ("exact", "paper")
 #: Candidate routes realized in full for ``exact`` (besides the paper route), by cheap estimate.
 FULL_CANDIDATES = 2
+#: The shortest route gets shortcuts too when its plain time is below this × the chosen route's.
+SHORTEST_SHORTCUT_RATIO = 1.25
 #: Candidate routes asked of the vc-graph search on a roadmap of up to 1000 edges; fewer beyond.
 CANDIDATE_ROUTES = 8
 
@@ -108,6 +113,23 @@ def _realize(route: Route, mission: Mission, ws: ClearanceField) -> Trajectory:
     )
 
 
+def shortcut_trajectory(
+    route: Route, current: Trajectory, mission: Mission, fast: ClearanceField, ws: Workspace
+) -> Trajectory:
+    """The chosen route with time-saving chords and start run (create_vc.shortcut), if realized faster."""
+    best = current
+    for poly in shorten_polyline(route.polyline, fast, ws, mission.robot, mission.start.heading_rad):
+        try:
+            tr = build_trajectory(
+                poly, fast, mission.robot, mission.start.heading_rad, mission.goal.heading_rad
+            )
+        except PlanningError:
+            continue
+        if tr.travel_time_s < best.travel_time_s:
+            best = tr
+    return best
+
+
 def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) -> Plan:
     """Plan the mission; raises PlanningError when no route is realizable or certification fails.
 
@@ -169,7 +191,25 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
     assert tr is not None
     shortest = realize(routes.shortest)
     t2 = time.perf_counter()
+    unshortened = tr
+    if cost == "exact":
+        # The shortest route gets the same shortcuts, so the comparison uses the same rules and exact
+        # stays no slower than it, unless it is so much slower that no shortcut could make it win
+        # (shortcuts have saved at most ~12% on the missions): then it keeps the plain rules.
+        plain = tr.travel_time_s
+        tr = shortcut_trajectory(chosen, tr, mission, fast, ws)
+        if shortest is not None:
+            if routes.shortest.edges == chosen.edges:
+                shortest = tr
+            elif shortest.travel_time_s < SHORTEST_SHORTCUT_RATIO * plain:
+                shortest = shortcut_trajectory(routes.shortest, shortest, mission, fast, ws)
+                if shortest.travel_time_s < tr.travel_time_s:
+                    chosen, tr, unshortened = routes.shortest, shortest, realized[routes.shortest.edges]
+    t3 = time.perf_counter()
     certificate = certify(tr, ws, mission.robot, fast=fast)
+    if not certificate.ok and tr is not unshortened:  # never expected; the plain route is the fallback
+        tr = unshortened
+        certificate = certify(tr, ws, mission.robot, fast=fast)
     if not certificate.ok:
         raise PlanningError(
             f"{mission.source}: the planned trajectory fails certification: {certificate.violations[0]}"
@@ -187,5 +227,5 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
         routes_realized=len(realized),
         routes_considered=len(routes.candidates),
         timings_s={"roadmap": t_roadmap - t0, "routes": t1 - t0, "trajectory": t2 - t1,
-                   "certify": time.perf_counter() - t2},
+                   "shortcut": t3 - t2, "certify": time.perf_counter() - t3},
     )

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from create_vc import scenarios
+from create_vc.clearance_field import PathClearance
 from create_vc.mission import load_mission, mission_from_dict
-from create_vc.planner import plan_mission
+from create_vc.planner import plan_mission, shortcut_trajectory
 from create_vc.trajectory import build_trajectory
 from create_vc.vcgraph import plan_routes
 from create_vc.workspace import Workspace
@@ -63,13 +64,19 @@ def _uses_upper(path_xy, data) -> bool:
 
 
 def _best_time_by_passage(data) -> tuple[float, float]:
-    """Fastest realized travel time through the upper and through the lower passage (all candidates)."""
+    """Fastest realized travel time through the upper and through the lower passage (all candidates).
+
+    Each candidate is realized as ``exact`` realizes its winner: the plain trajectory, then its
+    time-saving shortcuts if they are faster.
+    """
     mission = mission_from_dict(data, "office.yaml")
     ws = Workspace.from_mission(mission)
+    fast = PathClearance(ws)
     routes = plan_routes(ws, mission.start, mission.goal)
     best = {True: np.inf, False: np.inf}
     for r in routes.candidates:
-        t = build_trajectory(r.polyline, ws, mission.robot, mission.start.heading_rad).travel_time_s
+        plain = build_trajectory(r.polyline, fast, mission.robot, mission.start.heading_rad)
+        t = shortcut_trajectory(r, plain, mission, fast, ws).travel_time_s
         up = _uses_upper(r.polyline, data)
         best[up] = min(best[up], t)
     return best[True], best[False]
