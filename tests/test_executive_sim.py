@@ -224,8 +224,11 @@ def test_commanded_speed_respects_accel_and_decel(tmp_path: Path) -> None:
             -robot.decel_mps2 * dt / gain - slack <= du <= robot.accel_mps2 * dt / gain + slack
             or "events" in b
         )
-    # The 3 % left motor makes the robot 1.5 % fast; the executive measured that and sent less.
-    assert steps[-1]["speed_gain"] == pytest.approx(1.015, abs=0.01)
+    # The 3 % left motor makes the robot 1.5 % fast driving straight; the executive measured that and
+    # sent less. The instantaneous estimate moves with the curvature (1 + 0.015·(1 − κb/2): ±0.6 % on
+    # 0.3 m arcs) and with the transient of the final stop, so judge its median once it has settled.
+    settled = sorted(s["speed_gain"] for s in steps[len(steps) // 2 :])
+    assert settled[len(settled) // 2] == pytest.approx(1.015, abs=0.005)
     assert math.isfinite(run.result.min_braking_margin_m)
 
 
