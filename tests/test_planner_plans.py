@@ -7,10 +7,10 @@ import copy
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from mission_strategies import random_rooms
 
 from create_vc.errors import InputError, PlanningError
-from create_vc.mission import Mission, Pose, Robot, World, mission_from_dict
+from create_vc.mission import Mission, Robot, mission_from_dict
 from create_vc.planner import plan_mission
 from create_vc.trajectory import certify
 
@@ -100,28 +100,10 @@ ROBOT = Robot(
 )
 
 
-@st.composite
-def random_missions(draw) -> Mission:
-    """A 6 m × 4 m room with up to 5 rectangles, kept off the start and goal corners."""
-    rects = []
-    for _ in range(draw(st.integers(1, 5))):
-        x = draw(st.floats(1.0, 4.6).map(lambda v: round(v, 2)))
-        y = draw(st.floats(0.3, 3.2).map(lambda v: round(v, 2)))
-        w = draw(st.floats(0.1, 1.0).map(lambda v: round(v, 2)))
-        h = draw(st.floats(0.1, 0.8).map(lambda v: round(v, 2)))
-        rects.append(((x, y), (x + w, y), (x + w, min(y + h, 3.9)), (x, min(y + h, 3.9))))
-    heading = draw(st.one_of(st.none(), st.floats(-3.1, 3.1)))
-    return Mission(
-        robot=ROBOT,
-        world=World(((0, 0), (6, 0), (6, 4), (0, 4)), tuple(rects)),
-        start=Pose(0.45, 0.45, heading),
-        goal=Pose(5.55, 3.55, draw(st.one_of(st.none(), st.floats(-3.1, 3.1)))),
-        name="random",
-    )
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(mission=random_missions())
+@given(mission=random_rooms(ROBOT, max_rects=5))
 def test_random_worlds_plan_and_certify(mission: Mission) -> None:
     try:
         exact = plan_mission(mission, "exact")
