@@ -40,8 +40,11 @@ MISSIONS = ("paper_experiment", "office", "cluster_i", "cluster_ii", "city_block
 TABLE1 = ("cluster_i", "cluster_ii", "city_blocks")
 PAPER_TABLE1 = {"cluster_i": "≈ ½", "cluster_ii": "≈ ½", "city_blocks": "≈ ½"}  # the paper: vc ≈ half of DWA
 PAPER_TABLE2 = {"shortest": (45.0, 0.08), "intermediate": (32.0, 0.14), "vc-method": (26.0, 0.26)}
-IMPERFECT_SIM = "scale_left=1.03&slip=0.01&latency=0.015"  # scale: a wheel-size error
-CALIBRATION = "1.03,1.0"  # --wheel-scale: the odometry calibration that matches the 3% left gain
+#: The issue's imperfect robot: a 3% left motor gain (the encoders see it), slip noise, 15 ms latency.
+IMPERFECT_SIM = "gain_left=1.03&slip=0.005&latency=0.015"
+#: A 3% left wheel-size error (the encoders cannot see it), with the same slip and latency.
+WHEEL_SIZE_SIM = "scale_left=1.03&slip=0.005&latency=0.015"
+CALIBRATION = "1.03,1.0"  # --wheel-scale: the odometry calibration that matches the wheel-size error
 CMD = ".venv/bin/python tools/reproduce_paper.py"
 _T0 = time.perf_counter()
 
@@ -445,11 +448,13 @@ def main(argv: list[str] | None = None) -> int:
             runs[n] = {
                 "ideal": executed_run(n, None),
                 "imperfect": executed_run(n, IMPERFECT_SIM),
-                "calibrated": executed_run(n, IMPERFECT_SIM, ("--wheel-scale", CALIBRATION)),
+                "uncalibrated": executed_run(n, WHEEL_SIZE_SIM),
+                "calibrated": executed_run(n, WHEEL_SIZE_SIM, ("--wheel-scale", CALIBRATION)),
             }
             log(
                 f"executed runs {n}: exit codes ideal {runs[n]['ideal'].get('returncode')}, imperfect "
-                f"{runs[n]['imperfect'].get('returncode')}, "
+                f"{runs[n]['imperfect'].get('returncode')}, wheel size uncalibrated "
+                f"{runs[n]['uncalibrated'].get('returncode')}, "
                 f"calibrated {runs[n]['calibrated'].get('returncode')}"
             )
 
@@ -624,12 +629,16 @@ def render(
         gap = e.travel_time_s / r.travel_time_s
         if gap > 1.05:
             spin = turn_time(e)
+            turning = (
+                f"spends {spin:.1f} s turning in place at the fixed start heading, and "
+                if spin > 0.05
+                else ""
+            )
             add(
                 f"- {n}: exact is {100 * (gap - 1):.1f}% above the reference ({e.travel_time_s:.1f} s vs "
                 f"{r.travel_time_s:.1f} s, length {e.length_m:.2f} vs {r.length_m:.2f} m). "
-                "The vc path spends "
-                f"{spin:.1f} s turning in place (the mission fixes the start heading and the path must leave "
-                "along a Voronoi edge) and keeps to the Voronoi edges, whose corners it rounds at r_min; the "
+                f"The vc path {turning}stays close to its Voronoi route: the exact cost shortcuts it with "
+                "straight chords where that is faster, but does not optimise the path's shape, while the "
                 "reference turns while driving and cuts across open floor where clearance allows more speed."
             )
         elif gap < 1.0:
@@ -856,21 +865,23 @@ def render(
     else:
         add(
             f"`create-vc run MISSION --sim --quiet --log run.jsonl` (lockstep simulator, the executive's own "
-            f'tracking), ideal robot and imperfect robot (`--sim-opts "{IMPERFECT_SIM}"`: 3% left wheel gain '
-            f"mismatch, 1% slip noise per tick, 15 ms command latency). Regenerate: `{command}`."
+            f'tracking), ideal robot and imperfect robot (`--sim-opts "{IMPERFECT_SIM}"`: 3% left motor gain '
+            f"mismatch, which the encoders see, 0.5% slip noise per tick, 15 ms command latency). "
+            f"Regenerate: `{command}`."
         )
         add("")
         add(
-            f"Last column: the same imperfect robot with its odometry calibrated for the gain mismatch "
+            f'Last two columns: a 3% left wheel-size error instead (`--sim-opts "{WHEEL_SIZE_SIM}"`), which '
+            "no encoder can see, first with uncalibrated odometry, then calibrated "
             f"(`--wheel-scale {CALIBRATION}`). Error = the simulator's ground-truth distance to the goal "
             "at the end."
         )
         add("")
-        add("| mission | planned | ideal | imperfect | imperfect, calibrated odometry |")
-        add("|---|---|---|---|---|")
+        add("| mission | planned | ideal | imperfect | wheel size, uncalibrated | wheel size, calibrated |")
+        add("|---|---|---|---|---|---|")
         for n in MISSIONS:
             cells = []
-            for kind in ("ideal", "imperfect", "calibrated"):
+            for kind in ("ideal", "imperfect", "uncalibrated", "calibrated"):
                 r = runs[n][kind]
                 if "error" in r:
                     cells.append(r["error"])
@@ -882,7 +893,7 @@ def render(
                 )
             add(
                 f"| {n} | {vcs[n].exact.trajectory.travel_time_s:.1f} s "
-                f"| {cells[0]} | {cells[1]} | {cells[2]} |"
+                f"| {cells[0]} | {cells[1]} | {cells[2]} | {cells[3]} |"
             )
     add("")
     return "\n".join(L) + "\n"
