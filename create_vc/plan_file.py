@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from create_vc.errors import InputError
 from create_vc.files import read_text, write_atomic
 from create_vc.mission import Mission, mission_from_dict, mission_to_dict
-from create_vc.trajectory import ArcSegment, LineSegment, Segment, TurnInPlace
+from create_vc.planner.trajectory import ArcSegment, LineSegment, Segment, TurnInPlace
 
 if TYPE_CHECKING:
     from create_vc.planner import Plan

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from create_vc.mission import Robot, World, load_mission
-from create_vc.roadmap import build_roadmap
-from create_vc.vcgraph import build_vcgraph, candidate_routes, connect_endpoints, search_paper
-from create_vc.workspace import Workspace
+from create_vc.planner.roadmap import build_roadmap
+from create_vc.planner.vcgraph import build_vcgraph, candidate_routes, connect_endpoints, search_paper
+from create_vc.planner.workspace import Workspace
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 

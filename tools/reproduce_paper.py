@@ -176,7 +176,7 @@ def narrowest(vc: VcResult, samples: np.ndarray) -> float:
 
 def turn_time(tr: Any) -> float:
     """Seconds a planner Trajectory spends turning in place."""
-    from create_vc.trajectory import turn_duration_s
+    from create_vc.planner.trajectory import turn_duration_s
 
     return float(sum(turn_duration_s(t.sweep_rad, tr.robot) for t in tr.turns))
 
@@ -215,8 +215,8 @@ def intermediate_route(m: Mission, vc: VcResult) -> tuple[Any, Any] | None:
     vc route and the shortest route (Hausdorff distance > 0.3 m from each), realized by the same rules."""
     import shapely
 
-    from create_vc.trajectory import build_trajectory
-    from create_vc.vcgraph import plan_routes
+    from create_vc.planner.trajectory import build_trajectory
+    from create_vc.planner.vcgraph import plan_routes
 
     ws = vc.exact.workspace
     routes = plan_routes(ws, m.start, m.goal, k=20)
@@ -753,7 +753,8 @@ def render(
     add("")
     add(
         "Mission `missions/paper_experiment.yaml`. Shortest = the geometrically shortest roadmap route "
-        "(create_vc.vcgraph.shortest_route, profiled by create_vc.trajectory.build_trajectory: t(l_min)); "
+        "(create_vc.planner.vcgraph.shortest_route, profiled by "
+        "create_vc.planner.trajectory.build_trajectory: t(l_min)); "
         "intermediate = the fastest candidate route that is a different way from both others (Hausdorff "
         "distance > 0.3 m); vc-method = `plan_mission(cost='exact')`. "
         f"Regenerate: `{command}`."

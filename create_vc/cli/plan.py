@@ -60,7 +60,7 @@ def plan(
     if cost not in COSTS:
         raise InputError(f"--cost: expected one of {', '.join(COSTS)}, got {cost!r}")
     if plot is not None:
-        from create_vc.plot import plot_format
+        from create_vc.planner.plot import plot_format
 
         plot_format(plot)  # refuse an unknown figure format before planning
     planned = plan_mission(load_mission(mission), cost)
@@ -70,7 +70,7 @@ def plan(
         write_plan(planned, out)
         typer.echo(f"  plan written to {out}")
     if plot is not None:
-        from create_vc.plot import plot_plan
+        from create_vc.planner.plot import plot_plan
 
         plot_plan(planned, plot)
         typer.echo(f"  figure written to {plot}")

@@ -161,7 +161,7 @@ def run(
     from create_vc.executive import ReferencePath, RunOptions, TrackingGains, execute
     from create_vc.executive.executive import start_pose
     from create_vc.executive.telemetry import RunLog
-    from create_vc.workspace import Workspace
+    from create_vc.planner.workspace import Workspace
 
     mission, plan, how = load_run_input(source)
     ref = ReferencePath.from_plan_dict(plan, source=str(source))

@@ -3,7 +3,7 @@
 Only this layer knows millimetres and opcodes. It never sends motion on its own (refreshing a drive is
 the executive's job), but every way out of a `with Create(...)` block, exceptions and Ctrl-C included,
 stops the wheels and leaves the robot in Passive, unless ``detach()`` was called: that leaves a Create 1
-playing its OI script (``send_raw``/``read_exact`` carry the script bytes; create_vc.script_upload).
+playing its OI script (``send_raw``/``read_exact`` carry the script bytes; create_vc.script.upload).
 
 One-shot reads while a stream runs: the stream is paused (150 0), the bytes still in flight are fed to
 the stream parser (so no frame is lost), the input is flushed, the Query List is sent and its reply read,

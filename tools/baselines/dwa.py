@@ -43,8 +43,8 @@ from numpy.typing import NDArray
 
 from create_vc.braking import braking_distance, stoppable_speed
 from create_vc.mission import Mission, Robot
-from create_vc.trajectory import turn_duration_s
-from create_vc.workspace import Workspace
+from create_vc.planner.trajectory import turn_duration_s
+from create_vc.planner.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
 

@@ -9,12 +9,12 @@ under the same rules. The search is a hybrid-A* lattice:
   end speed the braking rule and +accel allow, with full braking (−decel) and with v held.
 * Braking: every primitive is sampled every ``sample_m``; on each interval the clearance lower bound
   (c_i + c_{i+1} − Δs)/2 (clearance is 1-Lipschitz) must be ≥ d(v) at the interval's top speed, so
-  c(q) ≥ d(v) holds along the whole primitive, not only at samples (the same bound create_vc.trajectory
+  c(q) ≥ d(v) holds along the whole primitive, not only at samples (the same bound planner.trajectory
   uses). Turning: |κ| ≤ 1/r_min(v) with r_min(v) = max(min_turn_radius, v²/max_lateral_accel).
-* At rest the robot may turn in place (timed like the planner's turns, create_vc.trajectory).
+* At rest the robot may turn in place (timed like the planner's turns, create_vc.planner.trajectory).
 * The goal is reached by an "analytic shot": from an expanded state near the goal, the unique arc
   tangent to the heading through the goal point, with the maximal braking profile from the current
-  speed to rest (create_vc.profile). So the goal is hit exactly and the final braking is continuous.
+  speed to rest (create_vc.planner.profile). So the goal is hit exactly and the final braking is continuous.
 * States are pruned per bin (cell × cell × heading bin × v² bin): the usual hybrid-A* pruning, which
   is what makes the result resolution-dependent. Run it at two resolutions and report the difference
   (``COARSE`` and ``FINE``).
@@ -44,9 +44,9 @@ from numpy.typing import NDArray
 from create_vc.braking import braking_distance, stoppable_speed
 from create_vc.errors import PlanningError
 from create_vc.mission import Mission, Robot
-from create_vc.profile import max_velocity_profile, profile_times
-from create_vc.trajectory import turn_duration_s
-from create_vc.workspace import Workspace
+from create_vc.planner.profile import max_velocity_profile, profile_times
+from create_vc.planner.trajectory import turn_duration_s
+from create_vc.planner.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
 

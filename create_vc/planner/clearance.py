@@ -1,0 +1,163 @@
+"""Fast exact clearance along paths: the trajectory builder's query engine over a Workspace's walls.
+
+Workspace.clearance measures each point against the whole wall geometry. Points along a path come in
+spatially coherent runs, so this field takes them in chunks: the exact distance d0 at a chunk's centre
+(STRtree nearest) bounds where every chunk point's nearest wall can be (within d0 + 2·half-diagonal of
+the centre, by the triangle inequality), and a brute-force point-to-segment distance over the few
+segments in that box gives the exact minimum. Same value as Workspace.clearance (tests compare them);
+the sign comes from the same free-space test.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from create_vc.planner.workspace import Workspace
+
+FloatArray = NDArray[np.float64]
+
+_CHUNK = 64
+#: Chunks whose points spread wider than this (m, half-diagonal) use per-point tree queries.
+_MAX_HALF_DIAG_M = 0.6
+#: Chunks with more candidate segments than this (far from every wall) use per-point tree queries.
+_MAX_CANDIDATES = 256
+
+
+def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distances (N, S) from points p (N, 2) to segments a→b (S, 2)."""
+    d = b - a
+    dd = np.einsum("sk,sk->s", d, d)
+    dd = np.where(dd > 0.0, dd, 1.0)
+    w = p[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("nsk,sk->ns", w, d) / dd[None, :], 0.0, 1.0)
+    diff = w - t[..., None] * d[None, :, :]
+    return np.sqrt(np.einsum("nsk,nsk->ns", diff, diff))
+
+
+class PathClearance:
+    """Clearance (distance − radius − margin, negative outside the free space) of a Workspace, fast."""
+
+    def __init__(self, workspace: Workspace) -> None:
+        self.workspace = workspace
+        segs: FloatArray = np.asarray(workspace.wall_segments, dtype=np.float64)
+        self._a: FloatArray = segs[:, 0, :]
+        self._b: FloatArray = segs[:, 1, :]
+        self._tree = shapely.STRtree(shapely.linestrings(segs))
+        self._free = workspace.free_space
+        self._inflation = float(workspace.inflation_m)
+
+    def _nearest(self, pts: FloatArray) -> FloatArray:
+        _, dist = self._tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)
+        return np.asarray(dist, dtype=float)
+
+    def _box(self, center: FloatArray, r: float) -> NDArray[np.intp]:
+        return np.asarray(
+            self._tree.query(shapely.box(center[0] - r, center[1] - r, center[0] + r, center[1] + r))
+        )
+
+    def distance(self, points: ArrayLike) -> FloatArray:
+        """Unsigned distance (m) from each point (N, 2) to the nearest wall segment.
+
+        Per chunk, any upper bound u of the centre's distance will do (r = u + 2·half-diagonal): the
+        nearest segment of the previous chunk's last point gives one for free on a path; the exact
+        tree query is the fallback.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        out = np.empty(len(pts))
+        hint = -1
+        for k in range(0, len(pts), _CHUNK):
+            chunk = pts[k : k + _CHUNK]
+            lo, hi = chunk.min(axis=0), chunk.max(axis=0)
+            center = 0.5 * (lo + hi)
+            half_diag = 0.5 * math.hypot(*(hi - lo))
+            if half_diag > _MAX_HALF_DIAG_M:
+                out[k : k + _CHUNK] = self._nearest(chunk)
+                hint = -1
+                continue
+            cand = np.zeros(0, dtype=np.intp)
+            if hint >= 0:
+                u = float(
+                    _point_segment_distance(
+                        center[None, :], self._a[hint : hint + 1], self._b[hint : hint + 1]
+                    )[0, 0]
+                )
+                cand = self._box(center, u + 2.0 * half_diag + 1e-9)
+            if cand.size == 0 or cand.size > _MAX_CANDIDATES:
+                d0 = float(self._nearest(center[None, :])[0])
+                cand = self._box(center, d0 + 2.0 * half_diag + 1e-9)
+            if cand.size == 0 or cand.size > _MAX_CANDIDATES:  # far from every wall: per-point queries
+                out[k : k + _CHUNK] = self._nearest(chunk)
+                hint = -1
+                continue
+            dist = _point_segment_distance(chunk, self._a[cand], self._b[cand])
+            out[k : k + _CHUNK] = dist.min(axis=1)
+            hint = int(cand[int(np.argmin(dist[-1]))])
+        return out
+
+    def clearance(self, points: ArrayLike) -> FloatArray:
+        """Robot clearance (m) at each point (N, 2); negative where the point is not in free space."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        dist = self.distance(pts)
+        inside = shapely.contains_xy(self._free, pts[:, 0], pts[:, 1])
+        return np.where(inside, dist, -dist) - self._inflation
+
+    def segment_clearance(self, a: ArrayLike, b: ArrayLike) -> float:
+        """Minimum clearance (m) over the straight segment ab; negative if ab leaves the free space.
+
+        Exact while ab is free: the minimum distance between ab and the nearby wall segments (zero if
+        it crosses one). Candidates: the wall nearest to any point of ab lies within d(mid) + |ab| of
+        the midpoint. When ab is not free the value is negative (not a penetration depth).
+        """
+        pa, pb = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        ends = np.stack([pa, pb])
+        c_ends = self.clearance(ends)
+        length = math.hypot(*(pb - pa))
+        mid = 0.5 * (pa + pb)
+        d_mid = abs(float(c_ends[0]) + self._inflation) + 0.5 * length  # an upper bound of d(mid)
+        r = d_mid + length + 1e-9
+        cand = self._tree.query(shapely.box(mid[0] - r, mid[1] - r, mid[0] + r, mid[1] + r))
+        wa, wb = self._a[cand], self._b[cand]
+        crosses = bool(np.any(_segments_touch(pa, pb, wa, wb))) if cand.size else False
+        if (
+            crosses
+            or np.any(c_ends < -self._inflation)
+            or not np.all(shapely.contains_xy(self._free, ends[:, 0], ends[:, 1]))
+        ):
+            return float(min(np.min(c_ends), -self._inflation - 1e-9))
+        if length == 0.0:
+            return float(c_ends[0])
+        d = min(
+            float(_point_segment_distance(ends, wa, wb).min()),
+            float(_point_segment_distance(wa, pa[None, :], pb[None, :]).min()),
+            float(_point_segment_distance(wb, pa[None, :], pb[None, :]).min()),
+        )
+        return d - self._inflation
+
+
+def _segments_touch(pa: FloatArray, pb: FloatArray, wa: FloatArray, wb: FloatArray) -> NDArray[np.bool_]:
+    """Whether segment pa→pb intersects or touches each segment wa→wb (S, 2)."""
+
+    def orient(p: FloatArray, q: FloatArray, r: FloatArray) -> FloatArray:
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (
+            r[..., 0] - p[..., 0]
+        )
+
+    o1 = orient(pa, pb, wa)
+    o2 = orient(pa, pb, wb)
+    o3 = orient(wa, wb, pa)
+    o4 = orient(wa, wb, pb)
+    proper = (o1 * o2 <= 0.0) & (o3 * o4 <= 0.0)
+    # Collinear pieces: (o1 = o2 = 0) passes the test above; require overlapping extents then.
+    collinear = (o1 == 0.0) & (o2 == 0.0)
+    lo = np.minimum(pa, pb)
+    hi = np.maximum(pa, pb)
+    wlo = np.minimum(wa, wb)
+    whi = np.maximum(wa, wb)
+    overlap = np.all((wlo <= hi[None, :]) & (whi >= lo[None, :]), axis=1)
+    return np.where(collinear, overlap, proper)

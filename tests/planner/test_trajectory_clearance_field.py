@@ -1,0 +1,58 @@
+"""PathClearance (the builder's chunked queries) agrees with Workspace's reference clearance."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from create_vc.mission import Robot, World
+from create_vc.planner.clearance import PathClearance
+from create_vc.planner.workspace import Workspace
+
+ROBOT = Robot(radius_m=0.17, safety_margin_m=0.02)
+
+
+@st.composite
+def worlds(draw) -> World:
+    obstacles = []
+    for _ in range(draw(st.integers(0, 6))):
+        x = draw(st.floats(0.2, 5.0))
+        y = draw(st.floats(0.2, 3.0))
+        w = draw(st.floats(0.05, 1.0))
+        h = draw(st.floats(0.05, 1.0))
+        if draw(st.booleans()):
+            obstacles.append(((x, y), (x + w, y), (x + w, y + h), (x, y + h)))
+        else:
+            obstacles.append(((x, y), (x + w, y), (x + w / 2, y + h)))
+    return World(((0, 0), (6, 0), (6, 4), (0, 4)), tuple(obstacles))
+
+
+@settings(max_examples=40, deadline=None)
+@given(world=worlds(), seed=st.integers(0, 2**31 - 1), step=st.sampled_from([0.01, 0.05, 0.3]))
+def test_point_clearance_matches_the_workspace(world: World, seed: int, step: float) -> None:
+    ws = Workspace(world, ROBOT)
+    fast = PathClearance(ws)
+    rng = np.random.default_rng(seed)
+    # A coherent walk (like a path) plus scattered points (incoherent chunks).
+    walk = np.array([0.3, 0.3]) + np.cumsum(rng.normal(0.0, step, size=(300, 2)) + step / 2, axis=0)
+    scattered = rng.uniform([-0.5, -0.5], [6.5, 4.5], size=(150, 2))
+    pts = np.vstack((walk, scattered))
+    np.testing.assert_allclose(fast.clearance(pts), ws.clearance(pts), atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(world=worlds(), seed=st.integers(0, 2**31 - 1))
+def test_segment_clearance_matches_the_workspace_when_free(world: World, seed: int) -> None:
+    ws = Workspace(world, ROBOT)
+    fast = PathClearance(ws)
+    rng = np.random.default_rng(seed)
+    for _ in range(25):
+        a = rng.uniform([0.0, 0.0], [6.0, 4.0])
+        b = a + rng.normal(0.0, 1.0, size=2)
+        ref = ws.segment_clearance(a, b)
+        got = fast.segment_clearance(a, b)
+        if ref >= -ws.inflation_m:  # the segment lies in the free space: values are exact
+            assert abs(got - ref) < 1e-9
+        else:  # it leaves the free space: both say so
+            assert got < -ws.inflation_m + 1e-12
