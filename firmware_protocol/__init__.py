@@ -19,7 +19,6 @@ from firmware_protocol.models import (
     DEFAULT_BAUD,
     Mode,
     Model,
-    ModelGeometry,
     as_model,
     baud_code,
     geometry,
@@ -35,6 +34,7 @@ from firmware_protocol.packets import (
     packet_table,
     reply_size,
 )
+from firmware_protocol.robot_spec import RobotSpec, robot_spec
 from firmware_protocol.sensors import (
     BumpsWheelDrops,
     ChargingSources,
@@ -83,7 +83,8 @@ __all__ = [
     "LightBumper",
     "Mode",
     "Model",
-    "ModelGeometry",
+    "RobotSpec",
+    "robot_spec",
     "Opcode",
     "OpcodeSpec",
     "Overcurrents",

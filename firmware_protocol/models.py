@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from enum import Enum, IntEnum
+from typing import TYPE_CHECKING
 
 
 class Model(str, Enum):
@@ -64,32 +63,12 @@ def as_model(model: Model | str) -> Model:
         raise ValueError(f"model {model!r} is not one of create1, create2") from None
 
 
-@dataclass(frozen=True)
-class ModelGeometry:
-    """Physical constants the odometry needs; counts are None where the model exposes no encoders."""
+def geometry(model: Model | str) -> RobotSpec:
+    """The RobotSpec of a model (kept for callers of the older name; see firmware_protocol.robot_spec)."""
+    from firmware_protocol.robot_spec import robot_spec
 
-    wheel_base_m: float
-    wheel_diameter_m: float
-    counts_per_rev: float | None
-    mm_per_count: float | None
+    return robot_spec(model)
 
 
-# Create 1: axle 258 mm from libcreate (the C1 spec gives no dimensions); wheel diameter taken as the
-# Create 2's 72 mm since C1 never reports wheel counts. Create 2: 235 mm axle, 72 mm wheels and
-# 508.8 counts per revolution from the C2 drawing (libcreate #35 confirmed 72 mm).
-_GEOMETRY: dict[Model, ModelGeometry] = {
-    Model.CREATE1: ModelGeometry(
-        wheel_base_m=0.258, wheel_diameter_m=0.072, counts_per_rev=None, mm_per_count=None
-    ),
-    Model.CREATE2: ModelGeometry(
-        wheel_base_m=0.235,
-        wheel_diameter_m=0.072,
-        counts_per_rev=508.8,
-        mm_per_count=math.pi * 72.0 / 508.8,
-    ),
-}
-
-
-def geometry(model: Model | str) -> ModelGeometry:
-    """The physical constants of a model."""
-    return _GEOMETRY[as_model(model)]
+if TYPE_CHECKING:
+    from firmware_protocol.robot_spec import RobotSpec
