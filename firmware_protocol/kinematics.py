@@ -1,17 +1,30 @@
 """Drive(velocity, radius) ↔ wheel speeds for a differential drive, with the firmware's limits.
 
-One function per direction, used by the driver (what it sends), the executive (what it expects the
-robot to obey), the script compiler (what a script makes the robot do) and the simulator (what the
-firmware does). Both specs define the Drive radius from the turn centre to the robot's centre, the
-velocity as the mean of the two wheels, and special radii for straight and for turning in place
-(oi_facts §2.2); for a spin each wheel turns at |velocity| (libcreate's reading of the Roomba 400 code).
+One function per direction, used by the driver (what it sends and expects), the executive (what it
+expects the robot to obey), the script compiler (what a script makes the robot do) and the simulator
+(what the firmware does). Both specs define the Drive radius from the turn centre to the robot's centre,
+the velocity as the mean of the two wheels, and special radii for straight (0x8000, 0x7FFF) and for
+turning in place (+1 / −1); for a spin each wheel turns at |velocity| (oi_facts §2.2; libcreate's
+reading). Worked numbers are pinned in tests/protocol/test_kinematics.py.
 
-What the firmware does when a Drive asks an outer wheel for more than 500 mm/s is not in either spec
-(the C2 spec only warns that "some arcs cannot be driven exactly"). ``wheel_speeds`` scales both wheels
-by the same factor, which keeps the radius: the assumption the simulator makes, documented in
-docs/oi_notes.md. The driver never relies on it, since it never sends such a Drive (it lowers the
-velocity to keep both wheels within the limit, see ``limit_drive``), so whichever rule the firmware
-follows, what it obeys is what was planned.
+A Drive whose outer wheel would exceed 500 mm/s (say 400 mm/s on a 300 mm radius: 557 mm/s outside).
+What the specs say: only that the velocity (the wheels' mean) is limited to ±500 mm/s and the radius to
+±2000 mm; the C2 spec adds that some arcs "cannot be driven exactly" (full speed on a large radius),
+without saying how the firmware gives way. What peer clients do: libcreate's ``driveRadius`` and
+pycreate2's ``drive_turn`` bound the velocity and the radius each on its own and send whatever arc
+results, so they leave the choice to the firmware; libcreate's ``drive(v, ω)`` (used by create_autonomy)
+goes through Drive Direct and clamps each wheel on its own, which keeps the faster wheel at the limit but
+changes the radius. No issue in libcreate, pycreate2 or create_autonomy reports a measurement of the
+Drive case; the closest report is from the Kobuki, whose Create-like speed/radius command is said by its
+maintainers to threshold the fast wheel when the radius cannot be driven. So the firmware's rule is
+unknown, and two readings are plausible: scale both wheels by one factor (radius kept, speed lowered) or
+clamp the outer wheel alone (speed kept lower on one side, radius changed).
+
+Chosen rule: ``wheel_speeds`` scales both wheels by one factor (``saturate``), which keeps the radius.
+It is what the simulator does, and the one reading under which a Drive still follows the planned path.
+Nothing safety-relevant rests on it: the driver never sends such a Drive (``drive_command`` lowers the
+velocity with ``limit_drive`` until the outer wheel fits, keeps the radius and marks the command
+clamped), so whichever rule the firmware follows, what it obeys is what was planned.
 """
 
 from __future__ import annotations
@@ -50,12 +63,17 @@ def requested_wheel_speeds(velocity: float, radius_mm: float, wheel_base_mm: flo
 
 
 def saturate(left: float, right: float, limit: float) -> tuple[float, float]:
-    """Scale both wheels by one factor so that neither exceeds ``limit`` (keeps the turn radius)."""
+    """Scale both wheels by one factor so that neither exceeds ``limit`` (keeps the turn radius).
+
+    The faster wheel comes out at exactly ``limit`` (its speed · limit / its speed), so a caller that
+    truncates to whole mm/s gets the limit itself, not one below.
+    """
     peak = max(abs(left), abs(right))
     if peak <= limit or peak == 0.0:
         return left, right
-    k = limit / peak
-    return left * k, right * k
+    if not math.isfinite(peak):
+        return 0.0, 0.0
+    return left * limit / peak, right * limit / peak
 
 
 def wheel_speeds(
@@ -90,3 +108,24 @@ def limit_drive(velocity: float, radius: float, wheel_base: float, limit: float)
     """The largest |velocity| ≤ |``velocity``| (sign kept) whose outer wheel stays within ``limit``."""
     cap = limit / outer_wheel_factor(radius, wheel_base)
     return math.copysign(min(abs(velocity), cap), velocity)
+
+
+def curvature_wheel_speeds(velocity: float, curvature: float, wheel_base: float) -> tuple[float, float]:
+    """(left, right) wheel speeds for a mean ``velocity`` on a path of ``curvature`` (1/radius, + left).
+
+    The same geometry as ``requested_wheel_speeds`` in the form a tracking loop uses: v(1 ∓ κ·b/2), with
+    κ = 0 straight and no special codes. Units: velocity's, and curvature in 1/(wheel_base's unit).
+    """
+    half = 0.5 * wheel_base
+    return velocity * (1.0 - curvature * half), velocity * (1.0 + curvature * half)
+
+
+def curvature_from_wheels(left: float, right: float, wheel_base: float) -> float:
+    """The path curvature (1/radius, + left) two wheel speeds drive: (R − L)/(b · mean); needs mean ≠ 0."""
+    mean = 0.5 * (left + right)
+    return (right - left) / (wheel_base * mean)
+
+
+def max_speed_on_curvature(curvature: float, wheel_base: float, limit: float) -> float:
+    """The fastest mean speed on a path of ``curvature`` whose outer wheel stays within ``limit``."""
+    return limit / (1.0 + abs(curvature) * (0.5 * wheel_base))

@@ -252,11 +252,12 @@ def _open_sim(
     import yaml
 
     from create_vc.mission import mission_to_dict
+    from firmware_protocol.robot_spec import robot_spec
 
     def open_on(path: str) -> Any:
         url = sim_url(mission, path, model, heading_rad, realtime, sim_opts)
         try:
-            return serial.serial_for_url(url, baudrate=115200 if model == "create2" else 57600, timeout=0.1)
+            return serial.serial_for_url(url, baudrate=robot_spec(model).default_baud, timeout=0.1)
         except (serial.SerialException, ValueError) as error:
             raise InputError(f"--sim: {error}") from None
 

@@ -12,6 +12,11 @@ import typer
 
 from create_vc.cli.app import app
 from create_vc.errors import DeviceError, InputError
+from firmware_protocol.models import Model
+from firmware_protocol.robot_spec import robot_spec
+
+#: OI scripts are a Create 1 feature: its ports open at the Create 1's power-on rate.
+_CREATE1_BAUD = robot_spec(Model.CREATE1).default_baud
 
 #: The simulated motors' acceleration (create_vc.sim.physics default), used for --sim unless overridden.
 SIM_MOTOR_ACCEL_MPS2 = 1.5
@@ -75,7 +80,7 @@ def _sim_port(mission: Any, start: tuple[float, float, float], realtime: bool) -
         if realtime:
             url += "&clock=realtime"
         try:
-            return serial.serial_for_url(url, baudrate=57600, timeout=0.1)
+            return serial.serial_for_url(url, baudrate=_CREATE1_BAUD, timeout=0.1)
         except (serial.SerialException, ValueError) as error:
             raise InputError(f"--sim: {error}") from None
     finally:
@@ -86,7 +91,7 @@ def _open_device(device: str) -> Any:
     import serial
 
     try:
-        return serial.serial_for_url(device, baudrate=57600, timeout=0.1)
+        return serial.serial_for_url(device, baudrate=_CREATE1_BAUD, timeout=0.1)
     except (serial.SerialException, OSError, ValueError) as error:
         raise DeviceError(f"cannot open {device}: {error}") from None
 

@@ -37,7 +37,6 @@ from create_vc.driver.errors import ConnectionLost, ModeError, NoAnswer, StreamS
 from create_vc.driver.frames import SensorFrame, StreamStats
 from create_vc.driver.modes import ModeReader
 from create_vc.driver.motion import (
-    MAX_SPEED_MPS,
     STOP,
     DriveCommand,
     drive_command,
@@ -46,14 +45,13 @@ from create_vc.driver.motion import (
 )
 from create_vc.driver.odometry import Odometry, Pose2D, Truncation
 from create_vc.errors import DeviceError, InputError
-from firmware_protocol import commands
-from firmware_protocol.models import DEFAULT_BAUD, Mode, Model, as_model, baud_code
+from firmware_protocol import commands, kinematics
+from firmware_protocol.models import Mode, Model, as_model, baud_code
 from firmware_protocol.packets import is_valid_id, reply_size
+from firmware_protocol.robot_spec import STREAM_PERIOD_S, robot_spec
 from firmware_protocol.sensors import decode_query, decode_reply
 from firmware_protocol.stream import ParserStats, StreamParser, frame_size
 
-#: The OI's stream period (both specs: the robot updates its data every 15 ms).
-STREAM_PERIOD_S = 0.015
 #: A stream is stalled after this many periods without a valid frame (DESIGN.md safety rules).
 STALL_PERIODS = 3
 #: Wait after Start before the first query: the Arduino report in oi_facts §1 used 100 ms; the OI acts
@@ -104,7 +102,7 @@ class Create:
     """An iRobot Create 1 or Create 2 over its Open Interface; see the module docstring.
 
     ``port`` is a device path or pyserial URL (opened with ``serial.serial_for_url`` at ``baud``, default
-    the model's: 57600 on Create 1, 115200 on Create 2) or an open pyserial port, which the Create then
+    the model's ``robot_spec(model).default_baud``) or an open pyserial port, which the Create then
     owns, sets to that baud, and closes. ``clock`` defaults to the port's ``clock`` attribute (the
     simulated port's time), else the monotonic wall clock; every wait goes through it. ``remainder``
     says whether Create 1 firmware drops ("drop", the default) or keeps the fractions of packets 19/20;
@@ -143,7 +141,8 @@ class Create:
         self.odometry_read_s = float(odometry_read_s)
         self.angle_read_s = float(angle_read_s)
         self.timeout_s = float(timeout_s)
-        self.baud = baud if baud is not None else DEFAULT_BAUD[self.model]
+        self.spec = robot_spec(self.model)
+        self.baud = baud if baud is not None else self.spec.default_baud
         if isinstance(port, str):
             self.port_name = port
             try:
@@ -381,9 +380,11 @@ class Create:
 
         Speed is rounded to mm/s and clamped to +-0.5 m/s. ``radius_m = +-math.inf`` is straight; beyond
         +-2 m the radius is sent as +-2000 mm (the firmware's largest arc, sign kept, so nothing jumps to
-        straight); below 1 mm it is refused with ValueError (use spin()). Returns the values sent.
+        straight); below 1 mm it is refused with ValueError (use spin()). On a tight arc the speed is
+        lowered until the outer wheel is within 0.5 m/s on the model's axle (``clamped``, radius kept).
+        Returns the values sent.
         """
-        return self._send_motion(drive_command(speed_mps, radius_m))
+        return self._send_motion(drive_command(speed_mps, radius_m, self.spec.wheel_base_m))
 
     def spin(self, speed_mps: float) -> DriveCommand:
         """Turn in place, each wheel at ``|speed_mps|`` (clamped to 0.5 m/s); positive = counter-clockwise."""
@@ -402,7 +403,8 @@ class Create:
         self._write(command.encode())
         self.last_command = command
         left, right = command.wheel_speeds_mps(self.odometry.wheel_base_m)
-        self.odometry.command(*_reachable(left, right))
+        # The driver builds no Drive beyond the wheel limit; a Drive Direct is clamped per wheel.
+        self.odometry.command(*kinematics.saturate(left, right, self.spec.max_wheel_speed_mps))
         return command
 
     # --- LEDs and songs ----------------------------------------------------------------------------
@@ -822,18 +824,6 @@ class Create:
             self._port.reset_input_buffer()
         except _PORT_ERRORS as error:
             raise self._lost("flushing input", error) from None
-
-
-def _reachable(left_mps: float, right_mps: float) -> tuple[float, float]:
-    """Wheel speeds scaled down together (keeping the arc) to the 0.5 m/s a wheel can reach.
-
-    An assumption about the firmware for tight Drive arcs, used only by the odometry's prediction.
-    """
-    fastest = max(abs(left_mps), abs(right_mps))
-    if not math.isfinite(fastest):
-        return 0.0, 0.0
-    scale = MAX_SPEED_MPS / fastest if fastest > MAX_SPEED_MPS else 1.0
-    return left_mps * scale, right_mps * scale
 
 
 def _open_failure(error: BaseException) -> str:

@@ -3,7 +3,9 @@
 The firmware takes integers: wheel speeds -500..500 mm/s and turn radii -2000..2000 mm plus special
 codes (0x8000 straight, +1 spin counter-clockwise, -1 spin clockwise; oi_facts.md §2.2). These pure
 functions round to the nearest millimetre, clamp to those limits and say whether they clamped, so
-callers can log exactly what was sent.
+callers can log exactly what was sent. A Drive arc never asks its outer wheel for more than the wheel
+limit: its velocity is lowered (toward zero, the radius kept) until it fits, so what the robot drives
+does not depend on the firmware's unspecified rule for such arcs (firmware_protocol/kinematics.py).
 """
 
 from __future__ import annotations
@@ -11,11 +13,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from firmware_protocol import commands
+from firmware_protocol import commands, kinematics
+from firmware_protocol.models import Model
 from firmware_protocol.opcodes import Opcode
+from firmware_protocol.robot_spec import MAX_WHEEL_SPEED_MPS, robot_spec
 
-MAX_SPEED_MPS = commands.MAX_WHEEL_SPEED_MM_S / 1000.0
+MAX_SPEED_MPS = MAX_WHEEL_SPEED_MPS
 MAX_RADIUS_M = commands.MAX_RADIUS_MM / 1000.0
+#: The axle drive_command() limits an arc's outer wheel on when the caller names none: the widest
+#: model's (Create 1, 258 mm), so the outer wheel stays within the limit on either robot.
+WIDEST_WHEEL_BASE_M = max(robot_spec(model).wheel_base_m for model in Model)
 #: Smallest turn radius drive() accepts; anything tighter is a spin (use spin()).
 MIN_RADIUS_M = 0.001
 #: Smallest |radius_mm| sent for an arc: +-1 are the firmware's spin codes, so 1 mm arcs go out as 2 mm.
@@ -49,25 +56,17 @@ class DriveCommand:
     def wheel_speeds_mps(self, wheel_base_m: float) -> tuple[float, float]:
         """(left, right) wheel speeds in m/s this command asks for, on an axle of ``wheel_base_m``.
 
-        For an arc the firmware keeps the mean at ``velocity`` (oi_facts.md §2.2); for a spin each wheel
-        turns at ``velocity`` (libcreate's reading; the specs do not say). Values beyond 0.5 m/s are
-        what the geometry asks for; the firmware may not reach them.
+        ``kinematics.requested_wheel_speeds``: an arc keeps the mean at ``velocity`` (oi_facts.md §2.2),
+        a spin turns each wheel at ``velocity``. Values beyond 0.5 m/s are what the geometry asks for
+        (drive_command never builds such an arc on the axle it was given; a hand-made command may be).
         """
         if self.opcode == Opcode.DRIVE_DIRECT:
             assert self.right_mm_s is not None and self.left_mm_s is not None
             return self.left_mm_s / 1000.0, self.right_mm_s / 1000.0
         assert self.velocity_mm_s is not None and self.radius_mm is not None
-        v = self.velocity_mm_s / 1000.0
-        r = self.radius_mm
-        if r in (commands.RADIUS_STRAIGHT, -commands.RADIUS_STRAIGHT, commands.RADIUS_STRAIGHT_ALT):
-            return v, v
-        if r == commands.RADIUS_SPIN_CCW:
-            return -v, v
-        if r == commands.RADIUS_SPIN_CW:
-            return v, -v
-        r_m = r / 1000.0
-        half = wheel_base_m / 2.0
-        return v * (r_m - half) / r_m, v * (r_m + half) / r_m
+        return kinematics.requested_wheel_speeds(
+            self.velocity_mm_s / 1000.0, self.radius_mm, wheel_base_m * 1000.0
+        )
 
 
 def _finite(name: str, value: float) -> float:
@@ -86,7 +85,7 @@ def speed_to_mm_s(speed_mps: float, name: str = "speed_mps") -> tuple[int, bool]
     return clamped_mm, clamped_mm != mm
 
 
-def drive_command(speed_mps: float, radius_m: float) -> DriveCommand:
+def drive_command(speed_mps: float, radius_m: float, wheel_base_m: float | None = None) -> DriveCommand:
     """Drive (137) on an arc: mean speed ``speed_mps``, turn centre ``radius_m`` to the left (< 0: right).
 
     - ``radius_m = +-math.inf`` drives straight (radius code 0x8000).
@@ -95,6 +94,9 @@ def drive_command(speed_mps: float, radius_m: float) -> DriveCommand:
     - ``|radius_m| < 1 mm`` is refused (ValueError): that is a spin, use :func:`spin_command`. Radii that
       round to +-1 mm go out as +-2 mm, since +-1 are the firmware's spin codes.
     - Speed is rounded to mm/s and clamped to +-0.5 m/s; negative drives backward around the same centre.
+    - On an arc the speed is then lowered, toward zero to whole mm/s, until the outer wheel on an axle of
+      ``wheel_base_m`` (default: the widest model's) is within 0.5 m/s (``kinematics.limit_drive``); the
+      radius is kept and ``clamped`` is set. So a tight arc is driven slower, never wider.
     """
     velocity, clamped = speed_to_mm_s(speed_mps)
     radius_m = _finite("radius_m", radius_m)
@@ -110,7 +112,20 @@ def drive_command(speed_mps: float, radius_m: float) -> DriveCommand:
         clamped = True
     elif abs(radius_mm) < _MIN_ARC_MM:
         radius_mm = int(math.copysign(_MIN_ARC_MM, radius_m))
-    return DriveCommand(Opcode.DRIVE, velocity_mm_s=velocity, radius_mm=radius_mm, clamped=clamped)
+    base_m = WIDEST_WHEEL_BASE_M if wheel_base_m is None else _finite("wheel_base_m", wheel_base_m)
+    base_mm = 1000.0 * base_m
+    fitted = _outer_wheel_fit(velocity, radius_mm, base_mm)
+    return DriveCommand(
+        Opcode.DRIVE, velocity_mm_s=fitted, radius_mm=radius_mm, clamped=clamped or fitted != velocity
+    )
+
+
+def _outer_wheel_fit(velocity_mm_s: int, radius_mm: int, wheel_base_mm: float) -> int:
+    """The whole mm/s nearest ``velocity_mm_s`` (toward zero) whose outer wheel on the arc is within 500."""
+    cap = kinematics.limit_drive(velocity_mm_s, radius_mm, wheel_base_mm, commands.MAX_WHEEL_SPEED_MM_S)
+    if abs(cap) >= abs(velocity_mm_s):
+        return velocity_mm_s
+    return int(math.copysign(math.floor(abs(cap)), velocity_mm_s))
 
 
 def spin_command(speed_mps: float) -> DriveCommand:

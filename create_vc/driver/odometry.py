@@ -51,7 +51,9 @@ from collections import deque
 from collections.abc import Mapping
 from typing import Literal, NamedTuple
 
-from firmware_protocol.models import Model, as_model, geometry
+from create_vc.geometry import wrap_angle
+from firmware_protocol.models import Model, as_model
+from firmware_protocol.robot_spec import robot_spec
 from firmware_protocol.sensors import encoder_delta
 
 Truncation = Literal["drop", "keep"]
@@ -92,11 +94,6 @@ class Velocity(NamedTuple):
     omega_radps: float
 
 
-def _wrap_angle(angle_rad: float) -> float:
-    wrapped = math.remainder(angle_rad, math.tau)
-    return math.pi if wrapped == -math.pi else wrapped
-
-
 def reconcile_truncated(reported: int, predicted: float) -> float:
     """The predicted increment clamped into what a truncated-toward-zero integer report allows."""
     if reported > 0:
@@ -129,7 +126,7 @@ def advance(pose: Pose2D, distance_m: float, dtheta_rad: float) -> Pose2D:
         r = distance_m / dtheta_rad
         x += r * (math.sin(theta + dtheta_rad) - math.sin(theta))
         y -= r * (math.cos(theta + dtheta_rad) - math.cos(theta))
-    return Pose2D(x, y, _wrap_angle(theta + dtheta_rad))
+    return Pose2D(x, y, wrap_angle(theta + dtheta_rad))
 
 
 class Odometry:
@@ -150,7 +147,7 @@ class Odometry:
         wheel_accel_mps2: float = 1.5,
     ) -> None:
         self.model = as_model(model)
-        geo = geometry(self.model)
+        geo = robot_spec(self.model)
         self.wheel_base_m = float(wheel_base_m if wheel_base_m is not None else geo.wheel_base_m)
         if not self.wheel_base_m > 0:
             raise ValueError(f"wheel_base_m must be positive, got {wheel_base_m!r}")
@@ -163,7 +160,7 @@ class Odometry:
         self.truncation: Truncation = truncation
         self.wheel_accel_mps2 = float(wheel_accel_mps2)
         # Create 2's 72 mm wheel and 508.8 counts/rev; Create 1 reports no counts, so any 43/44 use C2's.
-        self._m_per_count = (geo.mm_per_count or geometry(Model.CREATE2).mm_per_count or 0.0) / 1000.0
+        self._m_per_count = (geo.mm_per_count or robot_spec(Model.CREATE2).mm_per_count or 0.0) / 1000.0
         self._pose = Pose2D(0.0, 0.0, 0.0)
         self._prev_counts: tuple[int, int] | None = None
         self._command: tuple[float, float] | None = None

@@ -20,8 +20,10 @@ from create_vc.executive.governor import (
     spin_speed,
 )
 from create_vc.executive.monitor import StopReason
-from create_vc.executive.reference import ReferencePath, wrap_angle
+from create_vc.executive.reference import ReferencePath
 from create_vc.executive.tracking import TrackingGains, curvature_command
+from create_vc.geometry import wrap_angle
+from firmware_protocol import kinematics
 
 #: Outer-wheel speed kept free for the steering correction when capping the plan on tight curves (m/s).
 WHEEL_HEADROOM_MPS = 0.03
@@ -133,7 +135,8 @@ def sent_speed(
     lo = state.sent_mps - limits.decel_mps2 * dt_s / gain
     hi = state.sent_mps + limits.accel_mps2 * dt_s / gain
     u = min(max(target, lo), hi)
-    u = min(u, v_safe_mps / gain, WHEEL_MAX_MPS / (1.0 + abs(kappa) * limits.half_track_m))
+    wheel_cap = kinematics.max_speed_on_curvature(kappa, 2.0 * limits.half_track_m, WHEEL_MAX_MPS)
+    u = min(u, v_safe_mps / gain, wheel_cap)
     return max(u, 0.0)
 
 

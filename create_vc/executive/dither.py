@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 
+from firmware_protocol import kinematics
+
 
 class WheelDither:
     """Turns (speed, curvature) into step-multiple wheel speeds whose difference averages the request."""
@@ -29,9 +31,10 @@ class WheelDither:
     def wheels(self, speed_mps: float, curvature_per_m: float) -> tuple[float, float]:
         """(left, right) wheel speeds, both multiples of the step."""
         s = self.step
-        diff = 2.0 * speed_mps * curvature_per_m * self.half_track + self._carry
-        left = speed_mps - diff / 2.0
-        right = speed_mps + diff / 2.0
+        left, right = kinematics.curvature_wheel_speeds(speed_mps, curvature_per_m, 2.0 * self.half_track)
+        # the carried difference error goes half to each wheel
+        left, right = left - self._carry / 2.0, right + self._carry / 2.0
+        diff = right - left
         mean_target = speed_mps + self._mean_carry
         best: tuple[float, float, float] | None = None
         for ql in (math.floor(left / s) * s, math.ceil(left / s) * s):

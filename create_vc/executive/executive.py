@@ -31,8 +31,14 @@ from create_vc.braking import braking_distance
 from create_vc.driver.create import Create
 from create_vc.driver.errors import ConnectionLost, StreamStalled
 from create_vc.driver.frames import SensorFrame
+from create_vc.driver.motion import (
+    MAX_RADIUS_M,
+    DriveCommand,
+    drive_command,
+    drive_direct_command,
+    spin_command,
+)
 from create_vc.driver.motion import STOP as STOP_COMMAND
-from create_vc.driver.motion import DriveCommand, drive_command, drive_direct_command, spin_command
 from create_vc.driver.odometry import Pose2D
 from create_vc.errors import CreateVcError, DeviceError
 from create_vc.executive.controller import Command, LoopContext, LoopState, StepResult, step
@@ -43,8 +49,11 @@ from create_vc.executive.reference import ReferencePath
 from create_vc.executive.speed_gain import SpeedGain
 from create_vc.executive.telemetry import FORMAT, RunLog
 from create_vc.executive.tracking import TrackingGains
+from create_vc.geometry import wrap_angle
 from create_vc.mission import Mission
-from firmware_protocol.models import Mode, geometry
+from firmware_protocol import kinematics
+from firmware_protocol.models import Mode
+from firmware_protocol.robot_spec import STREAM_PERIOD_S, robot_spec
 
 #: Resend an unchanged command this often (s). Motion commands change nearly every frame anyway; the
 #: refresh covers a command byte lost on the wire.
@@ -57,7 +66,7 @@ GOAL_SONG = ((72, 0.125), (76, 0.125), (79, 0.25))
 GOAL_SONG_SLOT = 1
 #: |radius| above this cannot be sent as a Drive radius (firmware limit ±2000 mm): those gentle curves
 #: go out as Drive Direct wheel speeds instead, which express any curvature to 1 mm/s.
-MAX_DRIVE_RADIUS_M = 2.0
+MAX_DRIVE_RADIUS_M = MAX_RADIUS_M
 
 
 @dataclass(frozen=True)
@@ -119,15 +128,14 @@ def speed_limits(mission: Mission, model: str | None = None) -> SpeedLimits:
     and, on Create 2, the speed steps."""
     robot = mission.robot
     model = model or robot.model
-    geo = geometry(model)
-    step = 0.0285 if model == "create2" else 0.0
+    spec = robot_spec(model)
     return SpeedLimits(
         max_speed_mps=robot.max_speed_mps,
         accel_mps2=robot.accel_mps2,
         decel_mps2=robot.decel_mps2,
         reaction_time_s=robot.reaction_time_s,
-        half_track_m=geo.wheel_base_m / 2.0,
-        speed_step_mps=step,
+        half_track_m=spec.half_track_m,
+        speed_step_mps=spec.speed_step_mps,
         min_turn_radius_m=robot.min_turn_radius_m,
     )
 
@@ -147,7 +155,7 @@ def motion_request(command: Command, half_track_m: float) -> tuple[str, tuple[fl
         return "drive", (v, 1.0 / kappa)
     # A gentle curve beyond the Drive radius range: wheel speeds v(1 ∓ κ·b/2), continuous with the
     # ±2000 mm Drive arc at the boundary and with straight at κ = 0.
-    return "drive_direct", (v * (1.0 - kappa * half_track_m), v * (1.0 + kappa * half_track_m))
+    return "drive_direct", kinematics.curvature_wheel_speeds(v, kappa, 2.0 * half_track_m)
 
 
 _PURE = {
@@ -161,6 +169,14 @@ _PURE = {
 def to_drive_command(command: Command, half_track_m: float) -> DriveCommand:
     """The OI command (opcode and firmware integers) a controller command becomes; pure."""
     name, args = motion_request(command, half_track_m)
+    return _pure_command(name, args, half_track_m)
+
+
+def _pure_command(name: str, args: tuple[float, ...], half_track_m: float) -> DriveCommand:
+    """What ``Create.<name>(*args)`` sends; a Drive arc's outer wheel is limited on this axle, as there."""
+    if name == "drive":
+        speed_mps, radius_m = args
+        return drive_command(speed_mps, radius_m, wheel_base_m=2.0 * half_track_m)
     return _PURE[name](*args)  # type: ignore[operator, no-any-return]
 
 
@@ -180,7 +196,7 @@ class _Sender:
         """Send ``command`` if it differs from the last one sent or the refresh is due; (OI command, sent)."""
         command = self._quantize(command)
         name, args = motion_request(command, self.half_track_m)
-        oi = _PURE[name](*args)  # type: ignore[operator]
+        oi = _pure_command(name, args, self.half_track_m)
         self.io_s = 0.0
         if oi == self.last and now_s - self.last_time < self.refresh_s:
             return oi, False
@@ -201,9 +217,8 @@ class _Sender:
         mean = (left + right) / 2.0
         if mean <= 0.0:
             return Command("wheels", left_mps=left, right_mps=right) if left or right else Command("stop")
-        return Command(
-            "drive", speed_mps=mean, curvature_per_m=(right - left) / (2.0 * self.half_track_m * mean)
-        )
+        curvature = kinematics.curvature_from_wheels(left, right, 2.0 * self.half_track_m)
+        return Command("drive", speed_mps=mean, curvature_per_m=curvature)
 
 
 def start_pose(mission: Mission, ref: ReferencePath) -> Pose2D:
@@ -362,7 +377,7 @@ def _loop(
         pose = tuple(create.pose)
         assert len(pose) == 3
         fault = frame_fault(frame, expected_mode)
-        dt = 0.015 if previous_time is None else max(now - previous_time, 1e-3)
+        dt = STREAM_PERIOD_S if previous_time is None else max(now - previous_time, 1e-3)
         if fault is None and previous_pose is not None:
             fault = odometry_jump(previous_pose, pose, dt, 2.0 * ctx.limits.half_track_m)  # type: ignore[arg-type]
         if fault is not None:
@@ -414,7 +429,7 @@ def _forward_travel(previous: tuple[float, float, float] | None, pose: tuple[flo
     """The odometry's travel along its mean heading between two poses (m, + forward)."""
     if previous is None:
         return 0.0
-    mid = previous[2] + 0.5 * math.remainder(pose[2] - previous[2], math.tau)
+    mid = previous[2] + 0.5 * wrap_angle(pose[2] - previous[2])
     return (pose[0] - previous[0]) * math.cos(mid) + (pose[1] - previous[1]) * math.sin(mid)
 
 

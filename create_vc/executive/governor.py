@@ -13,8 +13,11 @@ import math
 from dataclasses import dataclass
 
 from create_vc.braking import stoppable_speed
+from firmware_protocol import kinematics
+from firmware_protocol.models import Model
+from firmware_protocol.robot_spec import MAX_WHEEL_SPEED_MPS, robot_spec
 
-WHEEL_MAX_MPS = 0.5  # OI limit on each wheel, both models (oi_facts §6)
+WHEEL_MAX_MPS = MAX_WHEEL_SPEED_MPS  # OI limit on each wheel, both models (robot_spec)
 
 
 @dataclass(frozen=True)
@@ -25,7 +28,7 @@ class SpeedLimits:
     accel_mps2: float
     decel_mps2: float
     reaction_time_s: float = 0.0
-    half_track_m: float = 0.1175  # half the wheel base: 235/2 mm on Create 2, 258/2 on Create 1
+    half_track_m: float = robot_spec(Model.CREATE2).half_track_m  # speed_limits() sets the model's
     creep_speed_mps: float = 0.02  # floor while away from a stop, so progress never stalls at v_plan(0) = 0
     # A command acts until the next frame (15 ms) and reaches the wheels a little later: the monitor adds
     # this to the mission's reaction time.
@@ -127,7 +130,8 @@ def govern_speed(
     candidates.append(
         (float(stoppable_speed(max(remaining_m - limits.stop_tolerance_m / 2, 0.0), stop_decel)), "stop")
     )
-    candidates.append((WHEEL_MAX_MPS / (1.0 + abs(curvature_per_m) * limits.half_track_m), "wheel"))
+    wheel_cap = kinematics.max_speed_on_curvature(curvature_per_m, 2.0 * limits.half_track_m, WHEEL_MAX_MPS)
+    candidates.append((wheel_cap, "wheel"))
     candidates.append((v_safe, "brake"))
     target, limit = min(candidates, key=lambda c: c[0])
     target = max(target, 0.0)

@@ -10,10 +10,11 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from create_vc.executive.reference import wrap_angle
+from create_vc.geometry import wrap_angle
+from firmware_protocol.robot_spec import MAX_WHEEL_SPEED_MPS, STREAM_PERIOD_S
 
 #: The firmware's wheel speed limit (m/s) bounds how far the robot can honestly move between frames.
-_WHEEL_MAX_MPS = 0.5
+_WHEEL_MAX_MPS = MAX_WHEEL_SPEED_MPS
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ def odometry_jump(
 
     The bound is twice what the firmware's 0.5 m/s wheels could do in the interval, plus 1 cm / 0.05 rad.
     """
-    dt = max(dt_s, 0.015)
+    dt = max(dt_s, STREAM_PERIOD_S)
     moved = math.hypot(current[0] - previous[0], current[1] - previous[1])
     turned = abs(wrap_angle(current[2] - previous[2]))
     max_move = 2.0 * _WHEEL_MAX_MPS * dt + 0.01

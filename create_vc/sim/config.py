@@ -57,13 +57,16 @@ from dataclasses import dataclass
 from typing import Literal
 from urllib.parse import parse_qsl
 
+from firmware_protocol.models import Model
+from firmware_protocol.robot_spec import robot_spec
+
 Box = tuple[float, float, float, float]
 
 CLIFF_SENSORS = ("left", "front_left", "front_right", "right")
 WHEELS = ("left", "right", "caster")
 
 #: The Create 2 speed controller's step (C2 spec: "about 28.5 mm/s").
-SPEED_STEP_MPS = 0.0285
+SPEED_STEP_MPS = robot_spec(Model.CREATE2).speed_step_mps
 
 
 @dataclass(frozen=True)

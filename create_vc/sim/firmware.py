@@ -76,19 +76,21 @@ from create_vc.sim.physics import Physics
 from create_vc.sim.wire import Line
 from firmware_protocol import (
     BAUD_CODES,
-    DEFAULT_BAUD,
     Command,
     CommandParser,
     Mode,
     Model,
     expand,
-    geometry,
     is_valid_id,
+    kinematics,
     opcode_table,
     packet_table,
 )
+from firmware_protocol.commands import MAX_RADIUS_MM
+from firmware_protocol.robot_spec import STREAM_PERIOD_S, robot_spec
 
-TICK_S = 0.015
+#: The firmware's cycle: sensors, reflexes, scripts and the stream frame, every 15 ms (both specs).
+TICK_S = STREAM_PERIOD_S
 _CONST = 256  # vals[_CONST + c] == c: constant bytes (header, n, ids) fetched by the same itemgetter
 _CLIFF_INDEX = {"left": 0, "front_left": 1, "front_right": 2, "right": 3}
 _CLIFF_FLOOR_SIGNAL = 2600  # cliff signal over a floor (0..4095); near 0 over a drop
@@ -151,10 +153,12 @@ class Firmware:
         self.stats = stats
         self._opcodes = opcode_table(model)
         self._packets = packet_table(model)
-        geo = geometry(model)
-        self.wheel_base_m = geo.wheel_base_m
-        self._mm_per_count = geo.mm_per_count or 1.0
-        self.baud = config.baud or DEFAULT_BAUD[model]
+        self.spec = robot_spec(model)
+        self.wheel_base_m = self.spec.wheel_base_m
+        self._wheel_base_mm = self.spec.wheel_base_m * 1000.0
+        self._max_mm_s = self.spec.max_wheel_speed_mps * 1000.0
+        self._mm_per_count = self.spec.mm_per_count or 1.0
+        self.baud = config.baud or self.spec.default_baud
         self._ignore_input_until = -1.0
         self.remainder_keep = (config.remainder or ("drop" if self.c1 else "keep")) == "keep"
         self._parser = CommandParser(model)
@@ -439,11 +443,11 @@ class Firmware:
 
     def _op_reset(self, data: bytes, now: float) -> None:
         self.set_mode(Mode.OFF, now)
-        self.baud = DEFAULT_BAUD[self.model]
+        self.baud = self.spec.default_baud
         self._line.set_baud(self.baud)
         self._dist_mm = self._angle_deg = 0.0
         self._banner = [
-            (now + 0.015, b"Soft reset!\n"),
+            (now + TICK_S, b"Soft reset!\n"),
             (now + 1.0, b"\xfe"),
             (now + 3.0, b"iRobot Create 2 (simulated by create-vc)\r\n"),
             (now + 4.0, b"r3-robot/tags/release-stm32-3.7.7:6913 SIM\r\n"),
@@ -453,38 +457,29 @@ class Firmware:
     # -- driving --------------------------------------------------------------------------------
 
     def _op_drive(self, data: bytes, now: float) -> None:
-        velocity = int(_clamp(_s16(data, 0), 500))
+        limit = self._max_mm_s
+        velocity = int(_clamp(_s16(data, 0), limit))
         radius = _s16(data, 2)
         v = self.vals
         v[39], v[40] = velocity, radius
-        if radius in (-32768, 32767, 0):  # 0 is not defined by the specs: taken as straight
-            left = right = float(velocity)
-        elif radius == -1:
-            left, right = float(velocity), float(-velocity)
-        elif radius == 1:
-            left, right = float(-velocity), float(velocity)
-        else:
-            r = _clamp(radius, 2000)
-            half = 500.0 * self.wheel_base_m
-            left = velocity * (r - half) / r
-            right = velocity * (r + half) / r
-            fastest = max(abs(left), abs(right))
-            if fastest > 500.0:
-                left, right = left * 500.0 / fastest, right * 500.0 / fastest
+        # Straight codes, 0 (not defined by the specs: taken as straight) and the spin codes are kept;
+        # any other radius is clamped to the arc range. Then the one Drive rule (kinematics.py).
+        arc = radius if kinematics.is_straight(radius) else int(_clamp(radius, MAX_RADIUS_MM))
+        left, right = kinematics.wheel_speeds(float(velocity), arc, self._wheel_base_mm, limit)
         v[41], v[42] = int(right), int(left)
         self._set_wheels(left, right)
 
     def _op_drive_direct(self, data: bytes, now: float) -> None:
-        right = int(_clamp(_s16(data, 0), 500))
-        left = int(_clamp(_s16(data, 2), 500))
+        right = int(_clamp(_s16(data, 0), self._max_mm_s))
+        left = int(_clamp(_s16(data, 2), self._max_mm_s))
         v = self.vals
         v[39] = v[40] = 0
         v[41], v[42] = right, left
         self._set_wheels(float(left), float(right))
 
     def _op_drive_pwm(self, data: bytes, now: float) -> None:
-        right = _clamp(_s16(data, 0), 255) * 500.0 / 255.0
-        left = _clamp(_s16(data, 2), 255) * 500.0 / 255.0
+        right = _clamp(_s16(data, 0), 255) * self._max_mm_s / 255.0
+        left = _clamp(_s16(data, 2), 255) * self._max_mm_s / 255.0
         for i in (39, 40, 41, 42):
             self.vals[i] = 0
         self._set_wheels(left, right)
@@ -673,7 +668,7 @@ class Firmware:
             return True
         if left == right:  # standing still or straight backward
             return False
-        turn_radius_mm = abs(500.0 * self.wheel_base_m * (left + right) / (right - left))
+        turn_radius_mm = abs(kinematics.drive_from_wheels(left, right, self._wheel_base_mm)[1])
         return turn_radius_mm < self.physics.radius_m * 1000.0
 
     def _print_banner(self, now: float) -> None:

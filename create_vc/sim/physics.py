@@ -27,9 +27,9 @@ import math
 import numpy as np
 
 from create_vc.sim.world import CONTACT_TOLERANCE_M, Room, bump_side
+from firmware_protocol.robot_spec import MAX_WHEEL_SPEED_MPS
 
-#: Firmware limit on each wheel's speed (both models), m/s.
-MAX_WHEEL_SPEED_MPS = 0.5
+__all__ = ["MAX_WHEEL_SPEED_MPS", "Physics"]
 
 
 class Physics:

@@ -26,11 +26,13 @@ from create_vc.sim.firmware import TICK_S, Firmware, Stats
 from create_vc.sim.physics import Physics
 from create_vc.sim.wire import BITS_PER_BYTE, Line
 from create_vc.sim.world import Room, box_polygon
-from firmware_protocol import DEFAULT_BAUD, Model, as_model, geometry
+from firmware_protocol import Model, as_model
+from firmware_protocol.robot_spec import robot_spec
 
 Point = tuple[float, float]
 
-#: Create 1 at 115200 baud needs this gap between character onsets (C1 spec).
+#: Create 1 at its fastest rate (115200 baud) needs this gap between character onsets (C1 spec).
+CREATE1_FAST_BAUD = 115200
 CREATE1_FAST_GAP_S = 200e-6
 
 #: The Linux tty layer buffers this many received bytes; more are lost until the host reads.
@@ -85,7 +87,7 @@ class Simulator:
         start = start if start is not None else Pose(0.0, 0.0, 0.0)
         steps = config.speed_steps if config.speed_steps is not None else self.model is Model.CREATE2
         self.physics = Physics(
-            wheel_base_m=geometry(self.model).wheel_base_m,
+            wheel_base_m=robot_spec(self.model).wheel_base_m,
             radius_m=robot_radius_m,
             room=self.room,
             x_m=start.x_m,
@@ -100,7 +102,7 @@ class Simulator:
             slip_std=config.slip_std,
             rng=self.rng,
         )
-        self.line = Line(config.baud or DEFAULT_BAUD[self.model], config.tx_buffer_bytes)
+        self.line = Line(config.baud or robot_spec(self.model).default_baud, config.tx_buffer_bytes)
         self.out_faults = ByteFaults(self.rng, config.drop_rate, config.corrupt_rate)
         self.in_faults = ByteFaults(self.rng, config.in_drop_rate, config.in_corrupt_rate)
         self._out_faulty = self.out_faults.active
@@ -181,7 +183,7 @@ class Simulator:
         t = self._in_free_s if self._in_free_s > now else now
         latency = self.config.latency_s
         append = self._input.append
-        if self.model is Model.CREATE1 and self.firmware.baud == 115200:
+        if self.model is Model.CREATE1 and self.firmware.baud == CREATE1_FAST_BAUD:
             # C1: at 115200 the onsets of consecutive characters must be >= 200 µs apart, "or characters
             # may be lost"; here a character that comes sooner after the last one taken is always lost.
             for byte in data:

@@ -51,7 +51,11 @@ def test_tiny_radius_is_refused_and_near_spin_codes_are_avoided() -> None:
 def test_speed_clamped_to_firmware_limit() -> None:
     fast = drive_command(0.9, math.inf)
     assert (fast.velocity_mm_s, fast.clamped) == (500, True)
-    assert drive_command(-math.inf, 1.0).velocity_mm_s == -500
+    assert drive_command(-math.inf, -math.inf).velocity_mm_s == -500
+    # On a 1 m arc the outer wheel limits: on the default (widest, 258 mm) axle it runs at v(1000 + 129)/1000,
+    # so v <= 500/1.129 = 442.9 -> -442 mm/s; on Create 2's 235 mm axle 500/1.1175 = 447.4 -> -447.
+    assert drive_command(-math.inf, 1.0).velocity_mm_s == -442
+    assert drive_command(-math.inf, 1.0, wheel_base_m=0.235).velocity_mm_s == -447
     assert spin_command(-2.0).encode() == bytes([137, 1, 244, 255, 255])
 
 
@@ -101,3 +105,26 @@ def test_drive_always_encodes_a_legal_command(speed: float, radius: float) -> No
         assert math.copysign(1, cmd.radius_mm) == math.copysign(1, radius)
         if abs(radius) <= 2.0:
             assert abs(cmd.radius_mm - radius * 1000) <= 1.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    speed=st.floats(-2.0, 2.0, allow_nan=False),
+    radius=st.one_of(st.floats(0.001, 100.0), st.floats(-100.0, -0.001)),
+    wheel_base=st.sampled_from([None, 0.235, 0.258]),
+)
+def test_drive_never_asks_the_outer_wheel_beyond_the_limit(
+    speed: float, radius: float, wheel_base: float | None
+) -> None:
+    cmd = drive_command(speed, radius, wheel_base)
+    assert cmd.velocity_mm_s is not None and cmd.radius_mm is not None
+    axle_mm = 1000.0 * (wheel_base or 0.258)  # default: the widest model's axle (Create 1)
+    # the outer wheel, from the sent integers: |v| (|R| + b/2) / |R|
+    outer = abs(cmd.velocity_mm_s) * (abs(cmd.radius_mm) + axle_mm / 2) / abs(cmd.radius_mm)
+    assert outer <= 500.0 + 1e-9
+    asked = min(abs(round(speed * 1000)), 500)
+    if abs(cmd.velocity_mm_s) < asked:  # lowered: clamped, and only to the last whole mm/s that fits
+        assert cmd.clamped
+        assert (abs(cmd.velocity_mm_s) + 1) * (abs(cmd.radius_mm) + axle_mm / 2) / abs(cmd.radius_mm) > 500.0
+    assert abs(cmd.velocity_mm_s) <= asked
+    assert cmd.velocity_mm_s == 0 or math.copysign(1, cmd.velocity_mm_s) == math.copysign(1, speed)

@@ -312,3 +312,24 @@ def test_leds_songs_and_beep(model: str, slot: int) -> None:
         assert log[-2:] == [bytes([140, slot, 1, 72, 8]), bytes([141, slot])]
         robot.clock.sleep(0.05)
         assert robot.query([36, 37]) == {36: slot, 37: 1}  # the robot is playing the beep
+
+
+@pytest.mark.parametrize(
+    "model, velocity, right, left",
+    [
+        # Create 2, axle 235: 500 / (1 + 117.5/300) = 359.3 -> 359 mm/s; the firmware then asks right
+        # 359 * 417.5/300 = 499.6 and left 359 * 182.5/300 = 218.4 (packets 41/42 truncate: 499, 218).
+        ("create2", 359, 499, 218),
+        # Create 1, axle 258: 500 / (1 + 129/300) = 349.7 -> 349; right 349 * 429/300 = 499.1, left 198.9.
+        ("create1", 349, 499, 198),
+    ],
+)
+def test_drive_lowers_a_tight_arc_to_fit_the_outer_wheel_on_the_models_axle(
+    model: str, velocity: int, right: int, left: int
+) -> None:
+    with Create(sim_port(model), model=model) as robot:
+        robot.safe()
+        cmd = robot.drive(0.5, 0.3)  # asks 0.5 * 1.39 = 0.70 m/s of the outer wheel
+        assert (cmd.velocity_mm_s, cmd.radius_mm, cmd.clamped) == (velocity, 300, True)
+        values = robot.query([39, 40, 41, 42])
+    assert (values[39], values[40], values[41], values[42]) == (velocity, 300, right, left)
