@@ -5,35 +5,23 @@ the executive's job), but every way out of a `with Create(...)` block, exception
 stops the wheels and leaves the robot in Passive, unless ``detach()`` was called: that leaves a Create 1
 playing its OI script (``send_raw``/``read_exact`` carry the script bytes; create_vc.script.upload).
 
-One-shot reads while a stream runs: the stream is paused (150 0), the bytes still in flight are fed to
-the stream parser (so no frame is lost), the input is flushed, the Query List is sent and its reply read,
-and the stream is resumed (150 1). The stall clock restarts at the resume, so the pause itself never
-counts as a stall. Each such read costs about one stream period plus the reply.
-
-Create 1 odometry (odometry.py): its default stream carries no 19/20 (every read drops the fractions,
-so 15 ms reads hide slow turns); read_frame() instead queries 19 every ``odometry_read_s`` (default
-0.5 s) and 20 every ``angle_read_s`` (default 3 s), each varied over 0.75..1.25 of itself, together with
-every packet of the stream, and hands that reply out as a frame of its own (``SensorFrame.queried``), so
-the safety packets are never silent for long: at most 35 ms between frames on the simulator, plus the
-link's one-way latency (the stall check's grace covers the resume). Between reads the odometry
-dead-reckons each frame from the commands. A reply that is short or implausible (a Query List reply has
-no checksum) is not used: its interval keeps the prediction. A stream that includes 19/20 (or a group
-holding them) is read every frame instead, as before; ``odometry_read_s=0`` turns the queries off.
-start_stream() on Create 1 first reads 19/20 once, so counts from before the first command (a robot
-pushed by hand) are only a baseline.
+`Create` is a facade over the driver's parts, split as libcreate splits its own: transport.py (the port,
+its timeouts and the errors that name it), stream_reader.py (the stream, its stall clock and the one-shot
+reads that pause and resume it), create1_counters.py (Create 1's sparse reads of 19/20, see there) and
+odometry_feed.py (the interval each reading is integrated over). This module keeps the handshake, the
+modes, motion, LEDs and songs, and the context manager.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Sequence
-from typing import Any
 
 import serial
 
-from create_vc.driver.clock import Clock, clock_for
-from create_vc.driver.errors import ConnectionLost, ModeError, NoAnswer, StreamStalled, no_answer_message
+from create_vc.driver.clock import Clock
+from create_vc.driver.create1_counters import ANGLE_READ_S, ODOMETRY_READ_S, Create1Counters
+from create_vc.driver.errors import ModeError, NoAnswer, no_answer_message
 from create_vc.driver.frames import SensorFrame, StreamStats
 from create_vc.driver.modes import ModeReader
 from create_vc.driver.motion import (
@@ -44,16 +32,28 @@ from create_vc.driver.motion import (
     spin_command,
 )
 from create_vc.driver.odometry import Odometry, Pose2D, Truncation
+from create_vc.driver.odometry_feed import OdometryFeed
+from create_vc.driver.stream_reader import STALL_PERIODS, StreamReader, stream_budget_bytes
+from create_vc.driver.transport import Transport
 from create_vc.errors import DeviceError, InputError
 from firmware_protocol import commands, kinematics
 from firmware_protocol.models import Mode, Model, as_model, baud_code
 from firmware_protocol.packets import is_valid_id, reply_size
 from firmware_protocol.robot_spec import STREAM_PERIOD_S, robot_spec
 from firmware_protocol.sensors import decode_query, decode_reply
-from firmware_protocol.stream import ParserStats, StreamParser, frame_size
+from firmware_protocol.stream import ParserStats, frame_size
 
-#: A stream is stalled after this many periods without a valid frame (DESIGN.md safety rules).
-STALL_PERIODS = 3
+__all__ = [
+    "ALL_SENSORS_GROUP",
+    "ANGLE_READ_S",
+    "DEFAULT_STREAM_IDS",
+    "ODOMETRY_READ_S",
+    "STALL_PERIODS",
+    "STREAM_PERIOD_S",
+    "Create",
+    "stream_budget_bytes",
+]
+
 #: Wait after Start before the first query: the Arduino report in oi_facts §1 used 100 ms; the OI acts
 #: within one 15 ms cycle, so 50 ms leaves margin without slowing connects.
 START_SETTLE_S = 0.05
@@ -61,19 +61,6 @@ START_SETTLE_S = 0.05
 MODE_SETTLE_S = 0.03
 #: Handshake attempts (each waits ``timeout_s`` for the one-byte reply).
 CONNECT_ATTEMPTS = 3
-#: Create 1: read distance/angle (19/20) this often while streaming (s). Longer reads bound the hidden
-#: drift better (1 degree per read) but leave longer stretches to the prediction. The angle, whose
-#: truncation hides a slow turn, is read less often than the distance (``angle_read_s``).
-ODOMETRY_READ_S = 0.5
-ANGLE_READ_S = 3.0
-#: Where on the tick grid a read's counters end, relative to a frame's arrival stamp (s). The robot's
-#: exact instant is not observable from the host; -2 ms was chosen on the simulator, where it leaves the
-#: perfect-wheel missions within 4 mm (0 ms: up to 11 mm; no grid at all: up to 18 mm).
-READ_STAMP_OFFSET_S = -0.002
-#: A queried 19/20 beyond what wheels at this speed (m/s) could do, plus a margin, is taken as corrupt.
-_PLAUSIBLE_WHEEL_MPS = 0.8
-_ODOMETRY_IDS = (19, 20)
-
 #: Default stream sets: bumps/drops, cliffs, battery, OI mode, requested velocities, and on Create 2 the
 #: encoders (47 bytes per frame). Create 1's distance/angle (19/20) are queried rarely instead (41 bytes).
 DEFAULT_STREAM_IDS: dict[Model, tuple[int, ...]] = {
@@ -89,13 +76,6 @@ LED_BITS: dict[Model, dict[str, int]] = {
     Model.CREATE1: {"play": 0b0010, "advance": 0b1000},
     Model.CREATE2: {"debris": 0b0001, "spot": 0b0010, "dock": 0b0100, "check_robot": 0b1000},
 }
-
-_PORT_ERRORS = (serial.SerialException, OSError)
-
-
-def stream_budget_bytes(baud: int) -> int:
-    """Whole bytes a serial line moves in one 15 ms stream period (10 bits per byte with 8N1)."""
-    return int(baud * STREAM_PERIOD_S / 10.0)
 
 
 class Create:
@@ -138,51 +118,23 @@ class Create:
             raise InputError(f"odometry_read_s must be 0 or more seconds, got {odometry_read_s!r}")
         if not (math.isfinite(angle_read_s) and angle_read_s >= odometry_read_s):
             raise InputError(f"angle_read_s must be at least odometry_read_s, got {angle_read_s!r}")
-        self.odometry_read_s = float(odometry_read_s)
-        self.angle_read_s = float(angle_read_s)
         self.timeout_s = float(timeout_s)
         self.spec = robot_spec(self.model)
         self.baud = baud if baud is not None else self.spec.default_baud
-        if isinstance(port, str):
-            self.port_name = port
-            try:
-                self._port: Any = serial.serial_for_url(port, baudrate=self.baud, timeout=self.timeout_s)
-            except (*_PORT_ERRORS, ValueError) as error:
-                raise DeviceError(f"cannot open {port}: {_open_failure(error)}") from None
-        else:
-            self._port = port
-            self.port_name = str(getattr(port, "name", None) or getattr(port, "port", None) or port)
-            try:
-                port.baudrate = self.baud
-                port.timeout = self.timeout_s
-            except (*_PORT_ERRORS, ValueError) as error:
-                raise DeviceError(f"cannot configure {self.port_name}: {_one_line(error)}") from None
-        self.clock: Clock = clock if clock is not None else clock_for(self._port)
+        self._transport = Transport(port, self.baud, self.timeout_s, clock)
+        self.port_name = self._transport.port_name
+        self.clock: Clock = self._transport.clock
         self._modes = ModeReader(mode_report_workaround)
-        self._read_timeout: float | None = self.timeout_s
         self._connected = False
         self._closed = False
         self._detached = False
         self.last_command: DriveCommand | None = None
-        # Stream state.
-        self._parser: StreamParser | None = None
-        self._stream_ids: tuple[int, ...] = ()
-        self._frame_bytes = 0
-        self._streaming = False
-        self._pending: deque[SensorFrame] = deque()
-        self._last_frame_s = 0.0
-        self._stall_grace_s = 0.0  # extra wait for the first frame after a Stream or Resume request
-        self._old_stats = ParserStats()
-        # Odometry bookkeeping: clock time of the last reading fed to it.
-        self._odometry_time_s: float | None = None
-        self._frames_consecutive = False  # the last odometry reading was a frame of the running stream
-        self._odometry_read_due_s: float | None = None  # Create 1: next query of 19/20 (None: none)
-        self._angle_read_due_s = 0.0  # Create 1: the next odometry read that includes 20
-        self._counters_read_s: dict[int, float] = {}  # clock time 19 / 20 were last read (reset then)
-        self._read_phase = [0.0, 0.0]
-        self._tick_s: float | None = None  # a robot tick time (the last stream frame's, less its transmit)
-        self.odometry_reads = 0  # Create 1: queries of 19/20 used / rejected while streaming
-        self.odometry_reads_rejected = 0
+        period_s = self.spec.stream_period_s
+        self._feed = OdometryFeed(self.odometry, self.clock, self._modes, period_s)
+        self._stream = StreamReader(self._transport, self.model, self._modes, self._feed, period_s)
+        self._counters = Create1Counters(
+            self.model, self.odometry, self._feed, float(odometry_read_s), float(angle_read_s)
+        )
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -215,12 +167,12 @@ class Create:
         self._check_open()
         raw = None
         for _ in range(CONNECT_ATTEMPTS):
-            self._write(commands.start())
-            self._write(commands.pause_resume(False))
+            self._transport.write(commands.start())
+            self._transport.write(commands.pause_resume(False))
             self.clock.sleep(START_SETTLE_S)
-            self._flush_input()
-            self._write(commands.query_list(self.model, [35]))
-            data = self._read_exact(1)
+            self._transport.flush_input()
+            self._transport.write(commands.query_list(self.model, [35]))
+            data = self._transport.read_exact(1)
             if len(data) == 1 and self._modes.decode(data[0]) is not None:
                 raw = data[0]
                 break
@@ -228,6 +180,26 @@ class Create:
             raise NoAnswer(no_answer_message(self.port_name, self.model.value, self.baud))
         self._connected = True
         self._set_mode(Mode.PASSIVE, commands.start(), "Start", first_raw=raw)
+
+    @property
+    def odometry_read_s(self) -> float:
+        """Create 1: how often a stream queries 19 (s; 0: never)."""
+        return self._counters.odometry_read_s
+
+    @property
+    def angle_read_s(self) -> float:
+        """Create 1: how often a stream queries 20 (s)."""
+        return self._counters.angle_read_s
+
+    @property
+    def odometry_reads(self) -> int:
+        """Create 1: queries of 19/20 used while streaming."""
+        return self._counters.reads
+
+    @property
+    def odometry_reads_rejected(self) -> int:
+        """Create 1: queries of 19/20 rejected (short or implausible) while streaming."""
+        return self._counters.rejected
 
     def close(self) -> None:
         """Stop the wheels, stop the stream and go to Passive, then close the port; never raises.
@@ -240,27 +212,10 @@ class Create:
         if self._closed:
             return
         self._closed = True
-        self._streaming = False
-        port = self._port
+        self._stream.streaming = False
         # After detach() the robot is left as it is (a Create 1 playing its script): nothing is sent.
         goodbye = () if self._detached else (STOP.encode(), commands.pause_resume(False), commands.start())
-        try:
-            for data in goodbye:
-                try:
-                    port.write(data)
-                except Exception:  # noqa: BLE001 - a dead port must not stop the remaining steps
-                    pass
-            try:
-                port.flush()
-                # Give the robot (or the lockstep simulator's time) a moment to act before the port goes.
-                self.clock.sleep(MODE_SETTLE_S)
-            except Exception:  # noqa: BLE001
-                pass
-        finally:  # even if a second Ctrl-C lands here
-            try:
-                port.close()
-            except Exception:  # noqa: BLE001
-                pass
+        self._transport.close(goodbye, MODE_SETTLE_S)
 
     def detach(self) -> None:
         """Leave the robot running its script: close() will close the port WITHOUT stopping the wheels.
@@ -288,12 +243,9 @@ class Create:
         self._check_open()
         self._check_no_stream("send_raw")
         if flush_input:
-            self._flush_input()
-        self._write(bytes(data))
-        try:
-            self._port.flush()
-        except _PORT_ERRORS as error:
-            raise self._lost("writing", error) from None
+            self._transport.flush_input()
+        self._transport.write(bytes(data))
+        self._transport.flush()
 
     def read_exact(self, size: int, timeout_s: float | None = None) -> bytes:
         """Read ``size`` bytes, waiting at most ``timeout_s`` of clock time (default: the port timeout).
@@ -308,10 +260,10 @@ class Create:
             raise ValueError(f"timeout_s must be positive, got {timeout_s!r}")
         self._check_open()
         self._check_no_stream("read_exact")
-        return self._read_exact(size, wait_s)
+        return self._transport.read_exact(size, wait_s)
 
     def _check_no_stream(self, what: str) -> None:
-        if self._streaming:
+        if self._stream.streaming:
             raise RuntimeError(f"{what}() while a sensor stream runs: call stop_stream() first")
 
     # --- modes -------------------------------------------------------------------------------------
@@ -343,7 +295,7 @@ class Create:
 
     def _set_mode(self, expected: Mode, command: bytes, name: str, first_raw: int | None = None) -> None:
         if first_raw is None:
-            self._write(command)
+            self._transport.write(command)
             self.clock.sleep(MODE_SETTLE_S)
             raw = self._mode_raw()
         else:
@@ -352,7 +304,7 @@ class Create:
             return
         suspect = self._modes.suspects_offset(raw, expected)
         # Re-send once: a lost byte or a slow mode change looks like a mismatch on the first read.
-        self._write(command)
+        self._transport.write(command)
         self.clock.sleep(MODE_SETTLE_S)
         second = self._mode_raw()
         if suspect and second == raw:
@@ -400,7 +352,7 @@ class Create:
 
     def _send_motion(self, command: DriveCommand) -> DriveCommand:
         self._check_open()
-        self._write(command.encode())
+        self._transport.write(command.encode())
         self.last_command = command
         left, right = command.wheel_speeds_mps(self.odometry.wheel_base_m)
         # The driver builds no Drive beyond the wheel limit; a Drive Direct is clamped per wheel.
@@ -422,7 +374,7 @@ class Create:
                 raise ValueError(f"{self.model.value} has no LED {name!r}; it has {', '.join(names)}")
             bits |= names[name] if on else 0
         self._check_open()
-        self._write(commands.leds(self.model, bits, power_color, power_intensity))
+        self._transport.write(commands.leds(self.model, bits, power_color, power_intensity))
 
     def define_song(self, number: int, notes: Sequence[tuple[int, float]]) -> None:
         """Song (140): store 1..16 (MIDI note, duration in s) pairs; durations round to 1/64 s (max ~4 s)."""
@@ -434,12 +386,12 @@ class Create:
             converted.append((note, ticks))
         data = commands.song(number, converted, self.model)
         self._check_open()
-        self._write(data)
+        self._transport.write(data)
 
     def play_song(self, number: int) -> None:
         """Play (141) a defined song; acts in Safe and Full only."""
         self._check_open()
-        self._write(commands.play(number, self.model))
+        self._transport.write(commands.play(number, self.model))
 
     def beep(self) -> None:
         """A short beep (an eighth-second C5) in the beep song slot (Create 1: 15, Create 2: 3)."""
@@ -453,7 +405,7 @@ class Create:
         ids = self._checked_ids(ids)
         size = sum(reply_size(self.model, pid) for pid in ids)
         data = self._exchange(commands.query_list(self.model, ids), size, f"Query List {ids}")
-        return self._absorb(decode_query(self.model, ids, data))
+        return self._feed.absorb(decode_query(self.model, ids, data))
 
     def read_sensors(self, packet_id: int) -> dict[int, int]:
         """Sensors (142) for one packet or group: member id -> value."""
@@ -461,7 +413,7 @@ class Create:
         data = self._exchange(
             commands.sensors(self.model, packet_id), reply_size(self.model, packet_id), f"Sensors {packet_id}"
         )
-        return self._absorb(decode_reply(self.model, packet_id, data))
+        return self._feed.absorb(decode_reply(self.model, packet_id, data))
 
     def read_all(self) -> dict[int, int]:
         """Every packet of the model in one read (group 6 on Create 1, group 100 on Create 2)."""
@@ -477,47 +429,9 @@ class Create:
         return checked
 
     def _exchange(self, request: bytes, size: int, what: str, *, allow_short: bool = False) -> bytes:
-        """Send a request and read exactly ``size`` reply bytes, pausing a running stream around it.
-
-        A short reply is a DeviceError unless ``allow_short`` (then the caller gets what came).
-        """
+        """A one-shot request and its ``size``-byte reply, pausing a running stream (stream_reader.py)."""
         self._check_open()
-        paused = self._streaming
-        if paused:
-            self._pause_for_query()
-        else:
-            self._flush_input()
-        try:
-            self._write(request)
-            data = self._read_exact(size)
-        finally:
-            if paused:
-                self._write(commands.pause_resume(True))
-                self._restart_stall_clock()
-        if len(data) < size and not allow_short:
-            raise DeviceError(
-                f"short reply from the robot on {self.port_name} to {what}: {len(data)} of {size} bytes "
-                f"within {self.timeout_s:g} s"
-            )
-        return data
-
-    def _pause_for_query(self) -> None:
-        """Pause the stream and hand the frames still in flight to the parser, until the line is quiet.
-
-        The OI acts on the pause within one cycle and a frame already started still has to arrive, so
-        the line must stay silent for a period plus a frame's transmit time; with a slow link (USB
-        latency) that takes longer, up to ``timeout_s``.
-        """
-        self._write(commands.pause_resume(False))
-        quiet_s = STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud + 0.005
-        give_up = self.clock.now() + self.timeout_s + quiet_s
-        while True:
-            self.clock.sleep(quiet_s)
-            waiting = self._in_waiting()
-            if not waiting or self.clock.now() > give_up:
-                break
-            self._parse(self._read(waiting, 0.0))
-        self._flush_input()
+        return self._stream.exchange(request, size, what, allow_short=allow_short)
 
     # --- streaming ---------------------------------------------------------------------------------
 
@@ -535,133 +449,35 @@ class Create:
                 f"a stream of packets {chosen} needs {size} bytes per 15 ms frame but {self.baud} baud "
                 f"carries {budget}; stream fewer packets or use a higher baud"
             )
-        data = commands.stream(self.model, chosen)
+        request = commands.stream(self.model, chosen)
         self._check_open()
-        sparse = (
-            self.model is Model.CREATE1
-            and self.odometry_read_s > 0
-            and not any(pid in chosen for pid in (*_ODOMETRY_IDS, 1, 2, 6))
-        )
-        if sparse:
-            self._start_odometry_interval()
-        self._odometry_read_due_s = self.clock.now() + self._next_read_interval(0) if sparse else None
-        self._angle_read_due_s = self.clock.now() + self._next_read_interval(1)
-        self._flush_input()
-        self._write(data)
-        self._retire_parser()
-        self._parser = StreamParser(self.model, expected_ids=chosen)
-        self._stream_ids = tuple(chosen)
-        self._frame_bytes = size
-        self._streaming = True
-        self._pending.clear()
-        self._restart_stall_clock()
+        self._counters.arm(self._stream, self._counters.wanted(chosen))
+        self._stream.start(chosen, size, request)
 
     def stop_stream(self) -> None:
         """Pause the stream (150 0); frames not yet read are discarded."""
         self._check_open()
-        self._write(commands.pause_resume(False))
-        self._streaming = False
-        self._pending.clear()
-        self._odometry_read_due_s = None
-
-    def _start_odometry_interval(self) -> None:
-        """Read 19/20 before a Create 1 stream starts, so the first interval starts now.
-
-        Counts from before any command (since power-on, a robot pushed by hand) are a baseline only.
-        """
-        values = self.query(_ODOMETRY_IDS) if self.odometry.commanded else None
-        if values is None:
-            self._exchange(commands.query_list(self.model, _ODOMETRY_IDS), 4, "Query List [19, 20]")
-            self._odometry_time_s = self.clock.now()
-            self._counters_read_s = dict.fromkeys(_ODOMETRY_IDS, self._odometry_time_s)
-
-    def _read_odometry(self) -> None:
-        """Create 1: query 19 (and 20 when due) with every packet of the stream; the reply is a frame."""
-        angle = self.clock.now() >= self._angle_read_due_s
-        counters = _ODOMETRY_IDS if angle else _ODOMETRY_IDS[:1]
-        ids = [*self._stream_ids, *counters]
-        size = sum(reply_size(self.model, pid) for pid in ids)
-        data = self._exchange(commands.query_list(self.model, ids), size, "Query List", allow_short=True)
-        now = self.clock.now()
-        self._odometry_read_due_s = now + self._next_read_interval(0)
-        if angle:
-            self._angle_read_due_s = now + self._next_read_interval(1)
-        # The robot's counters move at its 15 ms ticks: the reply holds the motion up to the last tick
-        # before the query was served. Frames are stamped on arrival (tick + their transmit time), so
-        # the read is stamped on that grid too, or the interval would claim up to a tick of motion that
-        # belongs to the next one.
-        stamp = now
-        if self._tick_s is not None:
-            served = now - size * 10.0 / self.baud
-            ticks = math.floor((served - self._tick_s) / STREAM_PERIOD_S + 1e-6)
-            stamp = self._tick_s + ticks * STREAM_PERIOD_S + self._frame_bytes * 10.0 / self.baud
-            stamp = min(now, stamp + READ_STAMP_OFFSET_S)
-        dt = 0.0 if self._odometry_time_s is None else max(stamp - self._odometry_time_s, 0.0)
-        since = {pid: now - self._counters_read_s.get(pid, now) for pid in counters}
-        values = decode_query(self.model, ids, data) if len(data) == size else None
-        bad = (
-            counters
-            if values is None
-            else tuple(p for p in counters if not self._plausible(p, values[p], since[p]))
-        )
-        if bad:
-            self.odometry_reads_rejected += 1
-            self.odometry.skip_read(dt, bad)  # the robot reset those counters: keep the prediction
-            self._odometry_time_s = stamp
-            self._frames_consecutive = False
-            for pid in bad:
-                self._counters_read_s[pid] = now
-        if values is None:
-            return
-        self.odometry_reads += 1
-        self._absorb({pid: v for pid, v in values.items() if pid not in bad}, read_time_s=stamp)
-        self._pending.append(
-            SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset, queried=True)
-        )
-
-    def _next_read_interval(self, which: int) -> float:
-        """The distance (0) or angle (1) read interval, varied over 0.75..1.25 of its setting by a
-        golden-ratio sequence (deterministic).
-
-        Steady motion over equal intervals would leave the same truncated fraction in every read; varied
-        intervals spread the fractions, so the odometry's gain fit averages them out instead of keeping
-        the same bias.
-        """
-        self._read_phase[which] = (self._read_phase[which] + 0.6180339887498949) % 1.0
-        base = self.odometry_read_s if which == 0 else self.angle_read_s
-        return base * (0.75 + 0.5 * self._read_phase[which])
-
-    def _plausible(self, packet: int, value: int, since_s: float) -> bool:
-        """Whether a queried 19 (mm) or 20 (degrees) is within what the wheels could do in ``since_s``."""
-        reach_m = _PLAUSIBLE_WHEEL_MPS * since_s + 0.02
-        if packet == 19:
-            return abs(value) <= reach_m * 1000.0
-        return abs(value) <= math.degrees(2.0 * reach_m / self.odometry.wheel_base_m)
+        self._stream.stop()
+        self._counters.disarm()
 
     @property
     def streaming(self) -> bool:
-        return self._streaming
+        return self._stream.streaming
 
     @property
     def stream_ids(self) -> tuple[int, ...]:
         """The packets of the current (or last) stream, in frame order."""
-        return self._stream_ids
+        return self._stream.stream_ids
 
     @property
     def stream_stats(self) -> StreamStats:
         """Frames, corrupt frames (well-formed, bad checksum: libcreate's count) and garbage bytes skipped."""
-        total = ParserStats(**self._old_stats.as_dict())
-        if self._parser is not None:
-            for key, value in self._parser.stats.as_dict().items():
-                setattr(total, key, getattr(total, key) + value)
-        return StreamStats(
-            frames=total.frames, corrupt_frames=total.bad_checksums, bytes_skipped=total.bytes_skipped
-        )
+        return self._stream.stats
 
     @property
     def parser_stats(self) -> ParserStats:
         """The current stream parser's full statistics (rejected candidates by reason)."""
-        return self._parser.stats if self._parser is not None else ParserStats()
+        return self._stream.parser_stats
 
     def read_frame(self) -> SensorFrame:
         """The next valid stream frame; StreamStalled after 3 periods (45 ms) without one, ConnectionLost on
@@ -672,66 +488,11 @@ class Create:
         (the request has to reach the robot first).
         """
         self._check_open()
-        if not self._streaming or self._parser is None:
+        if not self._stream.streaming or not self._stream.has_parser:
             raise RuntimeError("read_frame() needs a running stream: call start_stream() first")
-        due = self._odometry_read_due_s
-        if not self._pending and due is not None and self.clock.now() >= due:
-            self._read_odometry()
-        deadline = self._last_frame_s + STALL_PERIODS * STREAM_PERIOD_S + self._stall_grace_s
-        while not self._pending:
-            remaining = deadline - self.clock.now()
-            # Always look at what is already buffered, even past the deadline: a late caller is no stall.
-            data = self._read(self._wanted_bytes(), max(remaining, 0.0))
-            if data:
-                self._parse(data)
-            if not self._pending and self.clock.now() >= deadline:
-                self._last_frame_s = self.clock.now()
-                self._stall_grace_s = 0.0
-                raise StreamStalled(
-                    f"no valid sensor frame from the robot on {self.port_name} for "
-                    f"{STALL_PERIODS * STREAM_PERIOD_S * 1000:.0f} ms ({STALL_PERIODS} stream periods)"
-                )
-        return self._pending.popleft()
-
-    def _wanted_bytes(self) -> int:
-        waiting = self._in_waiting()
-        if waiting:
-            return waiting
-        assert self._parser is not None
-        missing = self._frame_bytes - self._parser.buffered
-        return missing if missing > 0 else 1
-
-    def _parse(self, data: bytes) -> None:
-        """Feed stream bytes to the parser; queue each valid frame and apply it to the odometry at once.
-
-        Odometry sees frames in arrival order, before any one-shot read that follows them, so readings
-        of 19/20 and the encoders reach it in the order the robot took them.
-        """
-        if self._parser is None:
-            return
-        frames = self._parser.feed(data)
-        if frames:
-            now = self.clock.now()
-            for frame in frames:
-                values = frame.values
-                if 35 in values:
-                    self._modes.decode(values[35])  # a raw 4 latches the +1 correction
-                self._pending.append(SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset))
-                self._absorb(values, now)
-            self._tick_s = now - self._frame_bytes * 10.0 / self.baud
-            self._last_frame_s = now
-            self._stall_grace_s = 0.0
-
-    def _restart_stall_clock(self) -> None:
-        self._frames_consecutive = False  # the next frame follows a pause, not a 15 ms cycle
-        self._last_frame_s = self.clock.now()
-        self._stall_grace_s = self.timeout_s
-
-    def _retire_parser(self) -> None:
-        if self._parser is not None:
-            for key, value in self._parser.stats.as_dict().items():
-                setattr(self._old_stats, key, getattr(self._old_stats, key) + value)
-            self._parser = None
+        if not self._stream.has_pending and self._counters.is_due(self.clock.now()):
+            self._counters.read(self._stream, self.baud)
+        return self._stream.next_frame()
 
     # --- odometry ----------------------------------------------------------------------------------
 
@@ -740,104 +501,6 @@ class Create:
         """The odometry pose (``odometry.pose``)."""
         return self.odometry.pose
 
-    def _absorb(
-        self, values: dict[int, int], time_s: float | None = None, *, read_time_s: float | None = None
-    ) -> dict[int, int]:
-        """Feed a reading to the odometry (every read of 19/20 resets them on the robot, so none is lost).
-
-        Consecutive stream frames are one OI cycle apart on the robot, so their interval is taken as
-        exactly 15 ms whatever their arrival jitter or batching on the host; any other reading (a
-        one-shot read, the first frame after a (re)start) uses the clock time since the last reading.
-        """
-        stream_frame = time_s is not None
-        now = self.clock.now() if time_s is None else time_s
-        if read_time_s is not None:
-            now = read_time_s
-        for pid in _ODOMETRY_IDS:
-            if pid in values:
-                self._counters_read_s[pid] = now
-        if 35 in values:
-            mode = self._modes.decode(values[35])
-            if mode in (Mode.OFF, Mode.PASSIVE):
-                self.odometry.command(0.0, 0.0)  # the firmware stops the wheels in Passive
-        dead_reckon = stream_frame and self._odometry_read_due_s is not None and not Odometry.uses(values)
-        if Odometry.uses(values) or dead_reckon:
-            # Dead reckoning between Create 1 reads takes the clock's time (a lost frame must not lose
-            # time from the prediction the next read is compared with).
-            if stream_frame and self._frames_consecutive and not dead_reckon:
-                dt = STREAM_PERIOD_S
-            else:
-                dt = 0.0 if self._odometry_time_s is None else max(now - self._odometry_time_s, 0.0)
-            if Odometry.uses(values):
-                self.odometry.update(values, dt)
-            else:  # a Create 1 frame between reads of 19/20
-                self.odometry.predict(dt)
-            self._odometry_time_s = now
-            self._frames_consecutive = stream_frame
-        return values
-
-    # --- port I/O ----------------------------------------------------------------------------------
-
     def _check_open(self) -> None:
         if self._closed:
             raise DeviceError(f"the connection to {self.port_name} is closed")
-
-    def _lost(self, action: str, error: BaseException) -> ConnectionLost:
-        return ConnectionLost(
-            f"lost the connection to the robot on {self.port_name} while {action}: {_one_line(error)}"
-        )
-
-    def _write(self, data: bytes) -> None:
-        try:
-            self._port.write(data)
-        except _PORT_ERRORS as error:
-            raise self._lost("writing", error) from None
-
-    def _read(self, size: int, timeout_s: float) -> bytes:
-        try:
-            if self._read_timeout != timeout_s:
-                self._port.timeout = timeout_s
-                self._read_timeout = timeout_s
-            return bytes(self._port.read(size))
-        except _PORT_ERRORS as error:
-            raise self._lost("reading", error) from None
-
-    def _read_exact(self, size: int, timeout_s: float | None = None) -> bytes:
-        """Up to ``size`` bytes, waiting at most ``timeout_s`` (default the port's) of clock time in total."""
-        deadline = self.clock.now() + (self.timeout_s if timeout_s is None else timeout_s)
-        data = b""
-        while len(data) < size:
-            remaining = deadline - self.clock.now()
-            if remaining <= 0:
-                break
-            data += self._read(size - len(data), remaining)
-        return data
-
-    def _in_waiting(self) -> int:
-        try:
-            return int(self._port.in_waiting)
-        except _PORT_ERRORS as error:
-            raise self._lost("reading", error) from None
-
-    def _flush_input(self) -> None:
-        try:
-            self._port.reset_input_buffer()
-        except _PORT_ERRORS as error:
-            raise self._lost("flushing input", error) from None
-
-
-def _open_failure(error: BaseException) -> str:
-    """Why a port would not open, in words a user can act on."""
-    errno = getattr(error, "errno", None)
-    if errno == 2:
-        return "no such device; check the path (ls /dev/ttyUSB* /dev/ttyACM*) and the USB cable"
-    if errno == 13:
-        return "permission denied; join the group owning the device (often dialout) and log in again"
-    if errno == 16:
-        return "the device is busy; another program has it open"
-    return _one_line(error)
-
-
-def _one_line(error: BaseException) -> str:
-    text = " ".join(str(error).split())
-    return text or type(error).__name__
