@@ -14,11 +14,12 @@ without saying how the firmware gives way. What peer clients do: libcreate's ``d
 pycreate2's ``drive_turn`` bound the velocity and the radius each on its own and send whatever arc
 results, so they leave the choice to the firmware; libcreate's ``drive(v, ω)`` (used by create_autonomy)
 goes through Drive Direct and clamps each wheel on its own, which keeps the faster wheel at the limit but
-changes the radius. No issue in libcreate, pycreate2 or create_autonomy reports a measurement of the
-Drive case; the closest report is from the Kobuki, whose Create-like speed/radius command is said by its
-maintainers to threshold the fast wheel when the radius cannot be driven. So the firmware's rule is
-unknown, and two readings are plausible: scale both wheels by one factor (radius kept, speed lowered) or
-clamp the outer wheel alone (speed kept lower on one side, radius changed).
+changes the radius. The issue threads of libcreate, create_autonomy and pycreate2 hold no measurement
+of the Drive case; the nearest is about another robot (yujinrobot/kobuki#230): the Kobuki's firmware,
+whose speed/radius command imitates the Create's, is said by its maintainers to threshold the fast wheel
+when the radius cannot be driven. So the Create firmware's rule is unknown, and two readings are
+plausible: scale both wheels by one factor (radius kept, speed lowered) or clamp the outer wheel alone
+(the inner wheel as asked, so the radius changes).
 
 Chosen rule: ``wheel_speeds`` scales both wheels by one factor (``saturate``), which keeps the radius.
 It is what the simulator does, and the one reading under which a Drive still follows the planned path.

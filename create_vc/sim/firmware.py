@@ -24,7 +24,8 @@ Choices where the specs are silent (oi_facts.md §9), as real drivers rely on th
 - Drive: velocity clamped to ±500 mm/s; radius 32767/-32768 straight (0 too: undefined, and
   ``137 0 0 0 0`` is every driver's stop), -1 spin clockwise, 1 spin
   counter-clockwise (each wheel at the velocity), any other radius clamped to ±2000 mm; if a wheel
-  would exceed 500 mm/s both are scaled down, keeping the radius. Drive sets 39/40 as sent and 41/42
+  would exceed 500 mm/s both are scaled down, keeping the radius (``kinematics.wheel_speeds``: the
+  specs are silent, firmware_protocol/kinematics.py says why this rule). Drive sets 39/40 as sent and 41/42
   to the resulting wheel speeds; Drive Direct sets 41/42 and zeroes 39/40. Drive PWM (C2) maps ±255
   to ±500 mm/s open loop and zeroes 39-42.
 - Packets 19/20: integer deltas since the last read, rounded toward zero, saturating at ±32767; the

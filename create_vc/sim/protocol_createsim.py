@@ -33,12 +33,14 @@ from create_vc.errors import CreateVcError
 from create_vc.sim.clock import LockstepClock, RealtimeClock
 from create_vc.sim.config import SimConfig
 from create_vc.sim.simulator import HOST_BUFFER_BYTES, Simulator, build_simulator
+from firmware_protocol.models import BAUD_CODES
 
 
 class Serial(SerialBase):
     """A serial port whose other end is a simulated iRobot Create."""
 
-    BAUDRATES = (300, 600, 1200, 2400, 4800, 9600, 14400, 19200, 28800, 38400, 57600, 115200)
+    #: The rates the OI's Baud command knows (the same codes on both models).
+    BAUDRATES = tuple(BAUD_CODES.values())
 
     def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
         self.sim: Simulator | None = None
