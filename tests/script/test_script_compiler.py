@@ -186,9 +186,10 @@ def test_braking_check_caps_the_speed_where_the_prediction_fails(straight: PlanF
 def test_a_script_failing_the_braking_check_is_refused(
     straight: PlanFile, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    import create_vc.script.compile_loop as loop_module
     import create_vc.script.compiler as script_module
 
-    monkeypatch.setattr(script_module, "_MAX_SAFETY_ROUNDS", 1)  # no second chance
+    monkeypatch.setattr(loop_module, "MAX_SAFETY_ROUNDS", 1)  # no second chance
     monkeypatch.setattr(script_module, "REFIT_TOLERANCES_M", ())
     with pytest.raises(PlanningError, match=r"miss the braking constraint .*margin -\d") as caught:
         compile_plan(straight, ScriptOptions(firmware=SIM_FIRMWARE, path_allowance_m=0.0))
