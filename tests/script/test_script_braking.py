@@ -5,10 +5,14 @@ For each mission in missions/ (its robot switched to a Create 1), the compiled s
 - command no step faster than the plan over the stretch it governs, except on a ramp from/to a rest
   point, and there no faster than the braking limit d⁻¹(c − path allowance) (the documented rule);
 - keep c(q) ≥ d(v) at every tick of its predicted motion on the compiler's firmware model;
-- keep c(q) ≥ d(v) − 1 cm along the simulator's ground truth (createsim://?model=create1) when played.
+- keep c(q) ≥ d(v) along the simulator's ground truth (createsim://?model=create1) when played, with
+  the motors at the rate the script was compiled for, and stop within 3 cm of the goal;
+- never send a Drive that asks a wheel for more than the firmware's 500 mm/s.
 
-The clearances and braking distances are recomputed here from the mission's workspace, not taken from
-the compiler's own summary.
+The ground truth is measured by tests/script/truth.py: exact clearance from shapely on the mission's
+own polygons, the true ground speed, d(v) written out; nothing is taken from the compiler's summary.
+Measured (truth, seed 1): least margin +1.5..+4.1 cm at 1.5 m/s², +2.0..+5.2 cm at 1.0 m/s²; goal
+error 0.1..1.4 cm at 1.5 m/s², 0.3..2.2 cm at 1.0 m/s².
 """
 
 from __future__ import annotations
@@ -20,22 +24,24 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import serial
 
-from create_vc.braking import braking_distance, stoppable_speed
+from create_vc.braking import stoppable_speed
 from create_vc.mission import load_mission
 from create_vc.plan_file import PlanFile, plan_from_dict, plan_to_dict
 from create_vc.planner import plan_mission
 from create_vc.planner.workspace import Workspace
-from create_vc.script.compiler import CompiledScript, FirmwareModel, ScriptOptions, compile_plan, predict
-from create_vc.script.upload import upload_script
+from create_vc.script.compiler import CompiledScript, FirmwareModel, ScriptOptions, compile_plan
+from firmware_protocol import CommandParser
+from firmware_protocol.opcodes import Opcode
+from firmware_protocol.robot_spec import robot_spec
+from tests.script.truth import braking_margins, exact_clearance, play
 
 REPO = Path(__file__).resolve().parents[2]
 MISSIONS = sorted(glob.glob(str(REPO / "missions" / "*.yaml")))
 #: The simulator's motors (create_vc.sim.physics default: 1.5 m/s²), and the CLI's default for a real robot.
 SIM_FIRMWARE = FirmwareModel(accel_mps2=1.5, decel_bound_mps2=0.5)
 DEFAULT_FIRMWARE = FirmwareModel()
-SIM_TOLERANCE_M = 0.01
+GOAL_TOLERANCE_M = 0.03
 
 
 def _plan(path: str) -> PlanFile:
@@ -55,22 +61,36 @@ def sim_script(plan: PlanFile) -> CompiledScript:
     return compile_plan(plan, ScriptOptions(firmware=SIM_FIRMWARE))
 
 
-def _margins(mission, xy: np.ndarray, v: np.ndarray) -> np.ndarray:
-    ws = Workspace.from_mission(mission)
-    return ws.clearance(xy) - braking_distance(v, mission.robot.decel_mps2, mission.robot.reaction_time_s)
-
-
 @pytest.mark.parametrize("firmware", [SIM_FIRMWARE, DEFAULT_FIRMWARE], ids=["sim-1.5", "default-1.0"])
 def test_predicted_motion_keeps_the_braking_constraint(
     plan: PlanFile, sim_script: CompiledScript, firmware: FirmwareModel
 ) -> None:
     script = sim_script if firmware == SIM_FIRMWARE else compile_plan(plan, ScriptOptions(firmware=firmware))
     assert script.predicted.min_braking_margin_m >= 0.0
-    # Recomputed independently from a fresh replay of the bytes.
-    again = predict(script.body, script.start_pose, script.mission, firmware)
-    rows = again.samples
-    assert float(np.min(_margins(script.mission, rows[:, 1:3], rows[:, 4]))) >= 0.0
     assert len(script.body) <= 100
+    # Checked independently: the bytes played by the simulator with its motors at this firmware's rate.
+    run = play(script, plan.source, extra=f"&accel={firmware.accel_mps2}")
+    assert run.speed_mps.max() > 0.1  # it did drive
+    assert float(np.min(braking_margins(script.mission, run))) >= 0.0
+    assert not run.in_contact
+    assert run.goal_error_m(script.mission) < GOAL_TOLERANCE_M
+    # The prediction is what the simulated robot does (measured: the same to 0.01 mm).
+    px, py, _ = script.predicted.end_pose
+    assert math.hypot(run.end[0] - px, run.end[1] - py) < 0.005
+
+
+def test_no_drive_asks_a_wheel_for_more_than_the_limit(sim_script: CompiledScript) -> None:
+    """Whatever rule the firmware saturates a wheel by, no Drive in a script ever needs it."""
+    spec = robot_spec("create1")
+    half_track_mm = 500.0 * spec.wheel_base_m
+    drives = [c for c in CommandParser("create1").feed(sim_script.body) if c.opcode == Opcode.DRIVE]
+    assert drives
+    for cmd in drives:
+        v = abs(int.from_bytes(cmd.data[0:2], "big", signed=True))
+        r = int.from_bytes(cmd.data[2:4], "big", signed=True)
+        straight_or_spin = r in (-32768, 32767, 1, -1)
+        outer = v if straight_or_spin else v * (abs(r) + half_track_mm) / abs(r)
+        assert outer <= 1000.0 * spec.max_wheel_speed_mps, (v, r)
 
 
 def test_steps_stay_under_the_plan_except_on_rest_ramps(sim_script: CompiledScript) -> None:
@@ -102,22 +122,31 @@ def test_steps_stay_under_the_plan_except_on_rest_ramps(sim_script: CompiledScri
 
 
 def test_simulated_run_keeps_the_braking_constraint(plan: PlanFile, sim_script: CompiledScript) -> None:
+    """The simulator as configured by default (1.5 m/s² motors), against the exact clearance."""
     script = sim_script
-    x, y, h = script.start_pose
-    mission_path = plan.source
-    url = f"createsim://?model=create1&mission={mission_path}&seed=1&start={x!r},{y!r},{math.degrees(h)!r}"
-    port = serial.serial_for_url(url, baudrate=57600, timeout=0.1)
-    try:
-        sim = port.sim
-        upload_script(port, script.body, play=True)
-        started = sim.truth.time_s
-        port.clock.sleep(script.predicted.duration_s + 2.0)
-        trace = [row for row in sim.trace if row.time_s >= started]
-    finally:
-        port.close()
-    xy = np.array([(row.x_m, row.y_m) for row in trace])
-    v = np.array([0.5 * (row.left_mps + row.right_mps) for row in trace])
-    assert v.max() > 0.1  # it did drive
-    margin = _margins(script.mission, xy, np.abs(v))
-    assert float(np.min(margin)) >= -SIM_TOLERANCE_M
-    assert not any(row.in_contact for row in trace)
+    run = play(script, plan.source)
+    assert run.speed_mps.max() > 0.1  # it did drive
+    assert run.bytes_in_while_playing == 0
+    # Was −1 cm of tolerance on the workspace's clearance; the exact margin is ≥ 0 (measured +1.5 cm).
+    assert float(np.min(braking_margins(script.mission, run))) >= 0.0
+    assert not run.in_contact
+    assert float(np.min(exact_clearance(script.mission, run.xy, script.mission.robot.radius_m))) > 0.0
+    assert run.goal_error_m(script.mission) < GOAL_TOLERANCE_M
+
+
+def test_the_slow_firmware_warning_is_never_silent(plan: PlanFile, sim_script: CompiledScript) -> None:
+    """Motors at the slowest assumed rate: if the simulated robot then breaks c(q) ≥ d(v) or touches,
+    the compiler's ``slow_firmware`` replay (the CLI's warning) must have said the margin goes negative.
+
+    Measured: compiled for 1.5 m/s² and played at 0.5 m/s², city_blocks and cluster_ii touch an
+    obstacle, cluster_i and office break the margin by 3.4 and 1.6 cm, paper_experiment keeps +1.7 cm;
+    each time the slow replay forecast it (−55, −71, −4.0, −1.8, +1.6 cm).
+    """
+    script = sim_script
+    slow = play(script, plan.source, extra=f"&accel={SIM_FIRMWARE.decel_bound_mps2}")
+    truth_margin = float(np.min(braking_margins(script.mission, slow)))
+    if slow.in_contact or truth_margin < 0.0:
+        assert script.slow_firmware.min_braking_margin_m < 0.0
+    if not slow.in_contact:  # the model has no walls: it agrees with the simulator until a contact
+        sx, sy, _ = script.slow_firmware.end_pose
+        assert math.hypot(slow.end[0] - sx, slow.end[1] - sy) < 0.005

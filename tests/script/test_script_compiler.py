@@ -1,4 +1,9 @@
-"""The plan → Create 1 script compiler: byte layout, speed envelope, fitting, and its own prediction."""
+"""The plan → Create 1 script compiler: byte layout, speed envelope, fitting, and what the script does.
+
+What the compiler claims about the robot's motion (end pose, heading after a turn, the braking margin)
+is checked on the simulator's ground truth (tests/script/truth.py: the script played on createsim://,
+the true trace measured with shapely), not only on the compiler's own ``predict``.
+"""
 
 from __future__ import annotations
 
@@ -15,6 +20,7 @@ from create_vc.errors import PlanningError
 from create_vc.mission import Mission, Pose, Robot, World
 from create_vc.plan_file import PlanFile, plan_from_dict, plan_to_dict
 from create_vc.planner import plan_mission
+from create_vc.planner.trajectory import TurnInPlace
 from create_vc.planner.workspace import Workspace
 from create_vc.script.compiler import (
     FirmwareModel,
@@ -26,6 +32,7 @@ from create_vc.script.compiler import (
 )
 from firmware_protocol import CommandParser
 from firmware_protocol.opcodes import Opcode
+from tests.script.truth import braking_margins, exact_clearance, play
 
 SIM_FIRMWARE = FirmwareModel(accel_mps2=1.5, decel_bound_mps2=0.5)
 
@@ -84,6 +91,9 @@ def test_straight_line_layout(straight: PlanFile) -> None:
     late = sum(0.5 * u / 1000.0 * SIM_FIRMWARE.tick_s for u in speeds[:-1])
     assert sum(waits) / 1000.0 + late + coast == pytest.approx(3.0, abs=0.005)
     assert script.predicted.end_pose[0] == pytest.approx(3.5, abs=0.01)
+    # The simulated robot, playing the bytes, really stops there (measured 0.5 mm short), on the line.
+    run = play(script)
+    assert run.end[0] == pytest.approx(3.5, abs=0.01) and run.end[1] == pytest.approx(1.5, abs=0.002)
     assert len(script.body) <= 100
     assert script.upload_bytes()[:2] == bytes([152, len(script.body)])
 
@@ -123,6 +133,18 @@ def test_prediction_reaches_goal_and_keeps_braking_margin(detour: PlanFile) -> N
     assert script.predicted.min_braking_margin_m >= 0.0
     assert script.slow_firmware.min_clearance_m > 0.0
     assert script.predicted.duration_s > 0.5 * script.plan_time_s
+    # Ground truth: the simulated robot (motors at the rate compiled for) keeps c(q) ≥ d(v) with the
+    # exact clearance and its true speed at every tick (measured +2.9 cm), and stops within 3 cm of
+    # the goal (measured 0.2 cm) without touching anything.
+    run = play(script)
+    assert not run.in_contact and run.bytes_in_while_playing == 0
+    assert float(np.min(braking_margins(script.mission, run))) >= 0.0
+    assert run.goal_error_m(script.mission) < 0.03
+    # Motors at the slowest assumed rate: the disc still never touches (measured 23.6 cm to spare).
+    slow = play(script, extra=f"&accel={SIM_FIRMWARE.decel_bound_mps2}")
+    assert not slow.in_contact
+    radius = script.mission.robot.radius_m
+    assert float(np.min(exact_clearance(script.mission, slow.xy, inflation_m=radius))) > 0.0
 
 
 def test_too_many_pieces_are_refitted_and_said(detour: PlanFile) -> None:
@@ -143,6 +165,14 @@ def test_turn_in_place_compensates_the_stop_overshoot(detour: PlanFile) -> None:
     assert spin.radius_mm == -1
     assert -45 < spin.wait_value < -38
     assert abs(math.degrees(script.predicted.samples[-1, 3]) - 45.0) < 5.0
+    # On the simulator: when the robot sets off after the spin (first tick with forward speed), its
+    # true heading is the first leg's planned heading within half a degree (measured 0.15°).
+    run = play(script)
+    first = next(g for g in script.plan.segments if not isinstance(g, TurnInPlace))
+    moving = int(np.nonzero(run.speed_mps > 1e-6)[0][0])
+    planned = float(first.heading_at(0.0)[0])
+    assert abs(math.degrees(math.remainder(run.heading_rad[moving] - planned, 2 * math.pi))) < 0.5
+    assert abs(math.degrees(run.end[2]) - 45.0) < 5.0
 
 
 def test_create2_is_refused(straight: PlanFile) -> None:
@@ -181,6 +211,9 @@ def test_braking_check_caps_the_speed_where_the_prediction_fails(straight: PlanF
     rows = script.predicted.samples
     ws = Workspace.from_mission(script.mission)
     assert np.min(ws.clearance(rows[:, 1:3]) - rows[:, 4] ** 2 / (2 * 0.1)) >= 0.0
+    # The capped script on the simulator: true margin with exact clearance ≥ 0 (measured +2.9 cm).
+    run = play(script)
+    assert float(np.min(braking_margins(script.mission, run))) >= 0.0
 
 
 def test_a_script_failing_the_braking_check_is_refused(
@@ -256,6 +289,11 @@ def test_goal_heading_ends_with_a_turn() -> None:
     x, y, heading = script.predicted.end_pose
     assert abs(math.degrees(math.remainder(heading - math.pi / 2, 2 * math.pi))) < 1.0
     assert math.hypot(x - 3.5, y - 1.5) < 0.02
+    # The simulated robot ends there too (measured 0.2 mm and 0.01° off).
+    run = play(script)
+    tx, ty, th = run.end
+    assert abs(math.degrees(math.remainder(th - math.pi / 2, 2 * math.pi))) < 1.0
+    assert math.hypot(tx - 3.5, ty - 1.5) < 0.02
 
 
 def test_arc_beyond_the_drive_radius_is_refused(straight: PlanFile) -> None:
