@@ -20,6 +20,7 @@ import re
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 import serial
 import yaml
@@ -31,6 +32,7 @@ from create_vc.plan_file import plan_from_dict, plan_to_dict
 from create_vc.planner import plan_mission
 from create_vc.script.compiler import FirmwareModel, ScriptOptions, compile_plan
 from create_vc.script.upload import show_script, simulated_outcome, upload_script
+from tests.script.truth import exact_clearance
 
 GOAL_TOLERANCE_M = 0.05
 SIM_FIRMWARE = FirmwareModel(accel_mps2=1.5, decel_bound_mps2=0.5)
@@ -107,8 +109,12 @@ def _play_and_measure(mission_path: Path) -> tuple[object, object]:
         result = upload_script(port, script.body, play=True)
         assert result.stored == script.body and result.played
         received = port.sim.stats.bytes_in
+        started = port.sim.truth.time_s
         outcome = simulated_outcome(port, script)  # sleeps on the clock; no reads, no writes
         assert port.sim.stats.bytes_in == received  # the robot got no host byte while playing
+        # Independently of the simulator's contact flag: the true disc never reaches a wall (shapely).
+        xy = np.array([(row.x_m, row.y_m) for row in port.sim.trace if row.time_s >= started])
+        assert float(np.min(exact_clearance(mission, xy, inflation_m=mission.robot.radius_m))) > 0.0
     finally:
         port.close()
     return script, outcome
@@ -144,6 +150,8 @@ def test_every_repository_mission_that_fits(tmp_path: Path) -> None:
         assert outcome.duration_s == pytest.approx(script.predicted.duration_s, rel=0.01), p
         # Open loop with speed steps costs some time against the plan, never a lot (measured +3..+10 %).
         assert 0.8 * script.plan_time_s < outcome.duration_s < 1.3 * script.plan_time_s, p
+        px, py, _ = script.predicted.end_pose
+        assert math.hypot(outcome.x_m - px, outcome.y_m - py) < 0.01, p  # the docstring's promise
     assert fitted >= 1 or not paths
 
 
@@ -229,11 +237,15 @@ def test_a_bump_does_not_stop_the_script(tmp_path: Path) -> None:
 def test_a_cliff_stops_the_script_for_good(tmp_path: Path) -> None:
     """Safe mode's reflex: a cliff stops the motors and drops to Passive; later Drives do nothing."""
     path = _write(tmp_path, _CORRIDOR)
-    script, port = _play(path, "&cliff_at=6.0")
+    cliff_s = 6.0
+    script, port = _play(path, f"&cliff_at={cliff_s}")
     try:
         port.clock.sleep(script.predicted.duration_s + 2.0)
         moving = [row.time_s for row in port.sim.trace if row.left_mps != 0.0 or row.right_mps != 0.0]
         assert port.sim.mode == 1
-        assert moving and moving[-1] < 6.5 + moving[0]
+        assert script.predicted.duration_s > cliff_s + 5.0  # the script itself would have driven on
+        # The wheels were still turning at the cliff and stopped right after it: at most the ramp down
+        # from 0.5 m/s at the motors' 1.5 m/s² (measured: last moving tick 0.135 s after the cliff).
+        assert moving and cliff_s <= moving[-1] <= cliff_s + 0.5 / 1.5 + 0.03
     finally:
         port.close()
