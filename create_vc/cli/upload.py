@@ -18,7 +18,7 @@ SIM_MOTOR_ACCEL_MPS2 = 1.5
 
 
 def _print_script(compiled: Any) -> None:
-    from create_vc.script.compiler import SCRIPT_CAPACITY_BYTES
+    from create_vc.script import SCRIPT_CAPACITY_BYTES
 
     typer.echo(f"script: {compiled.size_bytes} of {SCRIPT_CAPACITY_BYTES} bytes")
     typer.echo("offset  bytes                 meaning")
@@ -113,8 +113,7 @@ def upload(
     """Store a mission as an OI script in a Create 1 (plan on a laptop, upload, unplug, press play)."""
     from create_vc.cli.run import load_run_input
     from create_vc.plan_file import plan_from_dict
-    from create_vc.script.compiler import FirmwareModel, ScriptOptions, compile_plan
-    from create_vc.script.upload import upload_script
+    from create_vc.script import FirmwareModel, ScriptOptions, compile_plan, upload_script
 
     if model is not None and model not in ("create1", "create2"):
         raise InputError(f"--model: expected create1 or create2, got {model!r}")
@@ -171,7 +170,7 @@ def upload(
 
 def _report_sim(serial_port: Any, compiled: Any) -> None:
     """Let the simulated robot play the script (no host bytes) and report where it really ended."""
-    from create_vc.script.upload import simulated_outcome
+    from create_vc.script import simulated_outcome
 
     outcome = simulated_outcome(serial_port, compiled)
     gx, gy = compiled.goal

@@ -141,8 +141,11 @@ class Engine:
             r = int.from_bytes(data[2:4], "big", signed=True)
             self.target_left, self.target_right = drive_targets(v, r)
         elif opcode == Opcode.DRIVE_DIRECT:
-            self.target_right = int.from_bytes(data[0:2], "big", signed=True) / 1000.0
-            self.target_left = int.from_bytes(data[2:4], "big", signed=True) / 1000.0
+            # Each wheel's velocity is its own argument, in −500..500 mm/s (both specs, opcode 145).
+            lim = CREATE1.max_wheel_speed_mps
+            right = int.from_bytes(data[0:2], "big", signed=True) / 1000.0
+            left = int.from_bytes(data[2:4], "big", signed=True) / 1000.0
+            self.target_right, self.target_left = max(-lim, min(lim, right)), max(-lim, min(lim, left))
         elif opcode == Opcode.WAIT_DISTANCE:
             target = abs(int.from_bytes(data, "big", signed=True)) / 1000.0
             while abs(moved) < target - 1e-12 and self.t < max_time_s:
