@@ -1,4 +1,4 @@
-"""The project's error types, each mapped to the exit code DESIGN.md assigns it.
+"""The project's error types, each mapped to the exit code docs/design.md §5.3 assigns it.
 
 Every error a user can cause or meet is one of these; the CLI prints ``str(error)`` as one line on
 stderr and exits with ``error.exit_code``. Messages name the file, field or device and what to do.

@@ -1,6 +1,6 @@
 """Missions: the robot's limits, the room, start and goal, as plain frozen data in SI units.
 
-The loader (``load_mission``) validates a YAML file against the schema in DESIGN.md and reports
+The loader (``load_mission``) validates a YAML file against the schema in docs/design.md §5.1 and reports
 every problem as one line naming the file and the field path.
 """
 
@@ -74,7 +74,7 @@ class Mission:
 # Loader: YAML -> validated Mission. Every error is one line "<file>: <field.path>: <problem>".
 # ---------------------------------------------------------------------------------------------------
 
-MAX_FIRMWARE_SPEED_MPS = 0.5  # OI Drive limit (±500 mm/s) on both models, see reference/oi_facts.md
+MAX_FIRMWARE_SPEED_MPS = 0.5  # OI Drive limit (±500 mm/s) on both models, see docs/oi_notes.md
 
 # Mission-file key -> (dataclass field, required). Order is the order mission_to_dict writes.
 _ROBOT_KEYS: dict[str, tuple[str, bool]] = {

@@ -68,7 +68,7 @@ def segment_to_dict(seg: Segment) -> dict[str, object]:
 
 
 def plan_to_dict(plan: Plan) -> dict[str, object]:
-    """The plan as the JSON data of the "create-vc/plan@1" contract (DESIGN.md, "Plan file")."""
+    """The plan as the JSON data of the "create-vc/plan@1" contract (docs/design.md §5.2)."""
     tr = plan.trajectory
     samples = tr.sample(MAX_SAMPLE_GAP_S)
     data: dict[str, object] = {

@@ -1,4 +1,4 @@
-"""Byte encoders for OI commands (oi_facts.md §2.2). Every argument is range-checked, never wrapped.
+"""Byte encoders for OI commands (docs/oi_notes.md §2.2). Every argument is range-checked, never wrapped.
 
 Each function returns the complete command (opcode and data bytes). A bad argument raises ValueError
 naming the argument, its allowed range and the value given. Functions that exist on one model only take

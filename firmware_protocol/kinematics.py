@@ -4,7 +4,8 @@ One function per direction, used by the driver (what it sends), the executive (w
 robot to obey), the script compiler (what a script makes the robot do) and the simulator (what the
 firmware does). Both specs define the Drive radius from the turn centre to the robot's centre, the
 velocity as the mean of the two wheels, and special radii for straight and for turning in place
-(oi_facts §2.2); for a spin each wheel turns at |velocity| (libcreate's reading of the Roomba 400 code).
+(docs/oi_notes.md §2.2); for a spin each wheel turns at |velocity| (libcreate's reading of the Roomba
+400 code).
 
 What the firmware does when a Drive asks an outer wheel for more than 500 mm/s is not in either spec
 (the C2 spec only warns that "some arcs cannot be driven exactly"). ``wheel_speeds`` scales both wheels

@@ -1,4 +1,4 @@
-"""Robot models, OI modes, baud codes and each model's physical constants (oi_facts.md §1, §5, §6)."""
+"""Robot models, OI modes, baud codes and each model's physical constants (docs/oi_notes.md §1, §5, §6)."""
 
 from __future__ import annotations
 

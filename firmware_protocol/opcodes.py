@@ -1,4 +1,4 @@
-"""Every OI opcode of both models with its data-byte count and the modes it acts in (oi_facts.md §2.1)."""
+"""Every OI opcode of both models: its data-byte count and the modes it acts in (docs/oi_notes.md §2.1)."""
 
 from __future__ import annotations
 

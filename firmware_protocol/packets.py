@@ -1,4 +1,4 @@
-"""Every sensor packet and group of both models: size, signedness, unit and range (oi_facts.md §3).
+"""Every sensor packet and group of both models: size, signedness, unit and range (docs/oi_notes.md §3).
 
 Where the specs disagree the table makes one choice, noted at the row:
 - 14 on Create 2: 0..29 (bits 0, 2, 3, 4; bit 1 reserved), the table's range, not the text's 0..31.

@@ -1,4 +1,4 @@
-"""Stream (148) frames: encoder, checksum and an incremental, resynchronising parser (oi_facts.md §4).
+"""Stream (148) frames: encoder, checksum and an incremental, resynchronising parser (docs/oi_notes.md §4).
 
 Frame: ``[19][n][id1][data1...]...[checksum]``; n counts the id and data bytes; the low byte of the sum
 of every frame byte, header and checksum included, is 0. (Create 1's document leaves the header out of

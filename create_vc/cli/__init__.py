@@ -1,6 +1,6 @@
 """Command line of create-vc: one module per subcommand, registered on the shared typer app.
 
-Errors are reported as one line on stderr with the exit code of DESIGN.md: 1 safety stop, 2 bad
+Errors are reported as one line on stderr with the exit code of docs/design.md §5.3: 1 safety stop, 2 bad
 input, 3 device or connection failure. ``--debug`` re-raises to show the traceback.
 """
 

@@ -54,9 +54,9 @@ from firmware_protocol.stream import ParserStats, StreamParser, frame_size
 
 #: The OI's stream period (both specs: the robot updates its data every 15 ms).
 STREAM_PERIOD_S = 0.015
-#: A stream is stalled after this many periods without a valid frame (DESIGN.md safety rules).
+#: A stream is stalled after this many periods without a valid frame (docs/design.md §6).
 STALL_PERIODS = 3
-#: Wait after Start before the first query: the Arduino report in oi_facts §1 used 100 ms; the OI acts
+#: Wait after Start before the first query: the Arduino report in docs/oi_notes.md §1 used 100 ms; the OI acts
 #: within one 15 ms cycle, so 50 ms leaves margin without slowing connects.
 START_SETTLE_S = 0.05
 #: Wait after a mode command before reading packet 35 back (about one OI cycle plus margin).
@@ -86,7 +86,7 @@ DEFAULT_STREAM_IDS: dict[Model, tuple[int, ...]] = {
 ALL_SENSORS_GROUP: dict[Model, int] = {Model.CREATE1: 6, Model.CREATE2: 100}
 #: Song slot beep() overwrites: the last Create 1 slot; 3 on Create 2, valid on every firmware reading.
 BEEP_SONG: dict[Model, int] = {Model.CREATE1: 15, Model.CREATE2: 3}
-#: LED bits by name, per model (oi_facts.md §2.2).
+#: LED bits by name, per model (docs/oi_notes.md §2.2).
 LED_BITS: dict[Model, dict[str, int]] = {
     Model.CREATE1: {"play": 0b0010, "advance": 0b1000},
     Model.CREATE2: {"debris": 0b0001, "spot": 0b0010, "dock": 0b0100, "check_robot": 0b1000},

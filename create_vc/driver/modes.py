@@ -1,6 +1,6 @@
 """Reading OI mode reports (packet 35), with the off-by-one report of some Roomba 6xx firmware corrected.
 
-Some Roomba 6xx firmware reports the mode one too high ("mode 4" is seen; oi_facts.md §5, create_robot
+Some Roomba 6xx firmware reports the mode one too high ("mode 4" is seen; docs/oi_notes.md §5, create_robot
 #64, libcreate PR #67). The rule, with ``workaround=None`` (auto, the default):
 
 - a raw report of 4 can only be Full + 1, so it latches the offset at once;

@@ -1,7 +1,7 @@
 """SI motion requests -> the exact Drive (137) / Drive Direct (145) values the firmware accepts.
 
 The firmware takes integers: wheel speeds -500..500 mm/s and turn radii -2000..2000 mm plus special
-codes (0x8000 straight, +1 spin counter-clockwise, -1 spin clockwise; oi_facts.md §2.2). These pure
+codes (0x8000 straight, +1 spin counter-clockwise, -1 spin clockwise; docs/oi_notes.md §2.2). These pure
 functions round to the nearest millimetre, clamp to those limits and say whether they clamped, so
 callers can log exactly what was sent.
 """
@@ -49,7 +49,7 @@ class DriveCommand:
     def wheel_speeds_mps(self, wheel_base_m: float) -> tuple[float, float]:
         """(left, right) wheel speeds in m/s this command asks for, on an axle of ``wheel_base_m``.
 
-        For an arc the firmware keeps the mean at ``velocity`` (oi_facts.md §2.2); for a spin each wheel
+        For an arc the firmware keeps the mean at ``velocity`` (docs/oi_notes.md §2.2); for a spin each wheel
         turns at ``velocity`` (libcreate's reading; the specs do not say). Values beyond 0.5 m/s are
         what the geometry asks for; the firmware may not reach them.
         """

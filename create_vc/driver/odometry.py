@@ -2,9 +2,9 @@
 
 Create 2 (and any frame holding packets 43/44): difference each wheel's cumulative encoder count against
 the previous frame with the signed 16-bit wrap, delta = ((new - prev + 32768) & 0xFFFF) - 32768, which is
-right across rollover in both directions (libcreate's ``(ticks % 65535) + 1`` is not; oi_facts.md §6).
+right across rollover in both directions (libcreate's ``(ticks % 65535) + 1`` is not; docs/oi_notes.md §6).
 The encoders are not quadrature: they count in the *commanded* direction, and up under a zero command
-(oi_facts.md §3), so a wheel still rolling backward after a stop, or through a reversal, would read as
+(docs/oi_notes.md §3), so a wheel still rolling backward after a stop, or through a reversal, would read as
 moving forward. So the count's magnitude is kept and its sign taken from a model of the wheel: its
 speed ramps toward the commanded one at ``wheel_accel_mps2`` (an assumption: the simulator's default
 motor limit), and the travel takes the sign of the model's speed over the interval; once the model has

@@ -1,6 +1,6 @@
 """Curvature dithering for Create 2's speed steps: a sigma-delta on the wheel-speed difference.
 
-Create 2's speed controller rounds each wheel to a multiple of ~28.5 mm/s (C2 spec; oi_facts §2.2). At
+Create 2's speed controller rounds each wheel to a multiple of ~28.5 mm/s (C2 spec; docs/oi_notes.md §2.2). At
 0.2 m/s that quantizes curvature to 0.6 /m: a small steering correction rounds to "straight" and the
 lateral error grows until it crosses a step (a ~2 cm limit cycle). Instead the executive picks, each
 frame, wheel speeds that are exact step multiples whose difference, accumulated over frames, equals the

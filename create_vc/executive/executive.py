@@ -6,8 +6,8 @@ runs the pure controller step (controller.py) and sends the command when it chan
 ``refresh_s`` otherwise. Every way out — the goal, a fault, Ctrl-C, an exception — stops the wheels first.
 
 If the host dies mid-run nothing can stop the robot: the OI keeps executing the last Drive command
-(oi_facts §7.5). The loop decides a command every frame, the last command of every exit path it controls
-is a stop, and the README states the limit.
+(docs/oi_notes.md §7.5). The loop decides a command every frame, the last command of every exit path
+it controls is a stop, and the README states the limit.
 
 Command encoding: Drive with a radius in mm for |r| ≤ 2 m (straight code for κ = 0, spin codes for turns in
 place); gentler curves, which the Drive radius cannot express, go out as Drive Direct wheel speeds, so the
@@ -109,7 +109,7 @@ class RunResult:
             )
         text = f"run stopped: {self.reason} {where}"
         if self.stop_code == "connection":
-            # The wheels keep the last command (oi_facts §7.5) and nothing can reach the robot any more.
+            # The wheels keep the last command (docs/oi_notes.md §7.5); nothing can reach the robot any more.
             text += "; the robot may still be moving: switch it off"
         return text
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from create_vc.braking import stoppable_speed
 
-WHEEL_MAX_MPS = 0.5  # OI limit on each wheel, both models (oi_facts §6)
+WHEEL_MAX_MPS = 0.5  # OI limit on each wheel, both models (docs/oi_notes.md §6)
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,7 @@ class SpeedLimits:
     # A command acts until the next frame (15 ms) and reaches the wheels a little later: the monitor adds
     # this to the mission's reaction time.
     monitor_latency_s: float = 0.03
-    # Create 2's speed controller rounds each wheel to ~28.5 mm/s steps (C2 spec, oi_facts §2.2), so the
+    # Create 2's speed controller rounds each wheel to ~28.5 mm/s steps (docs/oi_notes.md §2.2), so the
     # wheels may run up to half a step faster than commanded: the monitor keeps that half step in reserve.
     speed_step_mps: float = 0.0
     # Dead-reckoning error the braking monitor allows for (see dead_reckoning_margin): a residual

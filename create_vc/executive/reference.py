@@ -169,7 +169,7 @@ class ReferencePath:
 
     @classmethod
     def from_plan_dict(cls, plan: Mapping[str, Any], source: str = "plan") -> ReferencePath:
-        """The reference path of a plan in its file form (DESIGN.md plan contract)."""
+        """The reference path of a plan in its file form (docs/design.md §5.2)."""
         try:
             return cls(plan["segments"], plan["samples"], source)
         except KeyError as error:

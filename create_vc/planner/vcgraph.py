@@ -14,7 +14,7 @@ YEN_MAX_EDGES passable edges, and from the via-edge method (``via_edge_routes``)
 
 It raises PlanningError when the goal cannot be reached at any speed, naming the narrowest gap.
 
-Model (DESIGN.md, "The method"):
+Model (docs/design.md §4):
 - Type I critical point of a roadmap edge: its clearance minimum (the saddle), speed v_e = v_lim there.
 - Type II critical point at a roadmap node: speed v_n = v_lim at the node (a local maximum of the
   height function where three vc-obstacles meet). Start and goal are stacks with v_n = 0: the robot

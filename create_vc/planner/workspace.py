@@ -3,7 +3,7 @@
 The robot is a disc, so its c-obstacles are the obstacles grown by its radius; rather than building
 them, every query works with the distance to the nearest wall or obstacle edge and subtracts the radius
 (and the safety margin): ``clearance = distance − radius − safety_margin``. The safe speed limit is
-v_lim(q) = min(max_speed, d⁻¹(clearance(q))) with d(v) from create_vc.braking (DESIGN.md, "The method").
+v_lim(q) = min(max_speed, d⁻¹(clearance(q))) with d(v) from create_vc.braking (docs/design.md §4).
 
 Distances are signed: positive in the free space, negative inside an obstacle or outside the boundary.
 Vectorized queries use shapely.distance against the prepared wall geometry, which is fastest up to about

@@ -92,9 +92,9 @@ from firmware_protocol.opcodes import Opcode
 
 FloatArray = NDArray[np.float64]
 
-#: Bytes a Create 1 script can hold (oi_facts.md §2.2, opcode 152).
+#: Bytes a Create 1 script can hold (docs/oi_notes.md §2.2, opcode 152).
 SCRIPT_CAPACITY_BYTES = commands.MAX_SCRIPT_BYTES
-#: Create 1 axle length (libcreate; oi_facts.md §6).
+#: Create 1 axle length (libcreate; docs/oi_notes.md §6).
 WHEEL_BASE_M = geometry(Model.CREATE1).wheel_base_m
 #: Firmware limits of Drive (137).
 MAX_WHEEL_SPEED_MPS = commands.MAX_WHEEL_SPEED_MM_S / 1000.0
@@ -979,7 +979,7 @@ def _leg_steps(
 
 
 def _drive_targets(velocity_mm_s: int, radius_mm: int) -> tuple[float, float]:
-    """Wheel speed targets (left, right) m/s of a Drive command (oi_facts.md §2.2)."""
+    """Wheel speed targets (left, right) m/s of a Drive command (docs/oi_notes.md §2.2)."""
     v = velocity_mm_s / 1000.0
     if radius_mm in (-32768, 32767):
         left, right = v, v

@@ -7,7 +7,7 @@ stream frame. Sensor values live in one flat list indexed by packet id, and ever
 (Sensors, Query List, Stream) is compiled once into a ``struct`` format and an ``itemgetter``, so a
 reply or frame costs a handful of C calls.
 
-Choices where the specs are silent (oi_facts.md §9), as real drivers rely on them:
+Choices where the specs are silent (docs/oi_notes.md §9), as real drivers rely on them:
 
 - Power-on mode is **Off** on both models (the C1 text also says Passive somewhere; Off is the safe
   reading and what drivers expect: they always send Start first).

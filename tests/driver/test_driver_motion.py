@@ -12,7 +12,7 @@ from create_vc.driver.motion import STOP, drive_command, drive_direct_command, s
 
 
 def test_golden_straight_backward() -> None:
-    # oi_facts §2.2 worked example: -300 mm/s straight is 137 254 212 128 0.
+    # docs/oi_notes.md §2.2 worked example: -300 mm/s straight is 137 254 212 128 0.
     cmd = drive_command(-0.3, math.inf)
     assert cmd.encode() == bytes([137, 254, 212, 128, 0])
     assert (cmd.velocity_mm_s, cmd.radius_mm, cmd.clamped) == (-300, 32768, False)
@@ -20,7 +20,7 @@ def test_golden_straight_backward() -> None:
 
 
 def test_golden_spin_clockwise() -> None:
-    # oi_facts §2.2: a spin at 41 mm/s clockwise is 137 0 41 255 255.
+    # docs/oi_notes.md §2.2: a spin at 41 mm/s clockwise is 137 0 41 255 255.
     assert spin_command(-0.041).encode() == bytes([137, 0, 41, 255, 255])
     assert spin_command(0.041).encode() == bytes([137, 0, 41, 0, 1])
 

@@ -20,7 +20,7 @@ def _as_signed(count: int) -> int:
 
 
 def test_forward_wrap_of_encoders() -> None:
-    # oi_facts §6: 65530 -> 10 is +16 counts (libcreate's formula gives 17).
+    # docs/oi_notes.md §6: 65530 -> 10 is +16 counts (libcreate's formula gives 17).
     odo = Odometry("create2")
     odo.update({43: _as_signed(65530), 44: _as_signed(65530)}, 0.015)
     odo.update({43: 10, 44: 10}, 0.015)

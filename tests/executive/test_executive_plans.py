@@ -1,4 +1,4 @@
-"""Synthetic plans in the plan-file dict form (DESIGN.md contract), shared by the executive tests."""
+"""Synthetic plans in the plan-file dict form (docs/design.md §5.2), shared by the executive tests."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Command encoders: golden bytes from oi_facts.md §2.2 and §8, and argument validation."""
+"""Command encoders: golden bytes from docs/oi_notes.md §2.2 and §8, and argument validation."""
 
 from __future__ import annotations
 
@@ -35,12 +35,12 @@ def test_baud() -> None:
 
 
 def test_drive_golden_vectors() -> None:
-    # oi_facts.md §2.2: -300 mm/s straight; spin at 41 mm/s clockwise.
+    # docs/oi_notes.md §2.2: -300 mm/s straight; spin at 41 mm/s clockwise.
     assert list(c.drive(-300, RADIUS_STRAIGHT)) == [137, 254, 212, 128, 0]
     assert list(c.drive_straight(-300)) == [137, 254, 212, 128, 0]
     assert list(c.drive(41, RADIUS_SPIN_CW)) == [137, 0, 41, 255, 255]
     assert list(c.spin(41, clockwise=True)) == [137, 0, 41, 255, 255]
-    # oi_facts.md §8: PyRoombaAdapter's go_and_back bytes.
+    # docs/oi_notes.md §8: PyRoombaAdapter's go_and_back bytes.
     assert c.drive(200, 2000) == bytes.fromhex("89 00 C8 07 D0")
     assert c.spin(41, clockwise=False) == bytes.fromhex("89 00 29 00 01")
     assert c.drive(0, RADIUS_SPIN_CCW) == bytes.fromhex("89 00 00 00 01")
@@ -116,7 +116,7 @@ def test_song_and_play() -> None:
 
 def test_sensor_requests() -> None:
     assert c.sensors(C2, 100) == bytes([142, 100])
-    assert c.query_list(C1, [7, 13]) == bytes([149, 2, 7, 13])  # oi_facts.md §2.2 example
+    assert c.query_list(C1, [7, 13]) == bytes([149, 2, 7, 13])  # docs/oi_notes.md §2.2 example
     assert c.stream(C2, [43, 44]) == bytes([148, 2, 43, 44])
     assert c.stream(C2, []) == bytes([148, 0])
     libcreate_c2 = [7, 8, 9, 10, 11, 12, 13, 14, 15, 17, 18, 21, 22, 23, 24, 25, 26, 35, 43, 44, 45, 46,
@@ -132,14 +132,14 @@ def test_sensor_requests() -> None:
 
 
 def test_script_example_and_waits() -> None:
-    # oi_facts.md §2.2: spin CCW at 100 mm/s until 90 degrees, then stop.
+    # docs/oi_notes.md §2.2: spin CCW at 100 mm/s until 90 degrees, then stop.
     body = c.drive(100, RADIUS_SPIN_CCW) + c.wait_angle(90) + c.drive(0, 0)
     assert list(c.script(body)) == [152, 13, 137, 0, 100, 0, 1, 157, 0, 90, 137, 0, 0, 0, 0]
     assert c.script(b"") == bytes([152, 0])
     assert c.wait_time(255) == bytes([155, 255])
     assert c.wait_distance(-500) == bytes([156, 0xFE, 0x0C])
     assert c.wait_angle(-90) == bytes([157, 0xFF, 0xA6])
-    assert c.wait_event(-WaitEvent.BUMP) == bytes([158, 251])  # "no bump", oi_facts.md §2.2
+    assert c.wait_event(-WaitEvent.BUMP) == bytes([158, 251])  # "no bump", docs/oi_notes.md §2.2
     assert c.wait_event(WaitEvent.OI_MODE_PASSIVE) == bytes([158, 22])
     assert (
         c.demo(-1) == bytes([136, 255]) and c.demo(255) == bytes([136, 255]) and c.demo(9) == bytes([136, 9])

@@ -122,7 +122,7 @@ def test_encode_reply_needs_every_member() -> None:
 
 
 def test_query_list_reply() -> None:
-    # `149 2 7 13` returns 2 bytes: bumps, virtual wall (oi_facts.md §2.2).
+    # `149 2 7 13` returns 2 bytes: bumps, virtual wall (docs/oi_notes.md §2.2).
     assert decode_query(C1, [7, 13], bytes([0x03, 0x01])) == {7: 3, 13: 1}
     raw = encode_packet(C2, 43, 5) + encode_reply(C2, 107, _sample_values(C2, 107, 1))
     assert decode_query(C2, [43, 107], raw) == {43: 5, **_sample_values(C2, 107, 1)}
@@ -156,7 +156,7 @@ def test_format_value() -> None:
     assert format_value(C1, 7, 0b10001) == "bump right, drop caster"
     assert format_value(C2, 7, 0) == "none"
     assert format_value(C2, 35, 2) == "Safe"
-    assert format_value(C2, 35, 4) == "4 (unknown mode)"  # the 6xx off-by-one report (oi_facts.md §5)
+    assert format_value(C2, 35, 4) == "4 (unknown mode)"  # the 6xx off-by-one report (docs/oi_notes.md §5)
     assert format_value(C1, 17, 255) == "none" and format_value(C2, 17, 0) == "none"
     assert format_value(C2, 17, 161) == "161"
     assert format_value(C2, 24, 25) == "25 °C"
@@ -175,7 +175,7 @@ def test_encoder_delta_across_rollover(start: int, moved: int) -> None:
 
 
 def test_encoder_delta_examples() -> None:
-    # The libcreate wrap cases of oi_facts.md §6. Forward 65530 -> 10 is +16. Backward 10 -> 65530 is -16
+    # The libcreate wrap cases of docs/oi_notes.md §6. Forward 65530 -> 10 is +16. Backward 10 -> 65530 is -16
     # (65530 - 10 = 65520 = -16 mod 2**16); the note's "true -21" is an arithmetic slip.
     assert encoder_delta(10, 65530) == 16 and encoder_delta(65530, 10) == -16
     assert to_signed16(65535) == -1 and to_signed16(32768) == -32768 and to_signed16(32767) == 32767

@@ -1,4 +1,4 @@
-"""Stream frames: worked examples of oi_facts.md §4, and the parser's resync under hostile input."""
+"""Stream frames: worked examples of docs/oi_notes.md §4, and the parser's resync under hostile input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The OI as data: opcodes, data-byte counts, packets, groups and model constants (oi_facts.md §1-3, §6)."""
+"""The OI as data: opcodes, data-byte counts, packets, groups, model constants (docs/oi_notes.md §1-3, §6)."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def test_geometry() -> None:
     assert g1.wheel_base_m == 0.258 and g1.counts_per_rev is None and g1.mm_per_count is None
     assert g2.wheel_base_m == 0.235 and g2.wheel_diameter_m == 0.072 and g2.counts_per_rev == 508.8
     assert g2.mm_per_count == pytest.approx(0.444565, abs=1e-6)
-    # 32767 counts is about 14.57 m of travel (oi_facts.md §6).
+    # 32767 counts is about 14.57 m of travel (docs/oi_notes.md §6).
     assert 32767 * g2.mm_per_count / 1000 == pytest.approx(14.57, abs=0.01)
     assert math.isclose(g2.mm_per_count * g2.counts_per_rev, math.pi * 72.0)
 
@@ -147,7 +147,7 @@ def test_group_byte_totals(model: Model, expected: dict[int, int]) -> None:
 
 
 def test_group_100_offsets_match_the_reference() -> None:
-    # oi_facts.md §3 lists the byte offset of every id inside group 100.
+    # docs/oi_notes.md §3 lists the byte offset of every id inside group 100.
     offsets = {7: 0, 19: 12, 20: 14, 21: 16, 22: 17, 24: 21, 27: 26, 32: 36, 33: 37, 34: 39, 35: 40,
                39: 44, 43: 52, 44: 54, 45: 56, 46: 57, 52: 69, 53: 70, 54: 71, 57: 77, 58: 79}  # fmt: skip
     at, found = 0, {}

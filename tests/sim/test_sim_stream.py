@@ -38,7 +38,7 @@ def test_frames_come_every_15_ms_in_the_spec_format(model: str, ids: list[int], 
 
 
 def test_golden_frame_bytes_create2_encoders() -> None:
-    # oi_facts §4 worked example 1 shape: 148 2 43 44 -> 19 6 43 hi lo 44 hi lo checksum.
+    # docs/oi_notes.md §4 worked example 1 shape: 148 2 43 44 -> 19 6 43 hi lo 44 hi lo checksum.
     port = open_sim("create2", timeout=1.0)
     port.write(bytes([128, 131, 148, 2, 43, 44]))
     frame = port.read(9)
