@@ -7,27 +7,8 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
 
 from create_vc.plan_file import load_plan
-
-MISSION = {
-    "name": "one-box",
-    "robot": {
-        "model": "create2",
-        "radius": 0.17,
-        "max_speed": 0.5,
-        "accel": 0.1,
-        "decel": 0.1,
-        "min_turn_radius": 0.3,
-    },
-    "world": {
-        "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
-        "obstacles": [[[1, 1], [1.6, 1], [1.6, 2], [1, 2]]],
-    },
-    "start": {"x": 0.4, "y": 0.4, "heading": 0},
-    "goal": {"x": 3.6, "y": 2.6},
-}
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
@@ -37,10 +18,8 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.fixture()
-def mission_file(tmp_path: Path) -> Path:
-    path = tmp_path / "one-box.yaml"
-    path.write_text(yaml.safe_dump(MISSION))
-    return path
+def mission_file(one_box: dict, write_mission) -> Path:
+    return write_mission(one_box, "one-box.yaml")
 
 
 def test_plan_writes_the_plan_and_the_figure(mission_file: Path, tmp_path: Path) -> None:
@@ -56,10 +35,9 @@ def test_plan_writes_the_plan_and_the_figure(mission_file: Path, tmp_path: Path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["one-box.yaml", "plan.json", "plan.png"]
 
 
-def test_bad_mission_is_one_line_exit_2(tmp_path: Path) -> None:
-    bad = tmp_path / "bad.yaml"
-    data = dict(MISSION, robot=dict(MISSION["robot"], radius=-1))
-    bad.write_text(yaml.safe_dump(data))
+def test_bad_mission_is_one_line_exit_2(tmp_path: Path, one_box: dict, write_mission) -> None:
+    one_box["robot"]["radius"] = -1
+    bad = write_mission(one_box, "bad.yaml")
     out = tmp_path / "plan.json"
     result = _run("plan", str(bad), "--out", str(out))
     assert result.returncode == 2
@@ -83,14 +61,11 @@ def _main(monkeypatch, capsys, *args: str) -> tuple[int, str, str]:
     return code, out.out, out.err
 
 
-def test_unreachable_goal_is_one_line_exit_2(tmp_path: Path, monkeypatch, capsys) -> None:
-    walled = dict(MISSION)
-    walled["world"] = {
-        "boundary": MISSION["world"]["boundary"],
-        "obstacles": [[[2.0, 0.0], [2.2, 0.0], [2.2, 3.0], [2.0, 3.0]]],
-    }
-    path = tmp_path / "walled.yaml"
-    path.write_text(yaml.safe_dump(walled))
+def test_unreachable_goal_is_one_line_exit_2(
+    tmp_path: Path, one_box: dict, write_mission, monkeypatch, capsys
+) -> None:
+    one_box["world"]["obstacles"] = [[[2.0, 0.0], [2.2, 0.0], [2.2, 3.0], [2.0, 3.0]]]  # a wall across
+    path = write_mission(one_box, "walled.yaml")
     code, _, err = _main(monkeypatch, capsys, "plan", str(path), "--out", str(tmp_path / "p.json"))
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and err.startswith("create-vc: error:")

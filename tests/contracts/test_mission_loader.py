@@ -11,22 +11,16 @@ import yaml
 
 from create_vc.errors import InputError
 from create_vc.mission import Mission, load_mission, mission_from_dict, mission_to_dict
+from tests.support.missions import one_box_mission, write_mission_file
 
-GOOD = {
-    "name": "box",
-    "robot": {"model": "create1", "radius": 0.17, "max_speed": 0.5, "accel": 0.1, "decel": 0.1,
-              "min_turn_radius": 0.3},
-    "world": {"boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
-              "obstacles": [[[1, 1], [1.6, 1], [1.6, 2], [1, 2]], [[2.5, 1], [3, 1], [3, 2], [2.5, 2]]]},
-    "start": {"x": 0.4, "y": 0.4, "heading": 90},
-    "goal": {"x": 3.6, "y": 2.6},
-}
+#: The one-box room on a Create 1, heading 90°, with a second box.
+GOOD = one_box_mission(
+    name="box", model="create1", heading_deg=90, extra_obstacles=[[[2.5, 1], [3, 1], [3, 2], [2.5, 2]]]
+)
 
 
 def write(tmp_path: Path, data: object, name: str = "m.yaml") -> Path:
-    path = tmp_path / name
-    path.write_text(yaml.safe_dump(data) if not isinstance(data, str) else data)
-    return path
+    return write_mission_file(tmp_path, data, name)
 
 
 def variant(edit) -> dict:

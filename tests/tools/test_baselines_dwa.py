@@ -15,9 +15,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # repo root, for `
 from create_vc.braking import braking_distance  # noqa: E402
 from create_vc.mission import Mission, Pose, Robot, World  # noqa: E402
 from create_vc.planner.workspace import Workspace  # noqa: E402
+from tests.support.missions import PAPER_ROBOT  # noqa: E402
 from tools.baselines.dwa import DwaParams, arc_rollout, run_dwa  # noqa: E402
 
-ROBOT = Robot(radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.1, decel_mps2=0.1, min_turn_radius_m=0.3)
+ROBOT = PAPER_ROBOT
 ROOM = World(((0.0, 0.0), (5.0, 0.0), (5.0, 4.0), (0.0, 4.0)))
 
 

@@ -14,9 +14,10 @@ from hypothesis import strategies as st
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # repo root, for `tools.baselines`
 
 from create_vc.braking import braking_distance, stoppable_speed  # noqa: E402
-from create_vc.mission import Mission, Pose, Robot, World  # noqa: E402
+from create_vc.mission import Mission, Pose, World  # noqa: E402
 from create_vc.planner.profile import max_velocity_profile, profile_times  # noqa: E402
 from create_vc.planner.workspace import Workspace  # noqa: E402
+from tests.support.missions import PAPER_ROBOT  # noqa: E402
 from tools.baselines.dwa import run_dwa  # noqa: E402
 from tools.baselines.reference import (  # noqa: E402
     COARSE,
@@ -25,7 +26,7 @@ from tools.baselines.reference import (  # noqa: E402
     reference_search,
 )
 
-ROBOT = Robot(radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.1, decel_mps2=0.1, min_turn_radius_m=0.3)
+ROBOT = PAPER_ROBOT
 
 
 def _bang_bang_time(length_m: float, v_cap: float, a: float) -> float:
