@@ -136,12 +136,40 @@ def _midpoint_box(path: Path) -> str:
     return f"box={x - 0.05},{y - 0.05},{x + 0.05},{y + 0.05}"
 
 
-def _assert_stopped_at_once(run, code: str, fault_time: float | None = None) -> None:
+def _assert_stopped_at_once(
+    run, code: str, fault_time: float | None = None, within_s: tuple[float, float] = (0.0, 0.04)
+) -> None:
+    """Exit 1 with ``code`` and the wheels stopped. With ``fault_time`` (simulated s): the robot was driving
+    then, and the wheels began to stop (ground truth) ``within_s`` = (earliest, latest) seconds after it;
+    a fault the run log records comes in that window too and is the log's last event."""
     assert run.result.exit_code == 1
     assert run.result.stop_code == code, run.result.message()
     assert run.create.last_command == STOP
     assert run.wheel_targets() == (0.0, 0.0)
     assert "s=" in run.result.message() and "x=" in run.result.message()
+    if fault_time is None:
+        return
+    earliest, latest = fault_time + within_s[0], fault_time + within_s[1]
+    trace = run.sim.trace
+    at_fault = min(trace, key=lambda row: abs(row.time_s - fault_time))
+    assert abs(at_fault.speed_mps) > 0.05, at_fault  # a real stop, not the end of the mission
+    # The first tick a wheel slows by over 10 mm/s: far steeper than the plan's 0.1 m/s² (1.5 mm/s a tick).
+    slowing = next(
+        b.time_s
+        for a, b in zip(trace, trace[1:], strict=False)
+        if b.time_s >= fault_time
+        and max(abs(a.left_mps) - abs(b.left_mps), abs(a.right_mps) - abs(b.right_mps)) > 0.01
+    )
+    assert earliest <= slowing <= latest, (slowing, fault_time)
+    if run.log_path is not None:
+        import json
+
+        events = [json.loads(line) for line in run.log_path.read_text().splitlines()]
+        faults = [e for e in events if e.get("event") == "fault"]
+        if faults:
+            assert faults[0]["code"] == code
+            assert earliest <= faults[0]["t"] <= latest, (faults[0]["t"], fault_time)
+            assert events[-1]["kind"] == "summary" and events[-2] is faults[0]
 
 
 def test_unmapped_box_ends_the_run_with_a_bump_and_stops_within_one_frame(tmp_path: Path) -> None:
@@ -164,18 +192,21 @@ def test_unmapped_box_ends_the_run_with_a_bump_and_stops_within_one_frame(tmp_pa
 
 def test_stream_cut_stops_the_robot() -> None:
     run = run_on_sim(FAULT_MISSION, "stop_stream_at=6")
-    _assert_stopped_at_once(run, "stream")
+    # The stall is declared 3 periods (45 ms) after the last frame, which left at most one period (plus its
+    # transmit time) before the cut; the stop then takes effect at the simulator's next 15 ms tick.
+    _assert_stopped_at_once(run, "stream", fault_time=6.0, within_s=(0.045 - 0.02, 0.045 + 0.03))
     assert "stream" in run.result.reason
 
 
-def test_wheel_drop_stops_the_robot() -> None:
-    run = run_on_sim(FAULT_MISSION, "wheel_drop_at=5")
-    _assert_stopped_at_once(run, "wheel_drop")
+def test_wheel_drop_stops_the_robot(tmp_path: Path) -> None:
+    run = run_on_sim(FAULT_MISSION, "wheel_drop_at=5", log_path=tmp_path / "run.jsonl")
+    # The next frame (one 15 ms period plus its transmit time) reports it; the stop acts at the next tick.
+    _assert_stopped_at_once(run, "wheel_drop", fault_time=5.0, within_s=(0.0, 0.015 + 0.005 + 0.015))
 
 
-def test_cliff_stops_the_robot() -> None:
-    run = run_on_sim(FAULT_MISSION, "cliff_at=5")
-    _assert_stopped_at_once(run, "cliff")
+def test_cliff_stops_the_robot(tmp_path: Path) -> None:
+    run = run_on_sim(FAULT_MISSION, "cliff_at=5", log_path=tmp_path / "run.jsonl")
+    _assert_stopped_at_once(run, "cliff", fault_time=5.0, within_s=(0.0, 0.015 + 0.005 + 0.015))
 
 
 def test_ctrl_c_stops_the_wheels() -> None:
