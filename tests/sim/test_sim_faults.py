@@ -22,6 +22,20 @@ def _mode(port) -> int:
     return ask(port, bytes([142, 35]), 1)[0]
 
 
+def _assert_reflex_at(port, fault_time: float) -> None:
+    """Ground truth: driving in Safe up to ``fault_time``, Passive from the first 15 ms tick at or after it,
+    and the wheels slowing from there to a stop."""
+    trace = port.sim.trace
+    before = [t for t in trace if 0.3 <= t.time_s < fault_time]
+    assert before and all(t.mode == 2 and abs(t.left_mps) > 0.1 for t in before)
+    first_passive = next(t for t in trace if t.mode == 1 and t.time_s > 0.3)
+    assert fault_time <= first_passive.time_s <= fault_time + 0.015 + 1e-9
+    after = [t for t in trace if t.time_s >= first_passive.time_s]
+    speeds = [abs(t.left_mps) for t in after]
+    assert all(b <= a for a, b in zip(speeds, speeds[1:], strict=False))  # never speeds up again
+    assert after[-1].left_mps == 0.0 and after[-1].right_mps == 0.0
+
+
 # -- Safe reflexes -----------------------------------------------------------------------------
 
 
@@ -31,9 +45,7 @@ def test_safe_mode_cliff_while_driving_forward_stops_and_falls_to_passive(model:
     port.write(bytes([128, 131]) + FORWARD)
     read_for(port, 2.0)
     assert _mode(port) == 1
-    after = [t for t in port.sim.trace if t.time_s > 1.0 + 0.02]
-    assert after[0].mode == 1
-    assert after[-1].left_mps == 0.0 and after[-1].right_mps == 0.0
+    _assert_reflex_at(port, 1.0)
     assert ask(port, bytes([149, 4, 9, 10, 11, 12]), 4) == bytes([0, 1, 0, 0])  # default: front left
     assert port.sim.stats.reflexes == 1
 
@@ -62,6 +74,7 @@ def test_safe_mode_wheel_drop_reflex_and_drop_bits() -> None:
     port.write(bytes([128, 131]) + FORWARD)
     read_for(port, 1.5)
     assert _mode(port) == 1
+    _assert_reflex_at(port, 1.0)
     assert ask(port, bytes([142, 7]), 1) == bytes([0x10])
     c2 = open_sim("create2", wheel_drop_at="1.0:right")
     c2.write(bytes([128, 132]) + FORWARD)  # Full: no reflex, but no traction either
@@ -115,12 +128,23 @@ def test_corrupted_bytes_fail_checksums() -> None:
 
 
 def test_byte_faults_are_deterministic_per_seed() -> None:
-    a = read_for((p := open_sim("create2", corrupt_rate=0.01, drop_rate=0.01, seed=5)), 0.0)
-    p.write(bytes([128, 148, 1, 100]))
-    a = read_for(p, 1.0)
-    q = open_sim("create2", corrupt_rate=0.01, drop_rate=0.01, seed=5)
-    q.write(bytes([128, 148, 1, 100]))
-    assert read_for(q, 1.0) == a
+    def stream(seed: int):
+        port = open_sim("create2", corrupt_rate=0.01, drop_rate=0.01, seed=seed)
+        port.write(bytes([128, 148, 1, 100]))
+        return read_for(port, 1.0), port.sim.out_faults
+
+    a, faults_a = stream(5)
+    b, faults_b = stream(5)
+    clean = open_sim("create2")
+    clean.write(bytes([128, 148, 1, 100]))
+    # Faults did fire (about 1% of ~5,500 bytes each way), the same ones for the same seed...
+    assert faults_a.corrupted > 10 and faults_a.dropped > 10
+    assert (faults_b.corrupted, faults_b.dropped) == (faults_a.corrupted, faults_a.dropped)
+    assert b == a
+    assert a != read_for(clean, 1.0)
+    # ...and other ones for another seed.
+    c, faults_c = stream(6)
+    assert c != a
 
 
 def test_host_to_robot_drops() -> None:

@@ -145,17 +145,33 @@ def test_every_packet_and_group_reply_has_its_size(model: str) -> None:
     assert port.sim.stats.bad_requests >= 3
 
 
+def _singles(port, model: str, ids) -> dict[int, int]:
+    """Each packet read on its own with Sensors (142 id), decoded."""
+    replies = {pid: ask(port, bytes([142, pid]), reply_size(model, pid)) for pid in ids}
+    return {pid: decode_reply(model, pid, reply)[pid] for pid, reply in replies.items()}
+
+
 def test_group_100_contents_line_up_with_the_single_packets() -> None:
-    port = open_sim("create2", battery_charge=2000, battery_capacity=2500)
-    port.write(bytes([128, 131]))
-    read_for(port, 0.1)
+    # Drive a little (encoder counts), stop, then a cliff under the right sensor while standing (no reflex).
+    port = open_sim("create2", battery_charge=2000, battery_capacity=2500, cliff_at="1.0:right")
+    port.write(bytes([128, 131]) + commands.drive_direct(150, 100))  # right 150, left 100 mm/s
+    read_for(port, 0.6)
+    port.write(commands.drive_direct(0, 0))
+    read_for(port, 0.6)
+    ask(port, bytes([149, 2, 19, 20]), 4)  # settle the since-last-read counters
     values = decode_reply("create2", 100, ask(port, bytes([142, 100]), 80))
     assert values[35] == 2 and values[26] == 2500 and 1990 <= values[25] <= 2000
     assert values[17] == 0 and values[24] == 25 and values[23] < 0
+    assert values[12] == 1 and values[43] > 0 and values[44] > values[43]  # right wheel ran faster
+    members = group_table("create2")[100]
+    assert sorted(values) == list(members) == list(range(7, 59))
+    assert _singles(port, "create2", members) == values
     c1 = open_sim("create1")
     c1.write(bytes([128]))
-    assert decode_reply("create1", 6, ask(c1, bytes([142, 6]), 52))[17] == 255  # no IR on Create 1
-    assert decode_reply("create1", 6, ask(c1, bytes([142, 6]), 52))[32] == 0x10  # device detect high
+    group6 = decode_reply("create1", 6, ask(c1, bytes([142, 6]), 52))
+    assert group6[17] == 255  # no IR on Create 1
+    assert group6[32] == 0x10  # device detect high
+    assert _singles(c1, "create1", group_table("create1")[6]) == group6
 
 
 def test_query_list_replies_in_the_order_asked() -> None:
