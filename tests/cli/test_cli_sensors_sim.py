@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import pty
+import select
 import signal
 import subprocess
 import sys
@@ -48,19 +49,48 @@ def test_watch_streams_until_stopped() -> None:
     assert "frames" in result.output and "OI mode" in result.output
 
 
+def _read_until(fd: int, marker: bytes, deadline_s: float, times: int = 1) -> bytes:
+    """Read a pty until ``marker`` has shown up ``times`` times (or the writer closed it); fails at the
+    deadline."""
+    data = b""
+    end = time.monotonic() + deadline_s
+    while data.count(marker) < times:
+        remaining = end - time.monotonic()
+        assert remaining > 0, f"no {marker!r} within {deadline_s} s; got {data[-300:]!r}"
+        if select.select([fd], [], [], min(remaining, 0.2))[0]:
+            try:
+                chunk = os.read(fd, 65536)
+            except OSError:  # the writer closed the pty (Linux reports EIO)
+                break
+            if not chunk:
+                break
+            data += chunk
+    return data
+
+
 def test_watch_ends_cleanly_on_ctrl_c() -> None:
+    # On a terminal the live table is drawn as it goes (on a pipe rich draws only the last frame), so
+    # stdout is a pty and Ctrl-C comes once the table has been drawn from the stream, not after a fixed
+    # sleep. It waits for the second drawing, the first live refresh: the first is drawn as the live
+    # display starts, an instant before the watch loop that turns Ctrl-C into a normal end is entered.
     env = {**os.environ, "COLUMNS": "160"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "create_vc", "sensors", "--sim", "--watch"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
-    time.sleep(2.5)  # import, connect and a few live refreshes
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0, err
+    master, slave = pty.openpty()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "create_vc", "sensors", "--sim", "--watch"],
+            stdout=slave,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        os.close(slave)
+        _read_until(master, b"bumps and wheel drops", deadline_s=60, times=2)
+        proc.send_signal(signal.SIGINT)
+        out = _read_until(master, b"\0never", deadline_s=30).decode("utf-8", "replace")  # until it exits
+        err = proc.stderr.read() if proc.stderr else ""
+        assert proc.wait(timeout=20) == 0, err
+    finally:
+        os.close(master)
     assert "Traceback" not in err and "OI mode" in out
 
 
