@@ -22,6 +22,7 @@ def mission_file(one_box: dict, write_mission) -> Path:
     return write_mission(one_box, "one-box.yaml")
 
 
+@pytest.mark.slow
 def test_plan_writes_the_plan_and_the_figure(mission_file: Path, tmp_path: Path) -> None:
     out, png = tmp_path / "plan.json", tmp_path / "plan.png"
     result = _run("plan", str(mission_file), "--out", str(out), "--plot", str(png), "--cost", "paper")

@@ -37,6 +37,7 @@ def plan_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_run_a_plan_file_on_the_sim_then_report(monkeypatch, capsys, tmp_path: Path, plan_file: Path) -> None:
     log = tmp_path / "run.jsonl"
     code, out, err = cli(monkeypatch, capsys, "run", str(plan_file), "--sim", "--log", str(log))
@@ -154,6 +155,7 @@ def test_report_of_a_log_cut_short(monkeypatch, capsys, tmp_path: Path, plan_fil
     assert "cut short" in out
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_a_realtime_run_stops_with_exit_1(plan_file: Path, tmp_path: Path) -> None:
     import signal
     import subprocess

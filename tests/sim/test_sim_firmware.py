@@ -145,10 +145,17 @@ def test_every_packet_and_group_reply_has_its_size(model: str) -> None:
     assert port.sim.stats.bad_requests >= 3
 
 
-def _singles(port, model: str, ids) -> dict[int, int]:
-    """Each packet read on its own with Sensors (142 id), decoded."""
-    replies = {pid: ask(port, bytes([142, pid]), reply_size(model, pid)) for pid in ids}
-    return {pid: decode_reply(model, pid, reply)[pid] for pid, reply in replies.items()}
+#: Battery voltage (mV) and charge (mAh) fall as the robot runs: how far they may move during the reads.
+_DRAINING = {22: 5, 25: 2}
+
+
+def _assert_singles_match(port, model: str, group: dict[int, int]) -> None:
+    """Each member of a group read on its own with Sensors (142 id) gives the group's value."""
+    replies = {pid: ask(port, bytes([142, pid]), reply_size(model, pid)) for pid in group}
+    singles = {pid: decode_reply(model, pid, reply)[pid] for pid, reply in replies.items()}
+    for pid, slack in _DRAINING.items():
+        assert group[pid] - slack <= singles.pop(pid) <= group[pid], pid
+    assert singles == {pid: v for pid, v in group.items() if pid not in _DRAINING}
 
 
 def test_group_100_contents_line_up_with_the_single_packets() -> None:
@@ -165,13 +172,14 @@ def test_group_100_contents_line_up_with_the_single_packets() -> None:
     assert values[12] == 1 and values[43] > 0 and values[44] > values[43]  # right wheel ran faster
     members = group_table("create2")[100]
     assert sorted(values) == list(members) == list(range(7, 59))
-    assert _singles(port, "create2", members) == values
+    _assert_singles_match(port, "create2", values)
     c1 = open_sim("create1")
     c1.write(bytes([128]))
     group6 = decode_reply("create1", 6, ask(c1, bytes([142, 6]), 52))
     assert group6[17] == 255  # no IR on Create 1
     assert group6[32] == 0x10  # device detect high
-    assert _singles(c1, "create1", group_table("create1")[6]) == group6
+    assert sorted(group6) == list(group_table("create1")[6])
+    _assert_singles_match(c1, "create1", group6)
 
 
 def test_query_list_replies_in_the_order_asked() -> None:
