@@ -540,9 +540,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.render_only:
         from tools.paper_report import load_data
 
+        if not data_path.is_file():
+            parser.error(f"no {data_path} to render: run without --render-only first")
         log(f"wrote {render_report(load_data(data_path), out)}")
         return 0
 
+    if args.resolutions is not None and not set(args.resolutions) <= {"coarse", "fine"}:
+        parser.error(f"--resolutions takes coarse and/or fine, got {','.join(args.resolutions)}")
     defaults = Options()
     subset = any(
         getattr(args, k) is not None
