@@ -4,7 +4,7 @@ One function per direction, used by the driver (what it sends and expects), the 
 expects the robot to obey), the script compiler (what a script makes the robot do) and the simulator
 (what the firmware does). Both specs define the Drive radius from the turn centre to the robot's centre,
 the velocity as the mean of the two wheels, and special radii for straight (0x8000, 0x7FFF) and for
-turning in place (+1 / −1); for a spin each wheel turns at |velocity| (oi_facts §2.2; libcreate's
+turning in place (+1 / −1); for a spin each wheel turns at |velocity| (docs/oi_notes.md §2.2; libcreate's
 reading). Worked numbers are pinned in tests/protocol/test_kinematics.py.
 
 A Drive whose outer wheel would exceed 500 mm/s (say 400 mm/s on a 300 mm radius: 557 mm/s outside).

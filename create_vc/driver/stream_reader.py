@@ -26,7 +26,7 @@ from firmware_protocol.models import Model
 from firmware_protocol.robot_spec import STREAM_PERIOD_S
 from firmware_protocol.stream import ParserStats, StreamParser
 
-#: A stream is stalled after this many periods without a valid frame (DESIGN.md safety rules).
+#: A stream is stalled after this many periods without a valid frame (docs/design.md §6).
 STALL_PERIODS = 3
 #: 8N1 serial framing: a byte takes ten bit times on the line.
 BITS_PER_BYTE = 10.0

@@ -1,7 +1,7 @@
 """Drive <-> wheel speeds: golden numbers worked by hand, and properties of the one conversion.
 
-The worked numbers follow the specs' definition (oi_facts §2.2): the radius runs from the turn centre to
-the robot's centre, the velocity is the wheels' mean, so on a radius R with axle b the wheels run at
+The worked numbers follow the specs' definition (docs/oi_notes.md §2.2): the radius runs from the turn
+centre to the robot's centre, the velocity is the wheels' mean, so on a radius R with axle b the wheels run at
 v(R - b/2)/R and v(R + b/2)/R. The saturation rule (both wheels scaled by one factor) is the module's
 documented assumption; the driver never relies on it (see tests/driver/test_driver_motion.py).
 """
