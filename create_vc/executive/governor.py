@@ -34,7 +34,8 @@ class SpeedLimits:
     # this to the mission's reaction time.
     monitor_latency_s: float = 0.03
     # Create 2's speed controller rounds each wheel to ~28.5 mm/s steps (C2 spec, docs/oi_notes.md §2.2),
-    # so the wheels may run up to half a step faster than commanded: the monitor keeps that half step in reserve.
+    # so the wheels may run up to half a step faster than commanded: the monitor keeps that half step
+    # in reserve.
     speed_step_mps: float = 0.0
     # Dead-reckoning error the braking monitor allows for (see dead_reckoning_margin): a residual
     # systematic part, 0.3 % of the distance driven (a heading bias of ~0.17° left after calibration),
