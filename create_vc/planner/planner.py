@@ -21,17 +21,12 @@ import numpy as np
 
 from create_vc.errors import InputError, PlanningError
 from create_vc.mission import Mission
+from create_vc.planner.certify import Certificate, certify
 from create_vc.planner.clearance import PathClearance
+from create_vc.planner.field import ClearanceField
 from create_vc.planner.roadmap import Roadmap, build_roadmap
 from create_vc.planner.shortcut import shorten_polyline
-from create_vc.planner.trajectory import (
-    Certificate,
-    ClearanceField,
-    Trajectory,
-    build_trajectory,
-    certify,
-    estimate_travel_time,
-)
+from create_vc.planner.trajectory import Trajectory, build_trajectory, estimate_travel_time
 from create_vc.planner.vcgraph import Route, RouteSet, plan_routes
 from create_vc.planner.workspace import Workspace
 
@@ -226,6 +221,11 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
         shortest_route=routes.shortest,
         routes_realized=len(realized),
         routes_considered=len(routes.candidates),
-        timings_s={"roadmap": t_roadmap - t0, "routes": t1 - t0, "trajectory": t2 - t1,
-                   "shortcut": t3 - t2, "certify": time.perf_counter() - t3},
+        timings_s={
+            "roadmap": t_roadmap - t0,
+            "routes": t1 - t0,
+            "trajectory": t2 - t1,
+            "shortcut": t3 - t2,
+            "certify": time.perf_counter() - t3,
+        },
     )

@@ -30,16 +30,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from create_vc.braking import braking_distance, stoppable_speed
 from create_vc.errors import PlanningError
+from create_vc.geometry import wrap_angle
 from create_vc.mission import Robot
+from create_vc.planner.field import ClearanceField
+from create_vc.planner.limits import arc_speed_limit, fillet_min_radius, turn_duration_s
 from create_vc.planner.profile import max_velocity_profile, profile_times
-from create_vc.planner.trajectory import (
-    ClearanceField,
-    arc_speed_limit,
-    fillet_min_radius,
-    simplify_polyline,
-    turn_duration_s,
-    wrap_angle,
-)
+from create_vc.planner.smoothing import simplify_polyline
 from create_vc.planner.workspace import Workspace
 
 FloatArray = NDArray[np.float64]

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from create_vc.mission import Robot, load_mission
 from create_vc.planner import plan_mission
+from create_vc.planner import limits as limits_module
 from create_vc.planner import trajectory as trajectory_module
 from create_vc.planner.trajectory import (
     MAX_WHEEL_SPEED_MPS,
@@ -71,7 +72,7 @@ def test_corner_runs_at_the_wheel_limit_and_certifies() -> None:
 
 def test_certificate_fails_without_the_wheel_limit(monkeypatch: pytest.MonkeyPatch) -> None:
     # The old limit curve: only √(a_lat·R) on arcs (none here), so the arc is driven at max_speed.
-    monkeypatch.setattr(trajectory_module, "arc_speed_limit", lambda radius_m, robot: math.inf)
+    monkeypatch.setattr(limits_module, "arc_speed_limit", lambda radius_m, robot: math.inf)
     tr = build_trajectory(CORNER, OpenField(), FAST)
     monkeypatch.undo()
     cert = certify(tr, OpenField(), FAST)
