@@ -24,8 +24,8 @@ from numpy.typing import NDArray
 
 from create_vc.errors import InputError
 from create_vc.files import read_text, write_atomic
+from create_vc.geometry import ArcSegment, LineSegment, Segment, TurnInPlace
 from create_vc.mission import Mission, mission_from_dict, mission_to_dict
-from create_vc.planner.trajectory import ArcSegment, LineSegment, Segment, TurnInPlace
 
 if TYPE_CHECKING:
     from create_vc.planner import Plan
@@ -122,7 +122,13 @@ def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
 
 @dataclass(frozen=True)
 class PlanFile:
-    """A loaded, validated plan file: everything the executive needs to drive it."""
+    """A loaded, validated plan file: the one hand-off from the planner to the executive and the script.
+
+    ``segments`` are the geometry types (create_vc.geometry: LineSegment, ArcSegment, TurnInPlace) in
+    driving order; ``samples`` rows are [t, x, y, heading, v]; ``certificate`` is the planner's
+    Certificate.to_dict() (``ok`` is always true here: an uncertified file does not load); ``raw`` is
+    the validated JSON data, for fields no consumer needs typed (``cost``, ``shortest``).
+    """
 
     mission: Mission
     segments: tuple[Segment, ...]
@@ -172,8 +178,13 @@ class _Reader:
         return value
 
 
+def segment_from_dict(value: Any, source: str, path: str = "segment") -> Segment:
+    """One segment's plan-file JSON data as its geometry type; InputError naming ``source`` and ``path``."""
+    return _segment_from_dict(_Reader(source), value, path)
+
+
 def _segment_from_dict(rd: _Reader, value: Any, path: str) -> Segment:
-    data = rd.mapping(value, path)
+    data = rd.mapping(dict(value) if isinstance(value, Mapping) else value, path)
     kind = rd.key(data, "kind", path)
     fields = {"line": {"kind", "start", "end"}, "arc": {"kind", "center", "radius", "start_angle", "sweep"}}
     fields["turn"] = {"kind", "at", "start_heading", "sweep"}
@@ -310,6 +321,11 @@ def plan_from_dict(data: Any, source: str) -> PlanFile:
         raw=top,
         source=source,
     )
+
+
+def plan_file_of(plan: Plan, source: str) -> PlanFile:
+    """A fresh plan in its hand-off form: exactly what writing and loading its plan file would give."""
+    return plan_from_dict(plan_to_dict(plan), source)
 
 
 def load_plan(path: str | os.PathLike[str]) -> PlanFile:

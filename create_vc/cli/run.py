@@ -7,13 +7,18 @@ import os
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import typer
 
 from create_vc.cli.app import app
 from create_vc.errors import DeviceError, InputError, SafetyStop
+
+if TYPE_CHECKING:
+    from create_vc.mission import Mission
+    from create_vc.plan_file import PlanFile
 
 _MODELS = ("create1", "create2")
 
@@ -30,24 +35,39 @@ def _parse_scale(text: str | None) -> tuple[float, float]:
     return left, right
 
 
-def load_run_input(path: Path, cost: str = "exact") -> tuple[Any, dict[str, Any], str]:
-    """(mission, plan dict, how it was obtained) for a mission YAML (planned now) or a plan file (as is)."""
-    from create_vc.plan_file import is_plan_file, load_plan, plan_to_dict
+@dataclass(frozen=True)
+class RunInput:
+    """What `create-vc run` and `create-vc upload` drive: a validated plan and how it was obtained."""
+
+    plan: PlanFile
+    how: Literal["plan file", "planned now"]
+
+    @property
+    def mission(self) -> Mission:
+        return self.plan.mission
+
+
+def load_run_input(path: Path, cost: str = "exact") -> RunInput:
+    """The plan of a mission YAML (planned now) or of a plan file (as is), as a validated PlanFile.
+
+    A fresh plan goes through the plan file's own form (plan_file_of), so both ways hand over the same
+    typed data; it keeps the mission as loaded from ``path``.
+    """
+    from create_vc.plan_file import is_plan_file, load_plan, plan_file_of
 
     if not path.exists():
         raise InputError(f"{path}: no such file; give a mission (.yaml) or a plan (.json)")
     if is_plan_file(path):
         plan_file = load_plan(path)
-        certificate = plan_file.certificate or {}
-        if not certificate.get("ok", False):
+        if not plan_file.certificate.get("ok", False):
             raise InputError(f"{path}: certificate: the plan is not certified safe (ok is false); re-plan it")
-        return plan_file.mission, plan_file.raw, "plan file"
+        return RunInput(plan_file, "plan file")
     from create_vc.mission import load_mission
     from create_vc.planner import plan_mission
 
     mission = load_mission(path)
     plan = plan_mission(mission, cost=cost)
-    return mission, plan_to_dict(plan), "planned now"
+    return RunInput(replace(plan_file_of(plan, str(path)), mission=mission), "planned now")
 
 
 def sim_url(
@@ -163,8 +183,9 @@ def run(
     from create_vc.executive.telemetry import RunLog
     from create_vc.planner.workspace import Workspace
 
-    mission, plan, how = load_run_input(source)
-    ref = ReferencePath.from_plan_dict(plan, source=str(source))
+    run_input = load_run_input(source)
+    mission, plan, how = run_input.mission, run_input.plan, run_input.how
+    ref = ReferencePath.from_plan(plan)
     robot_model = model or mission.robot.model
     if robot_model != mission.robot.model:
         print(
@@ -216,7 +237,7 @@ def run(
                 reaction_time=mission.robot.reaction_time_s,
                 boundary=[list(p) for p in mission.world.boundary],
                 obstacles=[[list(p) for p in o] for o in mission.world.obstacles],
-                samples=[[round(float(v), 5) for v in row] for row in plan["samples"]],
+                samples=[[round(float(v), 5) for v in row] for row in plan.samples],
             )
             result = execute(
                 create,

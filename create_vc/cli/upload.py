@@ -112,7 +112,6 @@ def upload(
 ) -> None:
     """Store a mission as an OI script in a Create 1 (plan on a laptop, upload, unplug, press play)."""
     from create_vc.cli.run import load_run_input
-    from create_vc.plan_file import plan_from_dict
     from create_vc.script.compiler import FirmwareModel, ScriptOptions, compile_plan
     from create_vc.script.upload import upload_script
 
@@ -124,14 +123,13 @@ def upload(
         raise InputError("give exactly one of --port DEVICE, --sim or --dry-run")
     if not 0.0 <= delay <= 25.5:
         raise InputError(f"--delay: must be between 0 and 25.5 s, got {delay}")
-    mission, plan_data, _how = load_run_input(mission_or_plan, cost=cost)
-    robot_model = model or mission.robot.model
+    plan = load_run_input(mission_or_plan, cost=cost).plan
+    robot_model = model or plan.mission.robot.model
     if robot_model != "create1":
         raise InputError(
             f"{mission_or_plan}: the robot is a {robot_model}: only the Create 1 stores OI scripts; "
             "drive it with `create-vc run` instead"
         )
-    plan = plan_from_dict(plan_data, str(mission_or_plan))
     if model == "create1" and plan.mission.robot.model != "create1":
         from dataclasses import replace
 

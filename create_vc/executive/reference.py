@@ -12,50 +12,41 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from create_vc.errors import InputError
+from create_vc.geometry import ArcSegment, DriveSegment, LineSegment, Segment, TurnInPlace, wrap_angle
+
+if TYPE_CHECKING:
+    from create_vc.plan_file import PlanFile
+
+__all__ = ["Piece", "Projection", "ReferencePath", "Turn", "wrap_angle"]
 
 _DENSE_STEP_M = 0.004  # polyline spacing for projection; the chord error on a 0.3 m arc is under 7 µm
 
 
-def wrap_angle(a: float) -> float:
-    """The angle ``a`` wrapped to [-π, π)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 @dataclass(frozen=True)
 class Piece:
-    """One line or arc of the path, starting at progress ``s0_m``. Arcs have a signed sweep (+ = CCW)."""
+    """One line or arc of the path (a plan segment), starting at progress ``s0_m``."""
 
-    kind: str  # "line" | "arc"
     s0_m: float
-    length_m: float
-    start: tuple[float, float]  # line start, or arc centre
-    end: tuple[float, float]  # line end (unused for arcs)
-    radius_m: float = 0.0
-    start_angle_rad: float = 0.0
-    sweep_rad: float = 0.0
+    segment: DriveSegment
+
+    @property
+    def length_m(self) -> float:
+        return self.segment.length_m
+
+    @property
+    def arc(self) -> ArcSegment | None:
+        """The segment if it is an arc, else None."""
+        return self.segment if isinstance(self.segment, ArcSegment) else None
 
     def at(self, sigma_m: float) -> tuple[float, float, float, float]:
         """(x, y, heading, curvature) at distance ``sigma_m`` from the piece's start."""
-        if self.kind == "line":
-            (x0, y0), (x1, y1) = self.start, self.end
-            h = math.atan2(y1 - y0, x1 - x0)
-            f = 0.0 if self.length_m <= 0.0 else sigma_m / self.length_m
-            return x0 + f * (x1 - x0), y0 + f * (y1 - y0), h, 0.0
-        turn = 1.0 if self.sweep_rad >= 0.0 else -1.0
-        phi = self.start_angle_rad + turn * sigma_m / self.radius_m
-        cx, cy = self.start
-        return (
-            cx + self.radius_m * math.cos(phi),
-            cy + self.radius_m * math.sin(phi),
-            wrap_angle(phi + turn * math.pi / 2.0),
-            turn / self.radius_m,
-        )
+        return self.segment.state_at(sigma_m)
 
 
 @dataclass(frozen=True)
@@ -80,32 +71,15 @@ class Projection:
     curvature_per_m: float
 
 
-def _get(seg: Any, *names: str) -> Any:
-    """Field ``names[0]`` of a segment given as a dict (plan file) or a dataclass (trajectory module)."""
-    for name in names:
-        if isinstance(seg, Mapping):
-            if name in seg:
-                return seg[name]
-        elif hasattr(seg, name):
-            return getattr(seg, name)
-    raise KeyError(names[0])
-
-
-def _kind(seg: Any) -> str:
+def _typed(seg: Segment | Mapping[str, Any], source: str, index: int) -> Segment:
+    """A plan segment as its geometry type; plan-file JSON data is read by the plan file's own parser."""
+    if isinstance(seg, (LineSegment, ArcSegment, TurnInPlace)):
+        return seg
     if isinstance(seg, Mapping):
-        return str(seg.get("kind", ""))
-    name = type(seg).__name__.lower()
-    for kind in ("line", "arc", "turn"):
-        if kind in name:
-            return kind
-    return str(getattr(seg, "kind", ""))
+        from create_vc.plan_file import segment_from_dict
 
-
-def _xy(value: Any) -> tuple[float, float]:
-    if hasattr(value, "x_m"):
-        return float(value.x_m), float(value.y_m)
-    x, y = value
-    return float(x), float(y)
+        return segment_from_dict(seg, source, f"segments[{index}]")
+    raise InputError(f"{source}: segments[{index}]: expected a line, arc or turn, got {type(seg).__name__}")
 
 
 class ReferencePath:
@@ -113,53 +87,25 @@ class ReferencePath:
 
     def __init__(
         self,
-        segments: Iterable[Any],
+        segments: Iterable[Segment | Mapping[str, Any]],
         samples: NDArray[np.float64] | Sequence[Sequence[float]],
         source: str = "plan",
     ) -> None:
+        """The path of ``segments`` (geometry types, or plan-file JSON data) with the speed of ``samples``."""
         self.source = source
         pieces: list[Piece] = []
         turns: list[Turn] = []
         s = 0.0
-        try:
-            for i, seg in enumerate(segments):
-                kind = _kind(seg)
-                if kind == "line":
-                    a, b = _xy(_get(seg, "start")), _xy(_get(seg, "end"))
-                    length = math.hypot(b[0] - a[0], b[1] - a[1])
-                    if length > 1e-9:
-                        pieces.append(Piece("line", s, length, a, b))
-                        s += length
-                elif kind == "arc":
-                    radius = float(_get(seg, "radius_m", "radius"))
-                    sweep = float(_get(seg, "sweep_rad", "sweep"))
-                    if not radius > 0.0 or not math.isfinite(sweep):
-                        raise InputError(f"{source}: segments[{i}]: arc radius must be > 0 and sweep finite")
-                    length = radius * abs(sweep)
-                    if length > 1e-9:
-                        pieces.append(
-                            Piece(
-                                "arc",
-                                s,
-                                length,
-                                _xy(_get(seg, "center")),
-                                (0.0, 0.0),
-                                radius,
-                                float(_get(seg, "start_angle_rad", "start_angle")),
-                                sweep,
-                            )
-                        )
-                        s += length
-                elif kind == "turn":
-                    h0 = float(_get(seg, "start_heading_rad", "start_heading"))
-                    sweep = float(_get(seg, "sweep_rad", "sweep"))
-                    turns.append(Turn(s, wrap_angle(h0), wrap_angle(h0 + sweep)))
-                else:
-                    raise InputError(f"{source}: segments[{i}]: unknown kind {kind!r} (line, arc or turn)")
-        except (KeyError, TypeError, ValueError) as error:
-            raise InputError(
-                f"{source}: segments: malformed segment ({error}); re-plan the mission"
-            ) from None
+        for i, raw in enumerate(segments):
+            seg = _typed(raw, source, i)
+            if isinstance(seg, TurnInPlace):
+                turns.append(Turn(s, wrap_angle(seg.start_heading_rad), seg.end_heading_rad))
+                continue
+            if isinstance(seg, ArcSegment) and not (seg.radius_m > 0.0 and math.isfinite(seg.sweep_rad)):
+                raise InputError(f"{source}: segments[{i}]: arc radius must be > 0 and sweep finite")
+            if seg.length_m > 1e-9:
+                pieces.append(Piece(s, seg))
+                s += seg.length_m
         self.pieces: tuple[Piece, ...] = tuple(pieces)
         self.turns: tuple[Turn, ...] = tuple(turns)
         self.length_m = s
@@ -168,8 +114,13 @@ class ReferencePath:
         self._build_speed(np.asarray(samples, dtype=float))
 
     @classmethod
+    def from_plan(cls, plan: PlanFile) -> ReferencePath:
+        """The reference path of a loaded plan file: its typed segments and its timed samples."""
+        return cls(plan.segments, plan.samples, plan.source)
+
+    @classmethod
     def from_plan_dict(cls, plan: Mapping[str, Any], source: str = "plan") -> ReferencePath:
-        """The reference path of a plan in its file form (DESIGN.md plan contract)."""
+        """The reference path of a plan in its JSON form (segments and samples only, as in the file)."""
         try:
             return cls(plan["segments"], plan["samples"], source)
         except KeyError as error:
@@ -215,10 +166,11 @@ class ReferencePath:
         for p in self.pieces[i0:]:
             if p.s0_m >= s1:
                 break
-            if p.kind == "arc":
+            arc = p.arc
+            if arc is not None:
                 overlap = min(s1, p.s0_m + p.length_m) - max(s0, p.s0_m)
                 if overlap > 0.0:
-                    total += math.copysign(overlap / p.radius_m, p.sweep_rad)
+                    total += math.copysign(overlap / arc.radius_m, arc.sweep_rad)
         return total / (s1 - s0)
 
     def project(
@@ -288,10 +240,11 @@ class ReferencePath:
             return
         kappa = np.zeros(len(self._s))
         for p in self.pieces:
-            if p.kind == "arc":
+            arc = p.arc
+            if arc is not None:
                 # both ends inclusive, so a dense point at a joint sees the sharper side
                 mask = (self._s >= p.s0_m - 1e-9) & (self._s <= p.s0_m + p.length_m + 1e-9)
-                kappa[mask] = np.maximum(kappa[mask], 1.0 / p.radius_m)
+                kappa[mask] = np.maximum(kappa[mask], 1.0 / arc.radius_m)
         cap = wheel_max_mps / (1.0 + kappa * half_track_m)
         ds = np.diff(self._s)
         for i in range(len(cap) - 2, -1, -1):

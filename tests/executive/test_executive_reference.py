@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from test_executive_plans import l_path_point, l_plan
 
 from create_vc.errors import InputError
 from create_vc.executive.reference import ReferencePath, wrap_angle
+from create_vc.geometry import ArcSegment, LineSegment, TurnInPlace
 
 LENGTH = 2.0 + math.pi / 4
 
@@ -54,9 +56,9 @@ def test_projection_window_never_jumps_across_the_path() -> None:
     # A hairpin: east 1 m, U-turn (r = 0.2), west 1 m. A point between the legs, near the outbound leg,
     # must stay on the outbound leg while the previous s is there, even though the return leg is as close.
     segs = [
-        {"kind": "line", "start": [0, 0], "end": [1, 0]},
-        {"kind": "arc", "center": [1, 0.2], "radius": 0.2, "start_angle": -math.pi / 2, "sweep": math.pi},
-        {"kind": "line", "start": [1, 0.4], "end": [0, 0.4]},
+        LineSegment((0.0, 0.0), (1.0, 0.0)),
+        ArcSegment((1.0, 0.2), 0.2, -math.pi / 2, math.pi),
+        LineSegment((1.0, 0.4), (0.0, 0.4)),
     ]
     samples = [[0, 0, 0, 0, 0], [10, 0, 0.4, math.pi, 0]]
     ref = ReferencePath(segs, samples)
@@ -82,9 +84,9 @@ def test_turn_segments_make_stops_and_start_heading() -> None:
     assert ref.stops() == [pytest.approx(LENGTH)]
     mid = ReferencePath(
         [
-            {"kind": "line", "start": [0, 0], "end": [1, 0]},
-            {"kind": "turn", "at": [1, 0], "start_heading": 0.0, "sweep": math.pi / 2},
-            {"kind": "line", "start": [1, 0], "end": [1, 1]},
+            LineSegment((0.0, 0.0), (1.0, 0.0)),
+            TurnInPlace((1.0, 0.0), 0.0, math.pi / 2),
+            LineSegment((1.0, 0.0), (1.0, 1.0)),
         ],
         [[0, 0, 0, 0, 0], [20, 1, 1, math.pi / 2, 0]],
     )
@@ -107,3 +109,36 @@ def test_turn_segments_make_stops_and_start_heading() -> None:
 def test_malformed_plans_are_input_errors(segments: list, samples: list) -> None:
     with pytest.raises(InputError):
         ReferencePath(segments, samples)
+    with pytest.raises(InputError):
+        ReferencePath.from_plan_dict({"segments": segments, "samples": samples})
+
+
+def test_non_segments_are_input_errors_not_guesses() -> None:
+    # A class whose name contains "line" used to pass as a line; only the geometry types do now.
+    class Outline:
+        start, end = (0.0, 0.0), (1.0, 0.0)
+
+    with pytest.raises(InputError, match="expected a line, arc or turn"):
+        ReferencePath([Outline()], [[0, 0, 0, 0, 0], [1, 1, 0, 0, 0]])
+
+
+def test_a_plan_file_and_its_json_give_the_same_reference(tmp_path: Path) -> None:
+    from create_vc.mission import load_mission
+    from create_vc.plan_file import load_plan, plan_to_dict, write_plan
+    from create_vc.planner import plan_mission
+    root = Path(__file__).resolve().parents[2]
+    plan = plan_mission(load_mission(root / "missions" / "paper_experiment.yaml"))
+    write_plan(plan, tmp_path / "plan.json")
+    typed = ReferencePath.from_plan(load_plan(tmp_path / "plan.json"))
+    raw = ReferencePath.from_plan_dict(plan_to_dict(plan))
+    assert typed.length_m == pytest.approx(plan.trajectory.length_m, abs=1e-5)
+    assert typed.length_m == raw.length_m and len(typed.pieces) == len(raw.pieces)
+    assert [p.segment for p in typed.pieces] == [p.segment for p in raw.pieces]
+    for s in np.linspace(0.0, typed.length_m, 53):
+        assert typed.at(float(s)) == raw.at(float(s))
+        # the path agrees with the planner's own geometry to the plan file's µm rounding
+        x, y, h = plan.trajectory.pose_at_s([float(s)])[0]
+        px, py, ph, _ = typed.at(float(s))
+        assert (px, py) == pytest.approx((x, y), abs=1e-5)
+        assert wrap_angle(ph - h) == pytest.approx(0.0, abs=1e-4)
+    assert typed.speed_at(typed.length_m / 2) == raw.speed_at(raw.length_m / 2)
