@@ -45,8 +45,11 @@ SIMPLIFY_TOLERANCE_M = 0.03
 #: Turning angles below this are treated as straight (rad).
 _STRAIGHT_RAD = 1e-6
 
-#: A chord or arc counts as free when its sampled clearance stays above this (m).
-_MIN_FREE_M = 1e-4
+#: A chord or arc counts as free when its clearance stays above this (m): one profile grid step, so the
+#: profile's interval bound (c_i + c_{i+1} − Δs)/2 stays positive along it. With 0.1 mm here, a chord
+#: could squeeze past a corner at 4 mm that the profile then cannot drive at all (found by the random
+#: start/goal property test: "the speed limit drops to 0"); the missions' routes are unchanged.
+_MIN_FREE_M = GRID_STEP_M
 #: Spacing of clearance probes along candidate chords and arcs (m).
 _PROBE_STEP_M = 0.02
 

@@ -13,10 +13,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from create_vc.errors import InputError
+from create_vc.geometry import ArcSegment, LineSegment, TurnInPlace
 from create_vc.mission import mission_from_dict
 from create_vc.plan_file import PLAN_FORMAT, load_plan, plan_from_dict, plan_to_dict, write_atomic, write_plan
 from create_vc.planner import plan_mission
-from create_vc.planner.trajectory import ArcSegment, LineSegment, TurnInPlace
+from tests.support.plan_check import check_samples, check_states, check_trajectory
 
 MISSION = {
     "name": "box-room",
@@ -213,4 +214,18 @@ def test_loaded_segments_reprofile_to_the_same_plan(plan, tmp_path: Path) -> Non
     ws = Workspace.from_mission(loaded.mission)
     tr = trajectory_from_segments(list(loaded.segments), ws, loaded.mission.robot)
     assert tr.travel_time_s == pytest.approx(loaded.travel_time_s, abs=1e-3)
+    # certify is not enforced on a re-profiled geometry, so it can fail here; the independent check too.
     assert certify(tr, ws, loaded.mission.robot).ok
+    check = check_trajectory(loaded.mission, tr)
+    assert check.ok, check.violations
+
+
+def test_the_file_samples_pass_the_independent_check(plan, tmp_path: Path) -> None:
+    # What the executive follows: the file's own rounded samples, with exact clearance from shapely.
+    path = tmp_path / "plan.json"
+    write_plan(plan, path)
+    loaded = load_plan(path)
+    gap, found = check_samples(loaded.mission, loaded.samples)
+    found += check_states(loaded.mission, loaded.samples, rounding=1e-6)[4]
+    assert gap <= 0.05 + 1e-9
+    assert not found, found

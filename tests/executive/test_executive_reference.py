@@ -126,6 +126,7 @@ def test_a_plan_file_and_its_json_give_the_same_reference(tmp_path: Path) -> Non
     from create_vc.mission import load_mission
     from create_vc.plan_file import load_plan, plan_to_dict, write_plan
     from create_vc.planner import plan_mission
+
     root = Path(__file__).resolve().parents[2]
     plan = plan_mission(load_mission(root / "missions" / "paper_experiment.yaml"))
     write_plan(plan, tmp_path / "plan.json")

@@ -6,13 +6,13 @@ import copy
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 
 from create_vc.errors import InputError, PlanningError
-from create_vc.mission import Mission, Robot, mission_from_dict
+from create_vc.mission import Mission, Pose, Robot, World, mission_from_dict
 from create_vc.planner import plan_mission
-from create_vc.planner.trajectory import certify
-from tests.support.missions import random_rooms
+from tests.support.missions import is_no_route, random_rooms, random_rooms_anywhere
+from tests.support.plan_check import check_trajectory
 
 ROOM = {
     "name": "three-boxes",
@@ -56,8 +56,10 @@ def _check_plan(plan) -> None:
     assert samples[0, 4] == 0.0 and samples[-1, 4] == 0.0
     np.testing.assert_allclose(samples[0, 1:3], [plan.mission.start.x_m, plan.mission.start.y_m], atol=1e-9)
     np.testing.assert_allclose(samples[-1, 1:3], [plan.mission.goal.x_m, plan.mission.goal.y_m], atol=1e-9)
-    # An independent re-check: fresh certification against the workspace gives the same verdict.
-    assert certify(tr, plan.workspace, plan.mission.robot).ok
+    # An independent check (exact shapely clearance at 5 ms steps, finite-difference accelerations), not
+    # the planner's own certify, which plan_mission already enforces.
+    check = check_trajectory(plan.mission, tr)
+    assert check.ok, check.violations
 
 
 @pytest.mark.parametrize("cost", ["exact", "paper"])
@@ -100,20 +102,62 @@ ROBOT = Robot(
 )
 
 
-
-
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mission=random_rooms(ROBOT, max_rects=5))
 def test_random_worlds_plan_and_certify(mission: Mission) -> None:
     try:
         exact = plan_mission(mission, "exact")
-    except PlanningError as error:  # unreachable is allowed; failing the certificate is not
-        assert "certification" not in str(error)
+    except PlanningError as error:  # stacked rectangles can close the room: only that may stop it
+        assert is_no_route(error), str(error)
         return
     _check_plan(exact)
     paper = plan_mission(mission, "paper")
     _check_plan(paper)
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
+
+
+CREATE1 = Robot(
+    model="create1", radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.2, decel_mps2=0.15, min_turn_radius_m=0.2
+)
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
+@given(mission=random_rooms_anywhere(ROBOT, max_rects=6) | random_rooms_anywhere(CREATE1, max_rects=6))
+def test_random_start_and_goal_plan_and_pass_the_independent_check(mission: Mission) -> None:
+    try:
+        exact = plan_mission(mission, "exact")
+    except PlanningError as error:
+        # Only "unreachable" may stop the planner (rectangles can wall an end in, or leave a gap narrower
+        # than the robot); a failed certificate, profile or corner fit fails the test.
+        assert is_no_route(error), str(error)
+        event("no route")
+        return
+    _check_plan(exact)
+    paper = plan_mission(mission, "paper")
+    _check_plan(paper)
+    assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
+
+
+def test_the_independent_check_catches_an_unsafe_trajectory() -> None:
+    # The plan's route profiled as if every wall were 5 cm further away: too fast near the walls.
+    from create_vc.planner.trajectory import build_trajectory
+
+    plan = plan_mission(_mission())
+
+    class Optimistic:
+        def clearance(self, points):
+            return plan.workspace.clearance(points) + 0.05
+
+    m = plan.mission
+    fast = build_trajectory(
+        plan.route.polyline, Optimistic(), m.robot, m.start.heading_rad, m.goal.heading_rad
+    )
+    check = check_trajectory(m, fast)
+    assert not check.ok
+    assert any("braking margin" in v for v in check.violations)
+    assert check.min_braking_margin_m < -0.01
 
 
 def test_optional_robot_limits_are_honoured() -> None:
@@ -127,3 +171,21 @@ def test_optional_robot_limits_are_honoured() -> None:
     assert plan.certificate.max_curvature_ratio <= 1 + 1e-6
     slower = plan_mission(_mission())
     assert tr.travel_time_s > slower.trajectory.travel_time_s
+
+
+def test_a_chord_never_squeezes_past_a_corner_the_profile_cannot_drive() -> None:
+    # Found by the property test above: the paper route runs along a corridor with 2.5 cm clearance, and
+    # simplification used to accept a chord passing a box corner at 4 mm, where the limit curve drops to 0
+    # ("the paper route cannot be realized"). A chord must keep at least one profile grid step.
+    boxes = (
+        ((3.0, 1.0), (4.0, 1.0), (4.0, 1.5), (3.0, 1.5)),
+        ((1.0, 1.0), (2.0, 1.0), (2.0, 1.5), (1.0, 1.5)),
+        ((1.0, 0.39), (2.0, 0.39), (2.0, 0.89), (1.0, 0.89)),
+        ((3.0, 2.5), (4.0, 2.5), (4.0, 3.0), (3.0, 3.0)),
+        ((2.0, 0.47), (3.0, 0.47), (3.0, 0.97), (2.0, 0.97)),
+    )
+    mission = Mission(
+        ROBOT, World(((0, 0), (6, 0), (6, 4), (0, 4)), boxes), Pose(0.45, 0.45), Pose(5.55, 3.55)
+    )
+    for cost in ("exact", "paper"):
+        _check_plan(plan_mission(mission, cost))

@@ -14,6 +14,7 @@ from create_vc.planner.clearance import PathClearance
 from create_vc.planner.trajectory import build_trajectory
 from create_vc.planner.vcgraph import plan_routes
 from create_vc.planner.workspace import Workspace
+from tests.support.plan_check import check_trajectory
 
 MISSION_DIR = Path(__file__).resolve().parents[2] / "missions"
 MISSION_FILES = sorted(p.stem for p in MISSION_DIR.glob("*.yaml"))
@@ -39,6 +40,8 @@ def test_scenario_plans_certify_and_exact_is_not_slower(planned) -> None:
         samples = plan.trajectory.sample()
         assert samples[0, 4] == 0.0 and samples[-1, 4] == 0.0
         assert np.max(np.diff(samples[:, 0])) <= 0.05 + 1e-12
+        check = check_trajectory(plan.mission, plan.trajectory)  # independent of the planner's certify
+        assert check.ok, check.violations
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
     assert exact.shortest is not None
     assert exact.trajectory.travel_time_s <= exact.shortest.travel_time_s + 1e-9

@@ -13,9 +13,10 @@ from create_vc.mission import Mission, Pose, Robot, World
 from create_vc.planner import plan_mission
 from create_vc.planner.clearance import PathClearance
 from create_vc.planner.shortcut import _SampledField, quick_time, shorten_polyline
-from create_vc.planner.trajectory import build_trajectory, certify
+from create_vc.planner.trajectory import build_trajectory
 from create_vc.planner.workspace import Workspace
-from tests.support.missions import random_rooms
+from tests.support.missions import is_no_route, random_rooms, random_rooms_anywhere
+from tests.support.plan_check import check_trajectory
 
 ROBOT = Robot(
     model="create1", radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.1, decel_mps2=0.1, min_turn_radius_m=0.3
@@ -86,18 +87,23 @@ def test_start_heading_against_the_route_still_certifies() -> None:
     assert plan.trajectory.travel_time_s <= _unshortened(plan) + 1e-9
 
 
-
-
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(mission=random_rooms(ROBOT, max_rects=4, goal_heading=False))
+@settings(
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
+@given(
+    mission=random_rooms(ROBOT, max_rects=4, goal_heading=False)
+    | random_rooms_anywhere(ROBOT, max_rects=5, goal_heading=False)
+)
 def test_shortcut_plans_certify_and_are_never_slower(mission: Mission) -> None:
     try:
         plan = plan_mission(mission, "exact")
-    except PlanningError as error:  # unreachable is allowed; failing the certificate is not
-        assert "certification" not in str(error)
+    except PlanningError as error:  # only "unreachable" may stop it (see tests.support.missions)
+        assert is_no_route(error), str(error)
         return
     assert plan.certificate.ok, plan.certificate.violations
-    assert certify(plan.trajectory, plan.workspace, mission.robot).ok
+    # Shortcuts leave the route's GVD edges for open floor: check them independently of certify.
+    check = check_trajectory(mission, plan.trajectory)
+    assert check.ok, check.violations
     assert plan.trajectory.travel_time_s <= _unshortened(plan) + 1e-9
 
 

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from create_vc.mission import Robot, load_mission
-from create_vc.planner import plan_mission
 from create_vc.planner import limits as limits_module
+from create_vc.planner import plan_mission
 from create_vc.planner import trajectory as trajectory_module
 from create_vc.planner.trajectory import (
     MAX_WHEEL_SPEED_MPS,

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+
+from hypothesis import assume
 from hypothesis import strategies as st
 
 from create_vc.mission import Mission, Pose, Robot, World
@@ -29,3 +32,60 @@ def random_rooms(draw: st.DrawFn, robot: Robot, max_rects: int, goal_heading: bo
         goal=Pose(5.55, 3.55, goal),
         name="random",
     )
+
+
+@st.composite
+def random_rooms_anywhere(
+    draw: st.DrawFn, robot: Robot, max_rects: int, goal_heading: bool = True
+) -> Mission:
+    """A 6 m × 4 m room with 1 to ``max_rects`` rectangles anywhere and start and goal anywhere free.
+
+    Start and goal are at least 1 m apart, each with the robot fully in free space (shapely distance to
+    every wall and rectangle above radius + safety margin + 1 cm); rectangles may wall one of them in,
+    which the planner must then report as unreachable.
+    """
+    import shapely
+
+    rects = []
+    for _ in range(draw(st.integers(1, max_rects))):
+        x = draw(st.floats(0.2, 5.0).map(lambda v: round(v, 2)))
+        y = draw(st.floats(0.2, 3.4).map(lambda v: round(v, 2)))
+        w = draw(st.floats(0.1, 1.2).map(lambda v: round(v, 2)))
+        h = draw(st.floats(0.1, 1.0).map(lambda v: round(v, 2)))
+        rects.append(((x, y), (min(x + w, 5.9), y), (min(x + w, 5.9), min(y + h, 3.9)), (x, min(y + h, 3.9))))
+    boundary = ((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0))
+    walls = shapely.union_all([shapely.Polygon(boundary).exterior, *[shapely.Polygon(r) for r in rects]])
+    need = robot.radius_m + robot.safety_margin_m + 0.01
+
+    def free_point() -> tuple[float, float]:
+        x = draw(st.floats(need, 6.0 - need).map(lambda v: round(v, 3)))
+        y = draw(st.floats(need, 4.0 - need).map(lambda v: round(v, 3)))
+        p = shapely.Point(x, y)
+        assume(walls.distance(p) > need and not any(shapely.Polygon(r).contains(p) for r in rects))
+        return x, y
+
+    start, goal = free_point(), free_point()
+    assume(math.dist(start, goal) >= 1.0)
+    heading = draw(st.one_of(st.none(), st.floats(-3.1, 3.1)))
+    goal_h = draw(st.one_of(st.none(), st.floats(-3.1, 3.1))) if goal_heading else None
+    return Mission(
+        robot=robot,
+        world=World(boundary, tuple(rects)),
+        start=Pose(start[0], start[1], heading),
+        goal=Pose(goal[0], goal[1], goal_h),
+        name="random-anywhere",
+    )
+
+
+#: PlanningError messages that mean "there is no way from start to goal" (vcgraph's unreachable cases):
+#: walls separate them, the widest gap is narrower than the robot, or an end cannot reach the roadmap.
+NO_ROUTE_MESSAGES = (
+    "cannot be reached from start",
+    "no roadmap point can be reached",
+    "has no roadmap",
+)
+
+
+def is_no_route(error: Exception) -> bool:
+    """True when a PlanningError says the goal is unreachable, not that the planner failed."""
+    return any(m in str(error) for m in NO_ROUTE_MESSAGES)
