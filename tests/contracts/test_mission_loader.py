@@ -14,18 +14,10 @@ from create_vc.mission import Mission, load_mission, mission_from_dict, mission_
 
 GOOD = {
     "name": "box",
-    "robot": {
-        "model": "create1",
-        "radius": 0.17,
-        "max_speed": 0.5,
-        "accel": 0.1,
-        "decel": 0.1,
-        "min_turn_radius": 0.3,
-    },
-    "world": {
-        "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
-        "obstacles": [[[1, 1], [1.6, 1], [1.6, 2], [1, 2]], [[2.5, 1], [3, 1], [3, 2], [2.5, 2]]],
-    },
+    "robot": {"model": "create1", "radius": 0.17, "max_speed": 0.5, "accel": 0.1, "decel": 0.1,
+              "min_turn_radius": 0.3},
+    "world": {"boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
+              "obstacles": [[[1, 1], [1.6, 1], [1.6, 2], [1, 2]], [[2.5, 1], [3, 1], [3, 2], [2.5, 2]]]},
     "start": {"x": 0.4, "y": 0.4, "heading": 90},
     "goal": {"x": 3.6, "y": 2.6},
 }
@@ -71,15 +63,11 @@ def test_round_trip_through_dict(tmp_path: Path) -> None:
 
 
 def test_touching_and_overlapping_obstacles_are_accepted(tmp_path: Path) -> None:
-    data = variant(
-        lambda d: d["world"]["obstacles"].extend(
-            [
-                [[1.6, 1], [2.0, 1], [2.0, 1.5], [1.6, 1.5]],  # touches obstacle 0 along an edge
-                [[1.5, 1.8], [2.2, 1.8], [2.2, 2.1], [1.5, 2.1]],  # overlaps obstacle 0
-                [[3.5, 0], [4, 0], [4, 0.3]],  # touches the boundary
-            ]
-        )
-    )
+    data = variant(lambda d: d["world"]["obstacles"].extend([
+        [[1.6, 1], [2.0, 1], [2.0, 1.5], [1.6, 1.5]],  # touches obstacle 0 along an edge
+        [[1.5, 1.8], [2.2, 1.8], [2.2, 2.1], [1.5, 2.1]],  # overlaps obstacle 0
+        [[3.5, 0], [4, 0], [4, 0.3]],  # touches the boundary
+    ]))
     assert len(load_mission(write(tmp_path, data)).world.obstacles) == 5
 
 
@@ -98,48 +86,20 @@ CASES = [
     ("missing world", lambda d: d.pop("world"), "world", "missing"),
     ("wrong type", lambda d: d["robot"].update(radius="big"), "robot.radius", "expected a number"),
     ("bool is not a number", lambda d: d["start"].update(x=True), "start.x", "expected a number"),
-    (
-        "bad point",
-        lambda d: d["world"]["obstacles"][1].__setitem__(1, [3, "a"]),
-        "world.obstacles[1][1][1]",
-        "expected a number",
-    ),
-    (
-        "point arity",
-        lambda d: d["world"]["obstacles"][1].__setitem__(2, [3]),
-        "world.obstacles[1][2]",
-        "expected a point",
-    ),
-    (
-        "non-simple",
-        lambda d: d["world"]["obstacles"].append([[1, 2.2], [2, 2.8], [2, 2.2], [1, 2.8]]),
-        "world.obstacles[2]",
-        "not a simple polygon",
-    ),
-    (
-        "too few vertices",
-        lambda d: d["world"]["obstacles"].append([[1, 2.2], [2, 2.8], [1, 2.2]]),
-        "world.obstacles[2]",
-        "at least 3",
-    ),
-    (
-        "outside",
-        lambda d: d["world"]["obstacles"].append([[5, 5], [6, 5], [6, 6]]),
-        "world.obstacles[2]",
-        "outside world.boundary",
-    ),
-    (
-        "partly outside",
-        lambda d: d["world"]["obstacles"].append([[3.5, 2.5], [4.5, 2.5], [4.5, 2.9]]),
-        "world.obstacles[2]",
-        "extends outside world.boundary",
-    ),
-    (
-        "start inside obstacle",
-        lambda d: d["start"].update(x=1.3, y=1.5),
-        "start",
-        "inside world.obstacles[0]",
-    ),
+    ("bad point", lambda d: d["world"]["obstacles"][1].__setitem__(1, [3, "a"]), "world.obstacles[1][1][1]",
+     "expected a number"),
+    ("point arity", lambda d: d["world"]["obstacles"][1].__setitem__(2, [3]), "world.obstacles[1][2]",
+     "expected a point"),
+    ("non-simple", lambda d: d["world"]["obstacles"].append([[1, 2.2], [2, 2.8], [2, 2.2], [1, 2.8]]),
+     "world.obstacles[2]", "not a simple polygon"),
+    ("too few vertices", lambda d: d["world"]["obstacles"].append([[1, 2.2], [2, 2.8], [1, 2.2]]),
+     "world.obstacles[2]", "at least 3"),
+    ("outside", lambda d: d["world"]["obstacles"].append([[5, 5], [6, 5], [6, 6]]), "world.obstacles[2]",
+     "outside world.boundary"),
+    ("partly outside", lambda d: d["world"]["obstacles"].append([[3.5, 2.5], [4.5, 2.5], [4.5, 2.9]]),
+     "world.obstacles[2]", "extends outside world.boundary"),
+    ("start inside obstacle", lambda d: d["start"].update(x=1.3, y=1.5), "start",
+     "inside world.obstacles[0]"),
     ("goal too close", lambda d: d["goal"].update(x=3.1, y=1.5), "goal", "closer than the robot radius"),
     ("goal near wall", lambda d: d["goal"].update(x=3.9, y=2.6), "goal", "from world.boundary"),
     ("start outside", lambda d: d["start"].update(x=-1), "start", "outside world.boundary"),

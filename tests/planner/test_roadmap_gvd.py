@@ -14,9 +14,8 @@ from create_vc.planner.roadmap import Roadmap, build_roadmap, choose_scaling_fac
 from create_vc.planner.workspace import Workspace
 from tests.support.worlds import ROBOT, box, brute_distance, random_worlds
 
-FIG16_LIKE = World(
-    box(0, 0, 6, 4), (box(1, 1, 2, 2.5), ((3, 1), (4.5, 0.8), (3.8, 2.2)), box(4.6, 2.8, 5.2, 3.4))
-)
+FIG16_LIKE = World(box(0, 0, 6, 4),
+                   (box(1, 1, 2, 2.5), ((3, 1), (4.5, 0.8), (3.8, 2.2)), box(4.6, 2.8, 5.2, 3.4)))
 
 
 def check_roadmap(ws: Workspace, rm: Roadmap) -> None:
@@ -88,17 +87,11 @@ def sampled_voronoi_ridges(ws: Workspace, step: float) -> np.ndarray:
     return np.array(kept)
 
 
-@pytest.mark.parametrize(
-    "world",
-    [
-        FIG16_LIKE,
-        World(
-            box(0, 0, 5, 3),
-            (box(0.8, 0.8, 1.6, 2.2), box(2.2, 0.0, 2.8, 1.2), ((3.4, 1.8), (4.2, 1.6), (3.9, 2.5))),
-        ),
-    ],
-    ids=["fig16-like", "wall-touching"],
-)
+@pytest.mark.parametrize("world", [
+    FIG16_LIKE,
+    World(box(0, 0, 5, 3),
+          (box(0.8, 0.8, 1.6, 2.2), box(2.2, 0.0, 2.8, 1.2), ((3.4, 1.8), (4.2, 1.6), (3.9, 2.5)))),
+], ids=["fig16-like", "wall-touching"])
 def test_gvd_matches_sampled_scipy_voronoi(world: World) -> None:
     ws = Workspace(world, ROBOT)
     rm = build_roadmap(ws)
@@ -139,33 +132,20 @@ def test_two_passages_have_their_known_saddles() -> None:
 
 
 ROBUSTNESS = {
-    "touching-obstacles": World(
-        box(0, 0, 6, 4), (box(1, 1, 2, 2), box(2, 1.5, 3, 2.5), ((3, 2.5), (3.5, 3), (3, 3.2)))
-    ),
-    "obstacle-on-wall": World(
-        box(0, 0, 6, 4), (box(2, 0, 3, 1.5), ((4, 4), (4.5, 3), (5, 4)), box(0, 3.5, 0.5, 4))
-    ),
+    "touching-obstacles": World(box(0, 0, 6, 4),
+                                (box(1, 1, 2, 2), box(2, 1.5, 3, 2.5), ((3, 2.5), (3.5, 3), (3, 3.2)))),
+    "obstacle-on-wall": World(box(0, 0, 6, 4),
+                              (box(2, 0, 3, 1.5), ((4, 4), (4.5, 3), (5, 4)), box(0, 3.5, 0.5, 4))),
     "corner-touches-wall": World(box(0, 0, 6, 4), (((2, 0), (3, 1), (2, 2), (1, 1)),)),
-    "collinear": World(
-        ((0, 0), (2, 0), (4, 0), (6, 0), (6, 4), (3, 4), (0, 4), (0, 2)),
-        (box(1, 1, 2, 2), box(3, 1, 4, 2), box(2, 1.2, 3, 1.8)),
-    ),
-    "very-short-edges": World(
-        box(0, 0, 6, 4),
-        (
-            ((1, 1), (2, 1), (2, 1.0001), (2.000001, 2), (1, 2)),
-            ((3, 1), (4, 1), (4, 2), (3.00001, 2), (3, 1.99999)),
-        ),
-    ),
+    "collinear": World(((0, 0), (2, 0), (4, 0), (6, 0), (6, 4), (3, 4), (0, 4), (0, 2)),
+                       (box(1, 1, 2, 2), box(3, 1, 4, 2), box(2, 1.2, 3, 1.8))),
+    "very-short-edges": World(box(0, 0, 6, 4), (((1, 1), (2, 1), (2, 1.0001), (2.000001, 2), (1, 2)),
+                                                ((3, 1), (4, 1), (4, 2), (3.00001, 2), (3, 1.99999)))),
     "overlapping": World(box(0, 0, 6, 4), (box(1, 1, 3, 2), box(2, 0.5, 2.5, 3), box(2.2, 1.2, 4, 1.4))),
-    "far-from-origin": World(
-        tuple((x + 10_000.0, y + 10_000.0) for x, y in box(0, 0, 6, 4)),
-        (tuple((x + 10_000.0, y + 10_000.0) for x, y in box(1, 1, 2, 2.5)),),
-    ),
-    "many-obstacles": World(
-        box(0, 0, 13, 13),
-        tuple(box(1 + 2 * i, 1 + 2 * j, 2 + 2 * i, 1.8 + 2 * j) for i in range(6) for j in range(6)),
-    ),
+    "far-from-origin": World(tuple((x + 10_000.0, y + 10_000.0) for x, y in box(0, 0, 6, 4)),
+                             (tuple((x + 10_000.0, y + 10_000.0) for x, y in box(1, 1, 2, 2.5)),)),
+    "many-obstacles": World(box(0, 0, 13, 13), tuple(box(1 + 2 * i, 1 + 2 * j, 2 + 2 * i, 1.8 + 2 * j)
+                                                     for i in range(6) for j in range(6))),
 }
 
 

@@ -112,10 +112,8 @@ def test_candidates_are_distinct_simple_routes_including_paper_and_shortest() ->
 
 
 def test_many_candidates_in_a_block_grid() -> None:
-    world = World(
-        box(0, 0, 8, 8),
-        tuple(box(1 + 2 * i, 1 + 2 * j, 2.2 + 2 * i, 2.2 + 2 * j) for i in range(3) for j in range(3)),
-    )
+    world = World(box(0, 0, 8, 8), tuple(box(1 + 2 * i, 1 + 2 * j, 2.2 + 2 * i, 2.2 + 2 * j)
+                                         for i in range(3) for j in range(3)))
     ws = Workspace(world, ROBOT)
     start, goal = Pose(0.5, 0.5), Pose(7.5, 7.5)
     routes = plan_routes(ws, start, goal, k=12)

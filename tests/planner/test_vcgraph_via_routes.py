@@ -24,14 +24,8 @@ from tests.support.worlds import ROBOT, box
 def block_grid(n: int) -> tuple[Workspace, Pose, Pose]:
     """n × n boxes of 0.6 m on a 1.2 m pitch: gaps of 0.6 m, wider than the robot (0.34 m)."""
     size = 1.2 * n + 0.6
-    world = World(
-        box(0, 0, size, size),
-        tuple(
-            box(0.6 + 1.2 * i, 0.6 + 1.2 * j, 1.2 + 1.2 * i, 1.2 + 1.2 * j)
-            for i in range(n)
-            for j in range(n)
-        ),
-    )
+    world = World(box(0, 0, size, size), tuple(
+        box(0.6 + 1.2 * i, 0.6 + 1.2 * j, 1.2 + 1.2 * i, 1.2 + 1.2 * j) for i in range(n) for j in range(n)))
     return Workspace(world, ROBOT), Pose(0.3, 0.3), Pose(size - 0.3, size - 0.3)
 
 
@@ -68,9 +62,8 @@ def test_via_edge_routes_start_with_the_fastest_estimate_and_are_distinct() -> N
             if not g.has_edge(e.u, e.v) or g[e.u][e.v]["weight"] > w:
                 g.add_edge(e.u, e.v, weight=w)
     best = nx.dijkstra_path_length(g, vc.connected.start_node, vc.connected.goal_node)
-    assert sum(
-        vcgraph._edge_time_estimate(vc.roadmap.edges[i], ws) for i in routes[0].edges
-    ) == pytest.approx(best, rel=1e-12)
+    assert sum(vcgraph._edge_time_estimate(vc.roadmap.edges[i], ws) for i in routes[0].edges) == \
+        pytest.approx(best, rel=1e-12)
     estimates = [r.time_estimate_s for r in routes]
     assert estimates[0] == pytest.approx(min(estimates), rel=1e-9)
 
@@ -98,8 +91,7 @@ def test_scipy_searches_agree_with_networkx() -> None:
             g.add_edge(e.u, e.v, length=e.length_m)
     shortest = shortest_route(vc)
     assert shortest.length_m == pytest.approx(
-        nx.dijkstra_path_length(g, con.start_node, con.goal_node, weight="length"), abs=1e-9
-    )
+        nx.dijkstra_path_length(g, con.start_node, con.goal_node, weight="length"), abs=1e-9)
 
 
 def test_large_roadmap_uses_via_edges_and_exact_is_not_slower_than_paper() -> None:

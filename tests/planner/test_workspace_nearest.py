@@ -14,10 +14,8 @@ from tests.support.worlds import ROBOT, box
 
 
 @settings(max_examples=30, deadline=None)
-@given(
-    st.lists(st.tuples(st.floats(0.3, 5.0), st.floats(0.3, 3.0), st.floats(0.1, 0.8)), max_size=6),
-    st.integers(0, 2**31 - 1),
-)
+@given(st.lists(st.tuples(st.floats(0.3, 5.0), st.floats(0.3, 3.0), st.floats(0.1, 0.8)), max_size=6),
+       st.integers(0, 2**31 - 1))
 def test_tree_distance_equals_the_distance_to_the_whole_wall(boxes, seed) -> None:
     obstacles = tuple(box(x, y, min(x + s, 5.8), min(y + s, 3.8)) for x, y, s in boxes)
     world = World(box(0, 0, 6, 4), obstacles)

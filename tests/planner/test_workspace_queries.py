@@ -14,10 +14,8 @@ from create_vc.mission import Robot, World
 from create_vc.planner.workspace import Workspace
 from tests.support.worlds import ROBOT, box, brute_distance
 
-WORLD = World(
-    box(0, 0, 6, 4),
-    (box(1, 1, 2, 2), box(1.5, 1.5, 2.5, 2.5), ((4, 0), (5, 0), (4.5, 1)), box(3, 3, 3.5, 3.5)),
-)
+WORLD = World(box(0, 0, 6, 4),
+              (box(1, 1, 2, 2), box(1.5, 1.5, 2.5, 2.5), ((4, 0), (5, 0), (4.5, 1)), box(3, 3, 3.5, 3.5)))
 WS = Workspace(WORLD, ROBOT)
 
 points = st.tuples(st.floats(-1, 7), st.floats(-1, 5))
@@ -61,14 +59,8 @@ def test_speed_limit_is_inverse_braking_distance_capped() -> None:
 
 
 def test_reaction_time_and_margin_enter_the_limit() -> None:
-    robot = Robot(
-        radius_m=0.17,
-        max_speed_mps=0.5,
-        accel_mps2=0.2,
-        decel_mps2=0.2,
-        reaction_time_s=0.5,
-        safety_margin_m=0.05,
-    )
+    robot = Robot(radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.2, decel_mps2=0.2, reaction_time_s=0.5,
+                  safety_margin_m=0.05)
     ws = Workspace(WORLD, robot)
     c = ws.clearance_at(3.0, 0.6)
     assert c == pytest.approx(0.6 - 0.22)

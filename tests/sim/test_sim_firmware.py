@@ -138,7 +138,7 @@ def test_every_packet_and_group_reply_has_its_size(model: str) -> None:
         assert len(ask(port, bytes([142, 100]), 200)) == 80
     assert len(ask(port, bytes([142, 6]), 200)) == 52
     # ids the model lacks get no reply at all
-    for bad in [43, 100, 101, 59] if model == "create1" else [59, 102, 200]:
+    for bad in ([43, 100, 101, 59] if model == "create1" else [59, 102, 200]):
         port.reset_input_buffer()
         port.write(bytes([142, bad]))
         assert read_for(port, 0.05) == b""

@@ -7,9 +7,8 @@ from hypothesis import strategies as st
 
 from create_vc.mission import Robot, World
 
-ROBOT = Robot(
-    model="create1", radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.1, decel_mps2=0.1, min_turn_radius_m=0.3
-)
+ROBOT = Robot(model="create1", radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.1, decel_mps2=0.1,
+              min_turn_radius_m=0.3)
 
 
 def box(x0: float, y0: float, x1: float, y1: float) -> tuple[tuple[float, float], ...]:
@@ -34,7 +33,6 @@ def brute_distance(world: World, points: np.ndarray) -> np.ndarray:
 @st.composite
 def random_worlds(draw, max_obstacles: int = 5) -> World:
     """A 6 m × 4 m room with axis-aligned rectangles and convex triangles that may touch or overlap."""
-
     def grid(lo: float, hi: float):
         return st.floats(lo, hi).map(lambda v: round(v, 2))
 
