@@ -314,6 +314,10 @@ def estimate_travel_time(
     if s.size > 2 and float(np.min(lim[1:-1])) <= 0.0:
         return math.inf
     v = max_velocity_profile(s, lim, robot.accel_mps2, robot.decel_mps2)
+    if np.any(v[:-1] + v[1:] <= 0.0):
+        # A limit so close to 0 (e.g. a vertex 1 cm from a wall on a 2 cm grid) that v² is lost in the
+        # rounding of the profile's passes: the route cannot be driven, like a limit of 0 above.
+        return math.inf
     return float(profile_times(s, v)[-1])
 
 

@@ -114,3 +114,23 @@ def test_missions_shortcut_never_slower(name: str) -> None:
     plan = plan_mission(load_mission(f"missions/{name}.yaml"), "exact")
     assert plan.certificate.ok
     assert plan.trajectory.travel_time_s <= _unshortened(plan) + 1e-9
+
+
+def test_a_candidate_route_that_cannot_be_driven_gets_no_estimate_not_an_error() -> None:
+    # Found by the property test above: one candidate squeezes past a box at 1 cm clearance, where the
+    # estimate's limit (c_i + c_{i+1} − Δs)/2 is ~1e-16 m; its v² vanished in the profile's rounding and
+    # the estimate raised "the robot would be at rest" out of plan_mission instead of ranking it last.
+    from create_vc.planner.trajectory import estimate_travel_time
+    from create_vc.planner.vcgraph import plan_routes
+
+    box = ((1.0, 1.0), (2.0, 1.0), (2.0, 2.0), (1.0, 2.0))
+    other = ((4.53, 1.0), (5.64, 1.0), (5.64, 2.0), (4.53, 2.0))
+    world = World(((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)), (other, box))
+    mission = Mission(ROBOT, world, Pose(3.0, 1.0), Pose(1.0, 0.5), name="squeeze")
+    ws = Workspace.from_mission(mission)
+    routes = plan_routes(ws, mission.start, mission.goal, k=8)
+    estimates = [estimate_travel_time(r.polyline, ws, ROBOT, r.clearance) for r in routes.candidates]
+    assert math.inf in estimates and min(estimates) < math.inf
+    plan = plan_mission(mission, "exact")
+    check = check_trajectory(mission, plan.trajectory)
+    assert check.ok, check.violations

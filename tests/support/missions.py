@@ -9,6 +9,27 @@ from hypothesis import strategies as st
 
 from create_vc.mission import Mission, Pose, Robot, World
 
+Rect = tuple[tuple[float, float], ...]
+
+
+def _rects(
+    draw: st.DrawFn,
+    max_rects: int,
+    x: tuple[float, float],
+    y: tuple[float, float],
+    w_max: float,
+    h_max: float,
+) -> list[Rect]:
+    """1 to ``max_rects`` axis-aligned rectangles, corners on a 1 cm grid, kept 0.1 m inside a 6 × 4 room."""
+    rects: list[Rect] = []
+    for _ in range(draw(st.integers(1, max_rects))):
+        x0 = draw(st.floats(*x).map(lambda v: round(v, 2)))
+        y0 = draw(st.floats(*y).map(lambda v: round(v, 2)))
+        x1 = min(x0 + draw(st.floats(0.1, w_max).map(lambda v: round(v, 2))), 5.9)
+        y1 = min(y0 + draw(st.floats(0.1, h_max).map(lambda v: round(v, 2))), 3.9)
+        rects.append(((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+    return rects
+
 
 @st.composite
 def random_rooms(draw: st.DrawFn, robot: Robot, max_rects: int, goal_heading: bool = True) -> Mission:
@@ -16,13 +37,7 @@ def random_rooms(draw: st.DrawFn, robot: Robot, max_rects: int, goal_heading: bo
 
     The start heading is free or random; the goal heading too when ``goal_heading``.
     """
-    rects = []
-    for _ in range(draw(st.integers(1, max_rects))):
-        x = draw(st.floats(1.0, 4.6).map(lambda v: round(v, 2)))
-        y = draw(st.floats(0.3, 3.2).map(lambda v: round(v, 2)))
-        w = draw(st.floats(0.1, 1.0).map(lambda v: round(v, 2)))
-        h = draw(st.floats(0.1, 0.8).map(lambda v: round(v, 2)))
-        rects.append(((x, y), (x + w, y), (x + w, min(y + h, 3.9)), (x, min(y + h, 3.9))))
+    rects = _rects(draw, max_rects, x=(1.0, 4.6), y=(0.3, 3.2), w_max=1.0, h_max=0.8)
     heading = draw(st.one_of(st.none(), st.floats(-3.1, 3.1)))
     goal = draw(st.one_of(st.none(), st.floats(-3.1, 3.1))) if goal_heading else None
     return Mission(
@@ -46,13 +61,7 @@ def random_rooms_anywhere(
     """
     import shapely
 
-    rects = []
-    for _ in range(draw(st.integers(1, max_rects))):
-        x = draw(st.floats(0.2, 5.0).map(lambda v: round(v, 2)))
-        y = draw(st.floats(0.2, 3.4).map(lambda v: round(v, 2)))
-        w = draw(st.floats(0.1, 1.2).map(lambda v: round(v, 2)))
-        h = draw(st.floats(0.1, 1.0).map(lambda v: round(v, 2)))
-        rects.append(((x, y), (min(x + w, 5.9), y), (min(x + w, 5.9), min(y + h, 3.9)), (x, min(y + h, 3.9))))
+    rects = _rects(draw, max_rects, x=(0.2, 5.0), y=(0.2, 3.4), w_max=1.2, h_max=1.0)
     boundary = ((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0))
     walls = shapely.union_all([shapely.Polygon(boundary).exterior, *[shapely.Polygon(r) for r in rects]])
     need = robot.radius_m + robot.safety_margin_m + 0.01
