@@ -38,6 +38,15 @@ class RobotSpec:
     fallback_baud: int
     #: Outer body diameter (C2 drawing 348.5 mm; C1 spec gives 330 mm).
     body_diameter_m: float
+    #: How fast each wheel's speed follows a new command (m/s²). Neither spec gives it; see WHEEL_ACCEL_NOTE.
+    wheel_accel_mps2: float = 1.0
+    #: Passive-mode inactivity before the robot sleeps (C2 spec: 5 minutes); None: no sleep documented (C1).
+    passive_sleep_s: float | None = None
+
+    @property
+    def bauds(self) -> tuple[int, ...]:
+        """The rates a robot of this model is found at, most likely first: the default, then 19200."""
+        return (self.default_baud, self.fallback_baud)
 
     @property
     def half_track_m(self) -> float:
@@ -57,6 +66,12 @@ class RobotSpec:
         return self.max_wheel_speed_mps / self.half_track_m
 
 
+#: Where the default wheel acceleration comes from. Neither OI spec states the speed controller's rate;
+#: the script compiler's notes give 0.5-1 m/s² for a real Create 1 (its Wait Distance stops were placed
+#: with 1.0 m/s²), and no Create 2 measurement is published, so both models take 1.0 m/s² until a
+#: calibration (`create-vc calibrate`, the robot profile's motor acceleration) measures the robot.
+WHEEL_ACCEL_NOTE = "no spec value; the compiler's 0.5-1 m/s² Create 1 estimate, upper end"
+
 # Create 1: axle 258 mm from libcreate's CREATE_1 model (the C1 spec gives no dimensions); the wheel
 # diameter is taken as the Create 2's 72 mm, unused since C1 reports no wheel counts. Create 2: 235 mm
 # axle, 72 mm wheels and 508.8 counts per revolution from the C2 drawing (libcreate issue #35 measured
@@ -75,6 +90,7 @@ _SPECS: dict[Model, RobotSpec] = {
         default_baud=DEFAULT_BAUD[Model.CREATE1],
         fallback_baud=19200,
         body_diameter_m=0.330,
+        wheel_accel_mps2=1.0,
     ),
     Model.CREATE2: RobotSpec(
         model=Model.CREATE2,
@@ -88,6 +104,8 @@ _SPECS: dict[Model, RobotSpec] = {
         default_baud=DEFAULT_BAUD[Model.CREATE2],
         fallback_baud=19200,
         body_diameter_m=0.3485,
+        wheel_accel_mps2=1.0,
+        passive_sleep_s=300.0,
     ),
 }
 

@@ -14,6 +14,7 @@ from create_vc.errors import CreateVcError
 # Subcommand modules register themselves on `app` when imported (keep this list sorted).
 from create_vc.cli import decode  # noqa: E402,F401  isort: skip
 from create_vc.cli import plan  # noqa: E402,F401  isort: skip
+from create_vc.cli import ports  # noqa: E402,F401  isort: skip
 from create_vc.cli import report  # noqa: E402,F401  isort: skip
 from create_vc.cli import run  # noqa: E402,F401  isort: skip
 from create_vc.cli import sensors  # noqa: E402,F401  isort: skip

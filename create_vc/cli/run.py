@@ -146,6 +146,15 @@ def run(
         None, "--wheel-scale", help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel."
     ),
     no_correction: bool = typer.Option(False, "--no-correction", help="Open loop (no tracking feedback)."),
+    baud: int | None = typer.Option(
+        None, "--baud", help="Serial rate (default: the model's, searching the others if it gets no answer)."
+    ),
+    no_wake: bool = typer.Option(False, "--no-wake", help="Send no BRC wake pulse (RTS/DTR) on connect."),
+    remainder: str = typer.Option(
+        "drop",
+        "--remainder",
+        help="Create 1: whether its firmware keeps (keep) or drops (drop) the fraction of packets 19/20.",
+    ),
 ) -> None:
     """Drive a plan on the robot: Safe mode, align, track with the braking monitor, stop at the goal."""
     if (port is None) == (not sim):
@@ -155,6 +164,8 @@ def run(
     if not sim and (realtime or sim_opts):
         raise InputError("--realtime and --sim-opts apply to --sim only")
     left_scale, right_scale = _parse_scale(wheel_scale)
+    if remainder not in ("drop", "keep"):
+        raise InputError(f"--remainder: expected drop or keep, got {remainder!r}")
     source = Path(mission_or_plan)
     log_path = Path(log) if log is not None else None
 
@@ -193,8 +204,12 @@ def run(
     create = Create(
         serial_port if serial_port is not None else device,
         robot_model,
+        baud,
         left_scale=left_scale,
         right_scale=right_scale,
+        remainder=remainder,  # type: ignore[arg-type]
+        wake=not no_wake,
+        warn=lambda message: print(f"create-vc: warning: {message}", file=sys.stderr, flush=True),
     )
     progress = _Progress(quiet)
     try:

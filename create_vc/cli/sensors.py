@@ -60,7 +60,9 @@ def _watch(robot: Create, title: str, max_frames: int | None) -> None:
 
     from create_vc.driver import ALL_SENSORS_GROUP
 
-    robot.start_stream([ALL_SENSORS_GROUP[robot.model]])
+    group = ALL_SENSORS_GROUP[robot.model]
+    # At a slow rate the whole group does not fit the 15 ms budget: the baud's own stream set instead.
+    robot.start_stream([group] if robot.fits_stream([group]) else list(robot.default_stream_ids))
     frame = robot.read_frame()
     shown_at = frame.time_s
     count = 1
@@ -79,6 +81,10 @@ def _watch(robot: Create, title: str, max_frames: int | None) -> None:
             pass  # Ctrl-C ends the watch normally; the with-block of the caller stops the robot
 
 
+def _warn(message: str) -> None:
+    typer.echo(f"create-vc: warning: {message}", err=True)
+
+
 @app.command()
 def sensors(
     port: str | None = typer.Option(None, "--port", help="Serial device or pyserial URL of the robot."),
@@ -86,6 +92,7 @@ def sensors(
     model: str = typer.Option("create2", "--model", help="Robot model: create1 or create2."),
     baud: int | None = typer.Option(None, "--baud", help="Serial rate (default: the model's)."),
     watch: bool = typer.Option(False, "--watch", help="Refresh the table live from the stream until Ctrl-C."),
+    no_wake: bool = typer.Option(False, "--no-wake", help="Send no BRC wake pulse (RTS/DTR) on connect."),
     max_frames: int | None = typer.Option(None, "--max-frames", hidden=True),
 ) -> None:
     """Connect and show every sensor of the model once (or live with --watch), with names and units."""
@@ -99,7 +106,7 @@ def sensors(
         raise InputError(f"sensors: --model must be create1 or create2, got {model!r}")
     target = port if port is not None else _sim_url(model, realtime=watch)
     title = f"{model} sensors on {'the simulator' if sim else port}"
-    with Create(target, model=model, baud=baud) as robot:
+    with Create(target, model=model, baud=baud, wake=not no_wake, warn=_warn) as robot:
         if watch:
             _watch(robot, title, max_frames)
         else:

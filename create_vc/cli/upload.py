@@ -18,8 +18,8 @@ from firmware_protocol.robot_spec import robot_spec
 #: OI scripts are a Create 1 feature: its ports open at the Create 1's power-on rate.
 _CREATE1_BAUD = robot_spec(Model.CREATE1).default_baud
 
-#: The simulated motors' acceleration (create_vc.sim.physics default), used for --sim unless overridden.
-SIM_MOTOR_ACCEL_MPS2 = 1.5
+#: The wheel acceleration the robot is assumed to have (robot_spec: the simulator uses the same default).
+SIM_MOTOR_ACCEL_MPS2 = robot_spec(Model.CREATE1).wheel_accel_mps2
 
 
 def _print_script(compiled: Any) -> None:
@@ -87,13 +87,16 @@ def _sim_port(mission: Any, start: tuple[float, float, float], realtime: bool) -
         os.unlink(path)
 
 
-def _open_device(device: str) -> Any:
+def _open_device(device: str, baud: int | None) -> Any:
+    """The device opened (before anything is printed), with the driver's one error text for every command."""
     import serial
 
+    from create_vc.driver.transport import OPEN_ERRORS, open_failure
+
     try:
-        return serial.serial_for_url(device, baudrate=_CREATE1_BAUD, timeout=0.1)
-    except (serial.SerialException, OSError, ValueError) as error:
-        raise DeviceError(f"cannot open {device}: {error}") from None
+        return serial.serial_for_url(device, baudrate=baud or _CREATE1_BAUD, timeout=0.1)
+    except OPEN_ERRORS as error:
+        raise DeviceError(f"cannot open {device}: {open_failure(error)}") from None
 
 
 @app.command()
@@ -109,11 +112,15 @@ def upload(
     dry_run: bool = typer.Option(False, "--dry-run", help="Compile and print the script; no device."),
     model: str | None = typer.Option(None, "--model", help="Robot model: create1 (create2 has no scripts)."),  # noqa: UP007, UP045
     firmware_accel: Optional[float] = typer.Option(  # noqa: UP007, UP045
-        None, "--firmware-accel", help="The robot's own wheel acceleration, m/s² (default 1.0; --sim: 1.5)."
+        None, "--firmware-accel", help="Wheel acceleration, m/s² (default: the robot spec's, 1.0)."
     ),
     delay: float = typer.Option(0.0, "--delay", help="Seconds (up to 25.5) the script waits before moving."),
     on_button: bool = typer.Option(False, "--on-button", help="The script waits for the Play button first."),
     cost: str = typer.Option("exact", "--cost", help="Route cost when planning a mission: exact | paper."),
+    baud: Optional[int] = typer.Option(  # noqa: UP007, UP045
+        None, "--baud", help="Serial rate (default 57600, searching 19200 and 115200 if it gets no answer)."
+    ),
+    no_wake: bool = typer.Option(False, "--no-wake", help="Send no BRC wake pulse (RTS/DTR) on connect."),
 ) -> None:
     """Store a mission as an OI script in a Create 1 (plan on a laptop, upload, unplug, press play)."""
     from create_vc.cli.run import load_run_input
@@ -143,28 +150,37 @@ def upload(
         plan = replace(
             plan, mission=replace(plan.mission, robot=replace(plan.mission.robot, model="create1"))
         )
-    accel = firmware_accel if firmware_accel is not None else (SIM_MOTOR_ACCEL_MPS2 if sim else 1.0)
+    accel = firmware_accel if firmware_accel is not None else SIM_MOTOR_ACCEL_MPS2
     try:
         firmware = FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel))
     except ValueError as error:
         raise InputError(f"--firmware-accel: {error}") from None
     options = ScriptOptions(firmware=firmware, start_delay_s=delay, wait_for_play_button=on_button)
     compiled = compile_plan(plan, options)
-    _print_script(compiled)
-    _print_summary(compiled)
     if dry_run:
+        _print_script(compiled)
+        _print_summary(compiled)
         return
     device = "createsim" if sim else str(port)
-    serial_port = _sim_port(compiled.mission, compiled.start_pose, False) if sim else _open_device(device)
+    serial_port = (
+        _sim_port(compiled.mission, compiled.start_pose, False) if sim else _open_device(device, baud)
+    )
+    _print_script(compiled)
+    _print_summary(compiled)
     try:
-        result = upload_script(serial_port, compiled.body, play=play)
+        result = upload_script(serial_port, compiled.body, play=play, baud=baud, wake=not no_wake, warn=_warn)
         typer.echo(
             f"uploaded to {device}: {len(result.stored)} bytes stored, read back with Show Script: identical"
         )
         if not play:
             typer.echo("not started: send Play Script (153) or run again with --play")
             return
-        typer.echo("playing: the robot now drives on its own; a bump does not stop it (lift it to stop)")
+        typer.echo(
+            "playing: the robot now drives on its own; a bump does not stop it, and while the script waits "
+            "(nearly all of its run) the Create 1 may ignore its own cliff and wheel-drop sensors (its spec: "
+            "a waiting robot reacts to no input), so keep it away from stairs and ledges and stand by to "
+            "catch it"
+        )
         if sim:
             _report_sim(serial_port, compiled)
     finally:
@@ -172,6 +188,10 @@ def upload(
             serial_port.close()
         except Exception:  # noqa: BLE001 - closing a port that already failed must not hide the error
             pass
+
+
+def _warn(message: str) -> None:
+    typer.echo(f"create-vc: warning: {message}", err=True)
 
 
 def _report_sim(serial_port: Any, compiled: Any) -> None:

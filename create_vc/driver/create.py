@@ -15,13 +15,14 @@ modes, motion, LEDs and songs, and the context manager.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import serial
 
+from create_vc.driver import link
 from create_vc.driver.clock import Clock
 from create_vc.driver.create1_counters import ANGLE_READ_S, ODOMETRY_READ_S, Create1Counters
-from create_vc.driver.errors import ModeError, NoAnswer, no_answer_message
+from create_vc.driver.errors import ModeError, NoAnswer, StreamStalled, no_answer_message
 from create_vc.driver.frames import SensorFrame, StreamStats
 from create_vc.driver.modes import ModeReader
 from create_vc.driver.motion import (
@@ -59,13 +60,28 @@ __all__ = [
 START_SETTLE_S = 0.05
 #: Wait after a mode command before reading packet 35 back (about one OI cycle plus margin).
 MODE_SETTLE_S = 0.03
-#: Handshake attempts (each waits ``timeout_s`` for the one-byte reply).
+#: Pause after a mode-changing command before the next byte: the Roomba SCI spec (2005), the Create's
+#: ancestor, asks hosts to leave 20 ms between commands that change the mode.
+MODE_PAUSE_S = 0.02
+#: Handshake attempts at least (each waits ``timeout_s`` for the one-byte reply); more until the deadline.
 CONNECT_ATTEMPTS = 3
+#: A device just opened: wait this long before the first byte (libcreate sleeps 1 s after open).
+OPEN_SETTLE_S = 1.0
+#: Keep retrying the handshake at the chosen rate this long (s; libcreate retries far longer, 30 s).
+CONNECT_TIMEOUT_S = 2.0
+#: Each other rate of the baud search gets this long (s).
+SEARCH_TIMEOUT_S = 0.5
 #: Default stream sets: bumps/drops, cliffs, battery, OI mode, requested velocities, and on Create 2 the
 #: encoders (47 bytes per frame). Create 1's distance/angle (19/20) are queried rarely instead (41 bytes).
 DEFAULT_STREAM_IDS: dict[Model, tuple[int, ...]] = {
     Model.CREATE1: (7, 9, 10, 11, 12, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42),
     Model.CREATE2: (7, 9, 10, 11, 12, 22, 23, 24, 25, 26, 35, 39, 40, 41, 42, 43, 44),
+}
+#: The sets for a slow link (19200 baud carries 28 bytes per 15 ms): bumps/drops, cliffs, mode, the
+#: requested wheel speeds and on Create 2 the encoders; no battery, no Drive velocity/radius (27 / 21 bytes).
+SMALL_STREAM_IDS: dict[Model, tuple[int, ...]] = {
+    Model.CREATE1: (7, 9, 10, 11, 12, 35, 41, 42),
+    Model.CREATE2: (7, 9, 10, 11, 12, 35, 41, 42, 43, 44),
 }
 #: The group holding every packet of a model: 6 (ids 7..42) on Create 1, 100 (ids 7..58) on Create 2.
 ALL_SENSORS_GROUP: dict[Model, int] = {Model.CREATE1: 6, Model.CREATE2: 100}
@@ -104,12 +120,25 @@ class Create:
         remainder: Truncation = "drop",
         odometry_read_s: float = ODOMETRY_READ_S,
         angle_read_s: float = ANGLE_READ_S,
+        wake: bool = True,
+        baud_search: bool | None = None,
+        connect_timeout_s: float = CONNECT_TIMEOUT_S,
+        open_settle_s: float | None = None,
+        wheel_accel_mps2: float | None = None,
+        warn: Callable[[str], None] | None = None,
     ) -> None:
         try:
             self.model = as_model(model)
             if baud is not None:
                 baud_code(baud)
-            self.odometry = Odometry(self.model, wheel_base_m, left_scale, right_scale, truncation=remainder)
+            self.odometry = Odometry(
+                self.model,
+                wheel_base_m,
+                left_scale,
+                right_scale,
+                truncation=remainder,
+                wheel_accel_mps2=wheel_accel_mps2,
+            )
         except ValueError as error:
             raise InputError(str(error)) from None
         if not timeout_s > 0:
@@ -121,9 +150,25 @@ class Create:
         self.timeout_s = float(timeout_s)
         self.spec = robot_spec(self.model)
         self.baud = baud if baud is not None else self.spec.default_baud
+        #: Search the other documented rates when the robot does not answer (default: only without --baud).
+        self.baud_search = baud is None if baud_search is None else bool(baud_search)
+        #: Send a BRC wake pulse (RTS/DTR) before the handshake.
+        self.wake = bool(wake)
+        self.connect_timeout_s = float(connect_timeout_s)
+        self._warn = warn if warn is not None else (lambda message: link.log.warning("%s", message))
         self._transport = Transport(port, self.baud, self.timeout_s, clock)
         self.port_name = self._transport.port_name
         self.clock: Clock = self._transport.clock
+        self.open_settle_s = (
+            float(open_settle_s)
+            if open_settle_s is not None
+            else (OPEN_SETTLE_S if self._transport.is_device else 0.0)
+        )
+        #: What connect learned about the link (rate, where found, wake, round trip); None before connect.
+        self.link: link.LinkReport | None = None
+        self._keep_awake: link.KeepAwake | None = None
+        self._woke_at: float | None = None
+        self._passive = True
         self._modes = ModeReader(mode_report_workaround)
         self._connected = False
         self._closed = False
@@ -159,27 +204,119 @@ class Create:
         return self._connected and not self._closed
 
     def connect(self) -> None:
-        """Start the OI and check that the robot answers with its mode (packet 35); NoAnswer if it does not.
+        """Wake, start the OI and check that the robot answers with its mode (packet 35); NoAnswer if not.
 
-        Also pauses any stream an earlier session left running, so the handshake reply is not buried in
-        frames. Afterwards the robot is verified to be in Passive.
+        The steps (link.py has the sources): a BRC wake pulse on RTS/DTR unless ``wake=False``; on a device
+        just opened, a pause (``open_settle_s``, 1 s like libcreate) and low-latency mode; then Start, Pause
+        Stream (a stream an earlier session left running would bury the reply), a flush of the stale
+        bytes and a Query of packet 35, retried until ``connect_timeout_s``. Without an answer and with
+        ``baud_search``, the other documented rates are tried; a robot found at another rate is switched
+        back with the Baud command, with a warning. The round trip is measured (``link_latency_s``) and
+        the robot is verified to be in Passive.
         """
         self._check_open()
-        raw = None
-        for _ in range(CONNECT_ATTEMPTS):
-            self._transport.write(commands.start())
-            self._transport.write(commands.pause_resume(False))
-            self.clock.sleep(START_SETTLE_S)
-            self._transport.flush_input()
-            self._transport.write(commands.query_list(self.model, [35]))
-            data = self._transport.read_exact(1)
-            if len(data) == 1 and self._modes.decode(data[0]) is not None:
-                raw = data[0]
-                break
+        transport = self._transport
+        woke = self.wake and link.wake_pulse(transport.port, self.clock)
+        if woke:
+            self._woke_at = self.clock.now()
+        warning = link.low_latency(transport.port, self.port_name)
+        if warning:
+            self._warn(warning)
+        if self.open_settle_s > 0:
+            self.clock.sleep(self.open_settle_s)
+        wanted = self.baud
+        tried = [wanted]
+        raw = self._handshake(self.connect_timeout_s)
+        found = wanted
+        if raw is None and self.baud_search:
+            for other in link.search_order(self.model, wanted)[1:]:
+                transport.set_baud(other)
+                tried.append(other)
+                raw = self._handshake(SEARCH_TIMEOUT_S)
+                if raw is not None:
+                    found = other
+                    break
+            if raw is None:
+                transport.set_baud(wanted)
         if raw is None:
-            raise NoAnswer(no_answer_message(self.port_name, self.model.value, self.baud))
+            raise NoAnswer(
+                no_answer_message(self.port_name, self.model.value, wanted, tried, woke, self.wake)
+            )
+        if found != wanted:
+            raw = self._switch_baud(found, wanted)
+        self.link = link.LinkReport(
+            baud=self.baud, found_baud=found, woke=woke, rtt_s=link.measure_rtt(self._ping, self.clock)
+        )
+        if self.link.rtt_s is not None:
+            link.log.info(
+                "%s: %s answers at %d baud, round trip %.1f ms",
+                self.port_name,
+                self.model.value,
+                self.baud,
+                self.link.rtt_s * 1000.0,
+            )
         self._connected = True
         self._set_mode(Mode.PASSIVE, commands.start(), "Start", first_raw=raw)
+        if self.model is Model.CREATE2 and self.spec.passive_sleep_s is not None:
+            self._keep_awake = link.KeepAwake(transport.port)
+            self._keep_awake.restart(self.clock.now())
+
+    def _handshake(self, timeout_s: float) -> int | None:
+        """Start, pause any stream, flush, Query [35]; the raw mode byte, retried until ``timeout_s``."""
+        transport = self._transport
+        deadline = self.clock.now() + timeout_s
+        attempt = 0
+        while attempt < CONNECT_ATTEMPTS or self.clock.now() < deadline:
+            attempt += 1
+            transport.write(commands.start())
+            self.clock.sleep(MODE_PAUSE_S)
+            transport.write(commands.pause_resume(False))
+            self.clock.sleep(START_SETTLE_S)
+            transport.flush_input()
+            transport.write(commands.query_list(self.model, [35]))
+            data = transport.read_exact(1)
+            if len(data) == 1 and self._modes.decode(data[0]) is not None:
+                return data[0]
+        return None
+
+    def _switch_baud(self, found: int, wanted: int) -> int:
+        """The robot answered at ``found``: Baud(``wanted``), wait 100 ms, handshake again; the mode byte."""
+        transport = self._transport
+        transport.write(commands.baud(wanted))
+        transport.flush()
+        self.clock.sleep(link.BAUD_SWITCH_WAIT_S)
+        transport.set_baud(wanted)
+        raw = self._handshake(SEARCH_TIMEOUT_S)
+        if raw is not None:
+            self.baud = wanted
+            self._warn(
+                f"the robot on {self.port_name} answered at {found} baud, not {wanted} (left there by BRC "
+                f"pulses or a button reset); switched it back to {wanted} with the Baud command"
+            )
+            return raw
+        transport.set_baud(found)
+        raw = self._handshake(SEARCH_TIMEOUT_S)
+        if raw is None:
+            raise NoAnswer(
+                f"the robot on {self.port_name} answered at {found} baud, then fell silent after the Baud "
+                f"command to {wanted}; remove and reinsert its battery (it resets the rate), then retry"
+            )
+        self.baud = found
+        self._warn(
+            f"the robot on {self.port_name} answers at {found} baud and did not take the Baud command to "
+            f"{wanted}; continuing at {found} (smaller stream); pass --baud {found} to skip the search"
+        )
+        return raw
+
+    def _ping(self) -> bool:
+        self._transport.flush_input()
+        self._transport.write(commands.query_list(self.model, [35]))
+        return len(self._transport.read_exact(1)) == 1
+
+    @property
+    def link_latency_s(self) -> float | None:
+        """The link's round trip (a 3-byte query and its 1-byte reply) measured at connect, in s."""
+        return self.link.rtt_s if self.link is not None else None
 
     @property
     def odometry_read_s(self) -> float:
@@ -215,7 +352,14 @@ class Create:
         self._stream.streaming = False
         # After detach() the robot is left as it is (a Create 1 playing its script): nothing is sent.
         goodbye = () if self._detached else (STOP.encode(), commands.pause_resume(False), commands.start())
-        self._transport.close(goodbye, MODE_SETTLE_S)
+        settle_s = MODE_SETTLE_S
+        if self._woke_at is not None:
+            # Closing drops RTS: never end a BRC low period inside the 50-500 ms of a baud pulse (link.py).
+            try:
+                settle_s = max(settle_s, link.MIN_SESSION_S - (self.clock.now() - self._woke_at))
+            except Exception:  # noqa: BLE001 - a dead port's clock must not stop the close
+                pass
+        self._transport.close(goodbye, settle_s)
 
     def detach(self) -> None:
         """Leave the robot running its script: close() will close the port WITHOUT stopping the wheels.
@@ -294,6 +438,9 @@ class Create:
         return self._modes.offset
 
     def _set_mode(self, expected: Mode, command: bytes, name: str, first_raw: int | None = None) -> None:
+        self._passive = expected is Mode.PASSIVE
+        if self._keep_awake is not None:
+            self._keep_awake.restart(self.clock.now())
         if first_raw is None:
             self._transport.write(command)
             self.clock.sleep(MODE_SETTLE_S)
@@ -441,7 +588,9 @@ class Create:
         A frame must fit one period at the port's baud (172 bytes at 115200, 86 at 57600, 28 at 19200),
         or the robot's output falls behind and frames corrupt.
         """
-        chosen = self._checked_ids(ids if ids is not None else DEFAULT_STREAM_IDS[self.model])
+        if ids is None:
+            ids = self.default_stream_ids
+        chosen = self._checked_ids(ids)
         size = frame_size(self.model, chosen)
         budget = stream_budget_bytes(self.baud)
         if size > budget:
@@ -453,6 +602,17 @@ class Create:
         self._check_open()
         self._counters.arm(self._stream, self._counters.wanted(chosen))
         self._stream.start(chosen, size, request)
+
+    @property
+    def default_stream_ids(self) -> tuple[int, ...]:
+        """The stream set start_stream() uses: DEFAULT_STREAM_IDS, or SMALL_STREAM_IDS where it won't fit."""
+        return link.stream_ids_for_baud(
+            self.model, self.baud, DEFAULT_STREAM_IDS[self.model], SMALL_STREAM_IDS[self.model]
+        )
+
+    def fits_stream(self, ids: Sequence[int]) -> bool:
+        """True if a stream of ``ids`` fits the current baud's 15 ms budget."""
+        return frame_size(self.model, list(ids)) <= stream_budget_bytes(self.baud)
 
     def stop_stream(self) -> None:
         """Pause the stream (150 0); frames not yet read are discarded."""
@@ -492,7 +652,17 @@ class Create:
             raise RuntimeError("read_frame() needs a running stream: call start_stream() first")
         if not self._stream.has_pending and self._counters.is_due(self.clock.now()):
             self._counters.read(self._stream, self.baud)
-        return self._stream.next_frame()
+        if self._keep_awake is not None and self._passive and self._keep_awake.poll(self.clock.now()):
+            self._transport.write(commands.start())  # already Passive: a mode command as activity (link.py)
+        try:
+            return self._stream.next_frame()
+        except StreamStalled as stall:
+            if self.model is Model.CREATE2 and self._passive:
+                raise StreamStalled(
+                    f"{stall}; a Create 2 in Passive sleeps after 5 minutes: if it went dark, press Clean "
+                    "to wake it (the cable may not wire BRC to RTS/DTR) and reconnect"
+                ) from None
+            raise
 
     # --- odometry ----------------------------------------------------------------------------------
 

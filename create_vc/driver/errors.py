@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from create_vc.errors import DeviceError
 
 
@@ -21,11 +23,29 @@ class ConnectionLost(DeviceError):
     """The serial port failed or disconnected while in use."""
 
 
-def no_answer_message(port: str, model: str, baud: int) -> str:
+def no_answer_message(
+    port: str,
+    model: str,
+    baud: int,
+    tried: Sequence[int] = (),
+    woke: bool = False,
+    wake: bool = True,
+) -> str:
     """The handshake failure text: the port, the settings tried, and the usual causes in one line."""
+    others = [rate for rate in tried if rate != baud]
+    searched = f", nor at {', '.join(str(rate) for rate in others)} baud" if others else ""
+    if woke:
+        sleeping = (
+            "a sleeping robot that the wake pulse (BRC on RTS/DTR) did not reach: the cable may not wire "
+            "BRC, so press Power/Clean to wake it"
+        )
+    elif wake:
+        sleeping = "a sleeping robot (this port has no RTS/DTR for a wake pulse: press Power/Clean)"
+    else:
+        sleeping = "a sleeping robot (--no-wake sent no wake pulse: press Power/Clean, or drop --no-wake)"
     return (
-        f"no answer from the robot on {port} ({model} at {baud} baud); likely causes: the wrong model or "
-        f"baud (--model/--baud), a robot left at 19200 baud by a button or BRC reset (power-cycle it), "
-        f"a sleeping robot (press Power/Clean to wake it), or the cable (TX/RX, a USB adapter without a "
-        f"level shifter, or the wrong connector)"
+        f"no answer from the robot on {port} ({model} at {baud} baud{searched}); likely causes: the wrong "
+        f"model or baud (--model/--baud; a Create left at 19200 baud by BRC pulses or a button reset stays "
+        f"there until its battery is removed), {sleeping}, a robot that is off, or the cable (TX/RX, a USB "
+        f"adapter without a level shifter, or the wrong connector)"
     )

@@ -6,11 +6,12 @@ right across rollover in both directions (libcreate's ``(ticks % 65535) + 1`` is
 The encoders are not quadrature: they count in the *commanded* direction, and up under a zero command
 (oi_facts.md §3), so a wheel still rolling backward after a stop, or through a reversal, would read as
 moving forward. So the count's magnitude is kept and its sign taken from a model of the wheel: its
-speed ramps toward the commanded one at ``wheel_accel_mps2`` (an assumption: the simulator's default
-motor limit), and the travel takes the sign of the model's speed over the interval; once the model has
-stopped under a zero command, late counts keep the last direction of motion. Errors are confined to
-the moments a reversing wheel passes zero speed, where it travels little. Without any command (none
-sent since connect) the counts are taken as they come.
+speed ramps toward the commanded one at ``wheel_accel_mps2`` (default: the model's RobotSpec value,
+whose source robot_spec.py gives; a calibrated robot profile overrides it), and the travel takes the
+sign of the model's speed over the interval; once the model has stopped under a zero command, late
+counts keep the last direction of motion. Errors are confined to the moments a reversing wheel passes
+zero speed, where it travels little. Without any command (none sent since connect) the counts are taken
+as they come.
 
 Create 1 (packets 19 distance / 20 angle, integers since the last read): the firmware truncates each
 report toward zero and, as users report and the simulator does by default, drops the remainder, so at a
@@ -144,10 +145,12 @@ class Odometry:
         right_scale: float = 1.0,
         *,
         truncation: Truncation = "drop",
-        wheel_accel_mps2: float = 1.5,
+        wheel_accel_mps2: float | None = None,
     ) -> None:
         self.model = as_model(model)
         geo = robot_spec(self.model)
+        if wheel_accel_mps2 is None:
+            wheel_accel_mps2 = geo.wheel_accel_mps2
         self.wheel_base_m = float(wheel_base_m if wheel_base_m is not None else geo.wheel_base_m)
         if not self.wheel_base_m > 0:
             raise ValueError(f"wheel_base_m must be positive, got {wheel_base_m!r}")

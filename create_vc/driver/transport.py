@@ -7,6 +7,7 @@ reading" rather than a pyserial traceback. No OI knowledge lives here: only byte
 
 from __future__ import annotations
 
+import termios
 from collections.abc import Sequence
 from typing import Any
 
@@ -17,6 +18,8 @@ from create_vc.driver.errors import ConnectionLost
 from create_vc.errors import DeviceError
 
 PORT_ERRORS = (serial.SerialException, OSError)
+#: Opening a file that is no terminal (``--port /dev/null``) fails in termios, whose error is no OSError.
+OPEN_ERRORS = (*PORT_ERRORS, ValueError, termios.error)
 
 
 class Transport:
@@ -31,11 +34,13 @@ class Transport:
     ) -> None:
         self.baud = baud
         self.timeout_s = timeout_s
+        #: True for a device path opened here (a real serial port), False for URLs and adopted ports.
+        self.is_device = isinstance(port, str) and "://" not in port
         if isinstance(port, str):
             self.port_name = port
             try:
                 self.port: Any = serial.serial_for_url(port, baudrate=baud, timeout=timeout_s)
-            except (*PORT_ERRORS, ValueError) as error:
+            except OPEN_ERRORS as error:
                 raise DeviceError(f"cannot open {port}: {open_failure(error)}") from None
         else:
             self.port = port
@@ -43,10 +48,18 @@ class Transport:
             try:
                 port.baudrate = baud
                 port.timeout = timeout_s
-            except (*PORT_ERRORS, ValueError) as error:
-                raise DeviceError(f"cannot configure {self.port_name}: {one_line(error)}") from None
+            except OPEN_ERRORS as error:
+                raise DeviceError(f"cannot configure {self.port_name}: {open_failure(error)}") from None
         self.clock: Clock = clock if clock is not None else clock_for(self.port)
         self._read_timeout: float | None = timeout_s
+
+    def set_baud(self, baud: int) -> None:
+        """Change the host side's rate (the robot's own rate only changes by a Baud command or BRC)."""
+        try:
+            self.port.baudrate = baud
+        except OPEN_ERRORS as error:
+            raise DeviceError(f"cannot set {self.port_name} to {baud} baud: {open_failure(error)}") from None
+        self.baud = baud
 
     def lost(self, action: str, error: BaseException) -> ConnectionLost:
         """The ConnectionLost for a port failure while ``action`` ("reading", "writing", ...)."""
@@ -129,8 +142,20 @@ class Transport:
 def open_failure(error: BaseException) -> str:
     """Why a port would not open, in words a user can act on."""
     errno = getattr(error, "errno", None)
+    if errno is None and isinstance(error, termios.error) and error.args:
+        errno = error.args[0]
+    if errno is None and isinstance(error.__context__, (OSError, termios.error)):
+        return open_failure(error.__context__)
+    if errno == 25:
+        return (
+            "not a serial port (no terminal settings); give the USB serial adapter's device, "
+            "e.g. /dev/ttyUSB0 (list them with: create-vc ports)"
+        )
     if errno == 2:
-        return "no such device; check the path (ls /dev/ttyUSB* /dev/ttyACM*) and the USB cable"
+        return (
+            "no such device; check the path and that the USB cable is plugged in "
+            "(list serial ports with: create-vc ports)"
+        )
     if errno == 13:
         return "permission denied; join the group owning the device (often dialout) and log in again"
     if errno == 16:

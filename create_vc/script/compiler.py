@@ -89,6 +89,7 @@ from firmware_protocol import annotate, commands
 from firmware_protocol.command_parser import CommandParser, UnknownOpcode
 from firmware_protocol.models import Model, geometry
 from firmware_protocol.opcodes import Opcode
+from firmware_protocol.robot_spec import robot_spec
 
 FloatArray = NDArray[np.float64]
 
@@ -108,8 +109,9 @@ _MAX_GRID = 601
 
 BUMP_NOTE = (
     "a bump does NOT stop the script: while a wait runs the Create 1 ignores all input, so the robot "
-    "keeps pushing (Wait Distance counts wheel turns, and wheels that slip keep counting); Safe mode "
-    "still stops the motors on a cliff or a wheel drop (lift the robot to stop it)"
+    "keeps pushing (Wait Distance counts wheel turns, and wheels that slip keep counting); whether Safe "
+    "mode's cliff and wheel-drop stops act during a wait is unconfirmed (the C1 spec says a waiting "
+    "robot reacts to no input), so assume they do not: keep the robot away from drops and catch it by hand"
 )
 OPEN_LOOP_NOTE = (
     "open loop: the script assumes the robot starts exactly at the mission's start pose and heading; "
@@ -127,7 +129,7 @@ class FirmwareModel:
     ``tick_s`` is the firmware's update period: a wait notices its target up to one tick late.
     """
 
-    accel_mps2: float = 1.0
+    accel_mps2: float = robot_spec(Model.CREATE1).wheel_accel_mps2
     decel_bound_mps2: float = 0.5
     tick_s: float = 0.015
 

@@ -45,8 +45,12 @@ def show_script(robot: Any, timeout_s: float = SHOW_TIMEOUT_S) -> bytes:
     return bytes(body)
 
 
-def upload_script(port: Any, body: bytes, *, play: bool = False, clock: Any = None) -> UploadResult:
+def upload_script(
+    port: Any, body: bytes, *, play: bool = False, clock: Any = None, **link_options: Any
+) -> UploadResult:
     """Connect over ``port`` (a device path or an open pyserial port), store ``body``, verify, maybe play.
+
+    ``link_options`` go to the driver's ``Create`` (``baud``, ``wake``, ``warn``: create_vc.driver.link).
 
     Raises DeviceError (exit 3) if the robot does not answer or the read-back differs from ``body``.
     The port is closed on return, as the driver owns it; a createsim:// robot keeps running behind
@@ -54,7 +58,7 @@ def upload_script(port: Any, body: bytes, *, play: bool = False, clock: Any = No
     """
     from create_vc.driver import Create
 
-    robot = Create(port, model="create1", clock=clock)
+    robot = Create(port, model="create1", clock=clock, **link_options)
     try:
         robot.connect()
         robot.send_raw(commands.script(body))

@@ -22,7 +22,8 @@ may repeat, any other key may appear once; unknown keys are errors because they 
   the encoders.
 - ``latency``: command latency in s: every host byte reaches the firmware this much later.
 - ``steps``: ``1``/``0``: wheel speeds move in steps of ~28.5 mm/s (default 1 on create2, 0 on create1).
-- ``accel``: motor acceleration limit per wheel in m/s² (default 1.5).
+- ``accel``: motor acceleration limit per wheel in m/s² (default: the model's
+  ``RobotSpec.wheel_accel_mps2``, 1.0, whose source robot_spec.py gives).
 - ``remainder``: ``drop`` | ``keep`` the fraction of packets 19/20 at each read (default drop on
   create1, as users report; keep on create2).
 - ``angle_scale``: factor on packet 20, default 1 (0.324056 emulates Create 2 firmware <= 3.4.0).
@@ -45,6 +46,27 @@ may repeat, any other key may appear once; unknown keys are errors because they 
   so a silent robot never hangs a test.
 - ``tx_buffer``: bytes of the robot's transmit buffer; a stream that outgrows the baud fills it and
   frames come late, then truncated (corrupt). Default 256.
+
+The real link (create_vc/sim/brc.py, firmware.py and usb.py give each one's source):
+
+- ``brc``: ``rts`` | ``dtr`` | ``none``: the host line wired to the robot's BRC pin (default rts, as on
+  the iRobot cable; none: a cable without it). The line asserted (pyserial ``rts = True``) is BRC low.
+- ``sleep``: s in Passive (or Off) without activity before the robot sleeps (default 0: never; 300 is a
+  Create 2). Asleep, it hears and sends nothing until a BRC falling edge wakes it (in Off).
+- ``sleep_brc``: ``1`` | ``0``: whether a BRC falling edge restarts the sleep count (default 1; 0 is the
+  firmware 3.2.6 users report). A mode command (Start, Safe, Full) always does.
+- ``brc_baud``: ``1`` | ``0``: three BRC low pulses of 50-500 ms switch the robot to 19200 baud
+  (default 0).
+- ``boot``: s after power-on during which the robot hears nothing (default 0).
+- ``rx_batch``: s: the USB adapter hands received bytes to the host in batches this far apart (default
+  0: byte by byte; 0.016 is an FTDI adapter's default latency timer).
+- ``rx_packet``: bytes per USB packet, released at once when full (default 62, FTDI).
+- ``low_latency``: ``allow`` | ``refuse``: whether ``set_low_latency_mode(True)`` works (it cuts
+  ``rx_batch`` to 1 ms) or fails like an OS without it (default allow).
+- ``mode_deaf``: s after a mode command (Start, Safe, Full) during which host bytes are lost
+  (default 0; 0.02 follows the Roomba SCI spec's 20 ms between mode commands).
+- ``wait_reflexes``: ``1`` | ``0``: whether Safe mode's cliff and wheel-drop reflexes act while a script
+  waits (default 1; 0 is the C1 spec read literally: a waiting robot reacts to no input).
 
 The port's own ``baudrate`` must match the robot's rate, or the robot hears and sends nothing
 (pyserial's default of 9600 matches neither model).
@@ -89,7 +111,7 @@ class SimConfig:
     latency_s: float = 0.0
     speed_steps: bool | None = None
     speed_step_mps: float = SPEED_STEP_MPS
-    motor_accel_mps2: float = 1.5
+    motor_accel_mps2: float | None = None
     remainder: Literal["drop", "keep"] | None = None
     angle_scale: float = 1.0
     drop_rate: float = 0.0
@@ -111,6 +133,16 @@ class SimConfig:
     motion_current_ma_per_mps: float = 1200.0
     timeout_cap_s: float = 10.0
     tx_buffer_bytes: int = 256
+    brc_line: Literal["rts", "dtr", "none"] = "rts"
+    sleep_s: float = 0.0
+    sleep_brc: bool = True
+    brc_baud: bool = False
+    boot_s: float = 0.0
+    rx_batch_s: float = 0.0
+    rx_packet_bytes: int = 62
+    low_latency: Literal["allow", "refuse"] = "allow"
+    mode_deaf_s: float = 0.0
+    wait_reflexes: bool = True
 
     @classmethod
     def from_query(cls, query: str) -> SimConfig:
@@ -283,6 +315,16 @@ _PARSERS = {
     "battery_charge": lambda raw: _number(raw, 0.0, 65535.0),
     "timeout_cap": _positive,
     "tx_buffer": lambda raw: _integer(raw, 16, 1 << 20),
+    "brc": _choice("rts", "dtr", "none"),
+    "sleep": _time,
+    "sleep_brc": _flag,
+    "brc_baud": _flag,
+    "boot": lambda raw: _number(raw, 0.0, 60.0),
+    "rx_batch": lambda raw: _number(raw, 0.0, 1.0),
+    "rx_packet": lambda raw: _integer(raw, 1, 4096),
+    "low_latency": _choice("allow", "refuse"),
+    "mode_deaf": lambda raw: _number(raw, 0.0, 1.0),
+    "wait_reflexes": _flag,
 }
 
 # URL key -> dataclass field where the names differ.
@@ -300,4 +342,10 @@ _FIELD = {
     "battery_charge": "battery_charge_mah",
     "timeout_cap": "timeout_cap_s",
     "tx_buffer": "tx_buffer_bytes",
+    "brc": "brc_line",
+    "sleep": "sleep_s",
+    "boot": "boot_s",
+    "rx_batch": "rx_batch_s",
+    "rx_packet": "rx_packet_bytes",
+    "mode_deaf": "mode_deaf_s",
 }

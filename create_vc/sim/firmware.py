@@ -57,10 +57,22 @@ Choices where the specs are silent (oi_facts.md §9), as real drivers rely on th
   less than 200 µs after the last one it took (C1: "characters may be lost"), counted in ``lost_pacing``.
 - Battery: the current is -(idle + k·mean |wheel speed|) mA, the charge falls by it, the voltage
   follows the charge (13.0 V empty to 16.5 V full, minus 0.1 Ω·current); temperature stays 25 °C.
+- Sleep (``sleep`` s, off by default; a Create 2 is 300): in Passive or Off without activity for that
+  long the robot sleeps (C2 spec: 5 minutes in Passive; some firmware even while streaming, as
+  users report, so a stream is no activity here). Activity is a mode command (Start, Safe, Full, the
+  cleaning commands: an assumption, after robotics.SE #12846's "toggle modes") or, unless
+  ``sleep_brc=0``, a BRC falling edge (brc.py). Asleep, it is in Off, hears nothing and sends nothing;
+  a BRC falling edge wakes it, still in Off. Safe and Full never sleep (C2).
+- ``boot`` s after power-on the robot hears nothing (a robot that is still coming up).
+- ``mode_deaf`` s after a mode command host bytes are lost: the Roomba SCI spec (2005) asks hosts for
+  20 ms between mode commands; this models firmware that needs it.
+- ``wait_reflexes=0``: Safe's reflexes do not act while a script waits (the C1 spec: a waiting robot
+  "does not change its state, nor does it react to any inputs"); by default they act, the reading the
+  README used to promise.
 - Not modelled (their packets read their idle values): the wall and light-bump sensors (8, 27,
   45-51), IR (17, 52, 53), virtual wall, overcurrents, dirt, charging and the dock, LEDs, brushes,
-  cargo-bay I/O, the 5-minute Passive sleep of Create 2, the Create 1 demos and Create 2 cleaning
-  (their commands only change the mode to Passive).
+  cargo-bay I/O, the Create 1 demos and Create 2 cleaning (their commands only change the mode to
+  Passive).
 """
 
 from __future__ import annotations
@@ -96,6 +108,8 @@ _CONST = 256  # vals[_CONST + c] == c: constant bytes (header, n, ids) fetched b
 _CLIFF_INDEX = {"left": 0, "front_left": 1, "front_right": 2, "right": 3}
 _CLIFF_FLOOR_SIGNAL = 2600  # cliff signal over a floor (0..4095); near 0 over a drop
 _MODE_CHANGERS_PASSIVE = (134, 135, 136, 143)
+#: Commands that set a mode: activity for the sleep count, and the start of a ``mode_deaf`` window.
+_MODE_COMMANDS = frozenset((128, 130, 131, 132, *_MODE_CHANGERS_PASSIVE))
 _VOLT_EMPTY_MV, _VOLT_SPAN_MV = 13000.0, 3500.0  # 13.0 V empty .. 16.5 V full
 _TICK_HOURS = TICK_S / 3600.0
 
@@ -127,6 +141,11 @@ class Stats:
         self.replies = 0
         self.reflexes = 0
         self.text_lines = 0
+        self.ignored_asleep = 0
+        self.ignored_deaf = 0
+        self.sleeps = 0
+        self.wakes = 0
+        self.brc_baud_switches = 0
 
     def as_dict(self) -> dict[str, int]:
         """All counters by name."""
@@ -161,6 +180,10 @@ class Firmware:
         self._mm_per_count = self.spec.mm_per_count or 1.0
         self.baud = config.baud or self.spec.default_baud
         self._ignore_input_until = -1.0
+        self._deaf_until = config.boot_s if config.boot_s > 0 else -1.0
+        self.asleep = False
+        self._active_at = 0.0
+        self._sleep_s = config.sleep_s
         self.remainder_keep = (config.remainder or ("drop" if self.c1 else "keep")) == "keep"
         self._parser = CommandParser(model)
         self.mode = Mode.OFF
@@ -298,8 +321,11 @@ class Firmware:
                     index.append(_CONST + pid)
                 for member in members:
                     spec = self._packets[member]
-                    fmt.append({(1, False): "B", (1, True): "b", (2, False): "H", (2, True): "h"}[
-                        (spec.size, spec.signed)])
+                    fmt.append(
+                        {(1, False): "B", (1, True): "b", (2, False): "H", (2, True): "h"}[
+                            (spec.size, spec.signed)
+                        ]
+                    )
                     index.append(member)
                     members_all.append(member)
             if framed:
@@ -358,8 +384,14 @@ class Firmware:
         """One host byte reaches the firmware at ``now``."""
         stats = self.stats
         stats.bytes_in += 1
+        if self.asleep:
+            stats.ignored_asleep += 1
+            return
         if now < self._ignore_input_until:
             stats.ignored_baud += 1
+            return
+        if now < self._deaf_until:
+            stats.ignored_deaf += 1
             return
         if self._wait is not None:
             stats.ignored_waiting += 1
@@ -390,6 +422,32 @@ class Firmware:
         handler = _HANDLERS.get(op)
         if handler is not None:
             handler(self, data, now)
+            if op in _MODE_COMMANDS:
+                self._active_at = now
+                if self.config.mode_deaf_s > 0:
+                    self._deaf_until = now + self.config.mode_deaf_s
+
+    # -- BRC, sleep -----------------------------------------------------------------------------
+
+    def brc_fall(self, now: float) -> None:
+        """A BRC falling edge: wakes a sleeping robot (in Off) and, unless sleep_brc=0, restarts the count."""
+        if self.asleep:
+            self.asleep = False
+            self.stats.wakes += 1
+            self._active_at = now
+        elif self.config.sleep_brc:
+            self._active_at = now
+
+    def brc_baud_switch(self, now: float) -> None:
+        """Three BRC baud pulses: the robot now talks at 19200 (until a Baud command or power loss)."""
+        self.stats.brc_baud_switches += 1
+        self.baud = 19200
+        self._line.set_baud(19200)
+
+    def _fall_asleep(self, now: float) -> None:
+        self.set_mode(Mode.OFF, now)
+        self.asleep = True
+        self.stats.sleeps += 1
 
     # -- mode changes ---------------------------------------------------------------------------
 
@@ -646,7 +704,19 @@ class Firmware:
                 self._enc_left += (-abs(left_mm) if self._cmd_left < 0 else abs(left_mm)) / per
                 self._enc_right += (-abs(right_mm) if self._cmd_right < 0 else abs(right_mm)) / per
         self._refresh(now)
-        if self.mode is Mode.SAFE and (self._drop_bits or self._any_cliff) and self._reflex_due():
+        if (
+            self._sleep_s > 0
+            and not self.asleep
+            and self.mode in (Mode.PASSIVE, Mode.OFF)
+            and now - self._active_at >= self._sleep_s
+        ):
+            self._fall_asleep(now)
+        if (
+            self.mode is Mode.SAFE
+            and (self._drop_bits or self._any_cliff)
+            and (self._wait is None or self.config.wait_reflexes)
+            and self._reflex_due()
+        ):
             self.stats.reflexes += 1
             self.set_mode(Mode.PASSIVE, now)
         if self._wait is not None and self._wait_done(now):

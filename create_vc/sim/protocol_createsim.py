@@ -20,6 +20,10 @@ The port exposes ``port.sim`` (the Simulator: ``truth``, ``trace``, ``schedule``
   unplugged from the host side only). Bytes it sends while the port is closed are lost.
 - After ``disconnect_at`` every read and write raises ``serial.SerialException``.
 - Received bytes beyond 4095 not yet read are lost, like the Linux tty buffer.
+- RTS and DTR reach the robot's BRC pin (``brc=rts`` by default; create_vc.sim.brc): asserted is BRC
+  low. Opening the port asserts both (pyserial's default), closing drops them (Linux HUPCL).
+- ``set_low_latency_mode(True)`` cuts the ``rx_batch`` receive batching to 1 ms (``low_latency=refuse``:
+  it fails, like an OS without it); ``latency_timer_ms`` reads the current batching.
 """
 
 from __future__ import annotations
@@ -62,6 +66,8 @@ class Serial(SerialBase):
         self._reconfigure_port()
         self.is_open = True
         self.reset_input_buffer()
+        self._update_rts_state()
+        self._update_dtr_state()
 
     def from_url(self, url: str) -> None:
         """Parse the URL and make the Simulator (only once per URL, so a reopen finds the same robot)."""
@@ -96,14 +102,33 @@ class Serial(SerialBase):
         if self.is_open and self.sim is not None and not self.sim.disconnected:
             self._catch_up()
             self.sim.take_output()
+            self.sim.set_host_line("rts", False)
+            self.sim.set_host_line("dtr", False)
         self._rx.clear()
         self.is_open = False
 
     def _update_rts_state(self) -> None:
-        pass
+        if self.is_open and self.sim is not None:
+            self._catch_up()
+            self.sim.set_host_line("rts", bool(self._rts_state))
 
     def _update_dtr_state(self) -> None:
-        pass
+        if self.is_open and self.sim is not None:
+            self._catch_up()
+            self.sim.set_host_line("dtr", bool(self._dtr_state))
+
+    def set_low_latency_mode(self, low_latency_settings: bool) -> None:
+        """Like pyserial's Linux call: the adapter's receive timer goes to 1 ms (or back)."""
+        sim = self._check()
+        if sim.config.low_latency == "refuse":
+            raise OSError(25, "createsim: low-latency mode not supported (low_latency=refuse)")
+        sim.set_low_latency(bool(low_latency_settings))
+
+    @property
+    def latency_timer_ms(self) -> int:
+        """The receive batching in ms, as /sys/bus/usb-serial/devices/<tty>/latency_timer shows it."""
+        sim = self._check()
+        return round(sim.usb.batch_s * 1000.0) if sim.usb is not None else 0
 
     def _update_break_state(self) -> None:
         pass

@@ -4,8 +4,10 @@ The slave side is raw (no echo, no newline translation, no signals), and the ser
 slave descriptor open, so the master never sees EOF/EIO when a client closes: clients may open and
 close the device again and again, and the robot keeps running between them. Bytes the robot sends
 while nobody reads fill the pty buffer and are then lost (a client's open flushes what is left;
-pyserial does). Host bytes reach the firmware at the pace of the robot's baud; the pty itself has no
-baud, so a wrong client baud setting is not simulated here (it is on createsim:// ports).
+pyserial does). Host bytes reach the firmware at the pace of the robot's baud. A pty moves bytes at
+any speed, but it keeps the rate the client set (termios, shared by every descriptor of the slave), so
+the server reads it and a client at the wrong rate hears nothing, as on a real robot and createsim://.
+A pty has no modem lines: RTS/DTR (BRC) cannot be simulated here.
 """
 
 from __future__ import annotations
@@ -24,6 +26,12 @@ from create_vc.sim.simulator import Simulator
 _MAX_WAIT_S = 0.05
 #: Shortest sleep between output deliveries (bytes come out in ~1 ms bursts).
 _MIN_WAIT_S = 0.001
+#: termios speed constant -> bits per second, for the rates the OI knows.
+_SPEEDS = {
+    getattr(termios, f"B{rate}"): rate
+    for rate in (300, 600, 1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200)
+    if hasattr(termios, f"B{rate}")
+}
 
 
 class PtyServer:
@@ -59,6 +67,7 @@ class PtyServer:
         while not should_stop():
             now = clock.now()
             sim.run_until(now)
+            sim.host_baud = self.client_baud()
             if sim.disconnected:
                 break
             out = sim.take_output()
@@ -84,6 +93,14 @@ class PtyServer:
                     self.bytes_from_host += len(data)
                     sim.run_until(clock.now())
                     sim.receive(data, sim.time_s)
+
+    def client_baud(self) -> int | None:
+        """The rate the client set on the pty (-1: none the OI and termios share; None: unreadable)."""
+        try:
+            speed = termios.tcgetattr(self._slave)[5]
+        except termios.error:
+            return None
+        return _SPEEDS.get(speed, -1)
 
     def _write(self, data: bytes) -> None:
         try:

@@ -19,11 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from create_vc.mission import Pose, World
+from create_vc.sim.brc import BrcPin
 from create_vc.sim.clock import LockstepClock, RealtimeClock
 from create_vc.sim.config import SimConfig
 from create_vc.sim.faults import ByteFaults, Cliff, Disconnect, Event, StopStream, TextLine, WheelDrop
 from create_vc.sim.firmware import TICK_S, Firmware, Stats
 from create_vc.sim.physics import Physics
+from create_vc.sim.usb import LOW_LATENCY_S, UsbBatcher
 from create_vc.sim.wire import BITS_PER_BYTE, Line
 from create_vc.sim.world import Room, box_polygon
 from firmware_protocol import Model, as_model
@@ -93,7 +95,11 @@ class Simulator:
             x_m=start.x_m,
             y_m=start.y_m,
             heading_rad=start.heading_rad or 0.0,
-            motor_accel_mps2=config.motor_accel_mps2,
+            motor_accel_mps2=(
+                config.motor_accel_mps2
+                if config.motor_accel_mps2 is not None
+                else robot_spec(self.model).wheel_accel_mps2
+            ),
             speed_step_mps=config.speed_step_mps if steps else None,
             gain_left=config.gain_left,
             gain_right=config.gain_right,
@@ -107,6 +113,14 @@ class Simulator:
         self.in_faults = ByteFaults(self.rng, config.in_drop_rate, config.in_corrupt_rate)
         self._out_faulty = self.out_faults.active
         self.firmware = Firmware(self.model, self.physics, config, self._send, self.line, self.stats)
+        #: The BRC pin (brc.py), driven by the port's RTS or DTR as ``config.brc_line`` says.
+        self.brc = BrcPin(self.firmware.brc_fall, self.firmware.brc_baud_switch if config.brc_baud else None)
+        #: The USB adapter's receive batching (usb.py); None: bytes reach the host as they arrive.
+        self.usb: UsbBatcher | None = (
+            UsbBatcher(self.line, config.rx_batch_s, config.rx_packet_bytes)
+            if config.rx_batch_s > 0
+            else None
+        )
         #: The host side's baud (set by the port); None = always matches (a pty has no real baud).
         self.host_baud: int | None = None
         self.disconnected = False
@@ -199,22 +213,39 @@ class Simulator:
                 append((t + latency, byte))
         self._in_free_s = t
 
+    def set_host_line(self, line: str, asserted: bool) -> None:
+        """The host set its RTS or DTR line; the one wired to BRC pulls it low while asserted."""
+        if line == self.config.brc_line and not self.disconnected:
+            self.brc.set(asserted, self.time_s)
+
+    def set_low_latency(self, on: bool) -> None:
+        """The host asked for low-latency mode: the adapter's timer drops to 1 ms (or back)."""
+        if self.usb is not None:
+            self.usb.batch_s = LOW_LATENCY_S if on else self.config.rx_batch_s
+
     def take_output(self) -> bytes:
-        """Robot bytes that have fully arrived by now (removed from the line)."""
-        data = self.line.take(self.time_s)
+        """Robot bytes that have reached the host by now (removed from the line)."""
+        data = self.usb.take(self.time_s) if self.usb is not None else self.line.take(self.time_s)
         if data and self.host_baud is not None and self.host_baud != self.firmware.baud:
             return b""  # framing errors: a wrong-baud host sees no valid bytes
         return data
 
     def output_due_s(self, count: int) -> float | None:
         """When ``count`` more robot bytes will have arrived, if that many are already on the line."""
+        if self.usb is not None:
+            return self.usb.due_time(count)
         return self.line.due_time(count)
 
     def next_event_s(self) -> float:
-        """The next time the model changes on its own (a tick or a host byte's arrival)."""
-        if self._input and self._input[0][0] < self._next_tick:
-            return self._input[0][0]
-        return self._next_tick
+        """The next time the model changes on its own (a tick, a host byte's arrival, a USB batch)."""
+        upcoming = self._next_tick
+        if self._input and self._input[0][0] < upcoming:
+            upcoming = self._input[0][0]
+        if self.usb is not None:
+            release = self.usb.next_release_s()
+            if release is not None and self.time_s < release < upcoming:
+                upcoming = release
+        return upcoming
 
     def _send(self, data: bytes, now: float) -> None:
         if self._out_faulty:

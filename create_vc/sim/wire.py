@@ -49,22 +49,27 @@ class Line:
         self._tx_free_s = start + len(data) * bt
         self.pending += len(data)
 
-    def take(self, now_s: float) -> bytes:
-        """Remove and return every byte that has fully arrived by ``now_s``."""
+    def take(self, now_s: float, limit: int | None = None) -> bytes:
+        """Remove and return every byte that has fully arrived by ``now_s`` (at most ``limit`` of them)."""
         chunks = self._chunks
         if not chunks or chunks[0][0] > now_s + _EPS:
             return b""
         out = []
-        while chunks:
+        left = limit if limit is not None else -1
+        while chunks and left != 0:
             chunk = chunks[0]
             first, bt, data, pos = chunk
             if first + pos * bt > now_s + _EPS:
                 break
             end = int((now_s + _EPS - first) / bt) + 1
+            if left > 0 and end - pos > left:
+                end = pos + left
             size = len(data)
             if end >= size:
                 out.append(data[pos:] if pos else data)
                 self.pending -= size - pos
+                if left > 0:
+                    left -= size - pos
                 chunks.popleft()
                 continue
             out.append(data[pos:end])
@@ -83,6 +88,18 @@ class Line:
                 return first + (pos + count - 1) * bt
             count -= left
         return None
+
+    def count_due_by(self, time_s: float) -> int:
+        """How many queued bytes will have fully arrived by ``time_s``."""
+        count = 0
+        for first, bt, data, pos in self._chunks:
+            if first + pos * bt > time_s + _EPS:
+                break
+            end = min(int((time_s + _EPS - first) / bt) + 1, len(data))
+            count += end - pos
+            if end < len(data):
+                break
+        return count
 
     def clear(self) -> None:
         """Forget everything in flight (the cable was pulled)."""
