@@ -69,9 +69,9 @@ def assert_pose_matches_truth(robot: Create, sim: Any, tol_m: float, tol_rad: fl
 
 
 def test_create2_square_of_two_metres_closes_within_a_centimetre() -> None:
-    port = sim_port("create2")
+    port = sim_port("create2", accel=1.5)  # the motors this open-loop square was tuned on
     sim = port.sim
-    with Create(port) as robot:
+    with Create(port, wheel_accel_mps2=1.5) as robot:
         robot.full()
         robot.start_stream()
         settle(robot, 3)
@@ -90,9 +90,9 @@ def test_create2_square_of_two_metres_closes_within_a_centimetre() -> None:
 
 
 def test_create2_encoder_wrap_forwards_and_backwards() -> None:
-    port = sim_port("create2")
+    port = sim_port("create2", accel=1.5)  # the motors this open-loop drive was tuned on
     sim = port.sim
-    with Create(port) as robot:
+    with Create(port, wheel_accel_mps2=1.5) as robot:
         robot.full()
         robot.start_stream()
         settle(robot, 3)

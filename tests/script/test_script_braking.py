@@ -105,7 +105,11 @@ def test_simulated_run_keeps_the_braking_constraint(plan: PlanFile, sim_script: 
     script = sim_script
     x, y, h = script.start_pose
     mission_path = plan.source
-    url = f"createsim://?model=create1&mission={mission_path}&seed=1&start={x!r},{y!r},{math.degrees(h)!r}"
+    # accel=1.5: the motors SIM_FIRMWARE describes, not the spec default.
+    url = (
+        f"createsim://?model=create1&mission={mission_path}&seed=1&start={x!r},{y!r},{math.degrees(h)!r}"
+        f"&accel={SIM_FIRMWARE.accel_mps2}"
+    )
     port = serial.serial_for_url(url, baudrate=57600, timeout=0.1)
     try:
         sim = port.sim

@@ -94,7 +94,11 @@ def _as_create1(path: Path, tmp: Path) -> Path:
 
 def _sim(mission_path: Path, start: tuple[float, float, float], extra: str = "") -> serial.SerialBase:
     x, y, h = start
-    url = f"createsim://?model=create1&mission={mission_path}&seed=1&start={x!r},{y!r},{math.degrees(h)!r}{extra}"
+    # accel=1.5: the motors these scripts are compiled for (SIM_FIRMWARE), not the spec default.
+    url = (
+        f"createsim://?model=create1&mission={mission_path}&seed=1&start={x!r},{y!r},{math.degrees(h)!r}"
+        f"&accel={SIM_FIRMWARE.accel_mps2}{extra}"
+    )
     return serial.serial_for_url(url, baudrate=57600, timeout=0.1)
 
 
