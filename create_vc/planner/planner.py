@@ -226,6 +226,11 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
         shortest_route=routes.shortest,
         routes_realized=len(realized),
         routes_considered=len(routes.candidates),
-        timings_s={"roadmap": t_roadmap - t0, "routes": t1 - t0, "trajectory": t2 - t1,
-                   "shortcut": t3 - t2, "certify": time.perf_counter() - t3},
+        timings_s={
+            "roadmap": t_roadmap - t0,
+            "routes": t1 - t0,
+            "trajectory": t2 - t1,
+            "shortcut": t3 - t2,
+            "certify": time.perf_counter() - t3,
+        },
     )

@@ -246,8 +246,9 @@ def _peaks(d: FloatArray, prominence: float) -> list[int]:
     return found
 
 
-def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], prominence: float
-                     ) -> list[_RawEdge]:
+def _split_at_maxima(
+    edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], prominence: float
+) -> list[_RawEdge]:
     """Split edges at interior local maxima of their distance profile, so each edge has one saddle.
 
     A maximum must have a topographic prominence of ``prominence`` (see _peaks; on a plateau, its
@@ -266,8 +267,9 @@ def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], pr
 
     def cut(points: FloatArray, a: int, b: int, at: list[int], parabolic: bool) -> None:
         ids = [a, *(new_node(points[k]) for k in at), b]
-        for (k0, k1), (u, v) in zip(itertools.pairwise([0, *at, len(points) - 1]), itertools.pairwise(ids),
-                                    strict=True):
+        for (k0, k1), (u, v) in zip(
+            itertools.pairwise([0, *at, len(points) - 1]), itertools.pairwise(ids), strict=True
+        ):
             out.append(_RawEdge(u, v, points[k0 : k1 + 1], parabolic))
 
     for e in edges:
@@ -318,8 +320,15 @@ def _pieces(p0: FloatArray, p1: FloatArray, step: FloatArray) -> tuple[FloatArra
     return p0[owner] + frac[:, None] * (p1 - p0)[owner], n + 1
 
 
-def _parabola_pieces(focus: FloatArray, sa: FloatArray, sb: FloatArray, p0: FloatArray, p1: FloatArray,
-                     max_chord: float, sagitta: float) -> tuple[FloatArray, NDArray[np.intp]]:
+def _parabola_pieces(
+    focus: FloatArray,
+    sa: FloatArray,
+    sb: FloatArray,
+    p0: FloatArray,
+    p1: FloatArray,
+    max_chord: float,
+    sagitta: float,
+) -> tuple[FloatArray, NDArray[np.intp]]:
     """Polylines of many parabolic GVD arcs at once: (points, number of points per arc).
 
     Arc i runs from p0[i] to p1[i], equidistant from ``focus[i]`` and segment sa[i]→sb[i]. In the
@@ -382,8 +391,16 @@ def _parabola_pieces(focus: FloatArray, sa: FloatArray, sb: FloatArray, p0: Floa
     return pts, counts
 
 
-def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArray, workspace: Workspace,
-                   origin: FloatArray, factor: int, max_chord: float, sagitta: float) -> list[_RawEdge]:
+def _primary_edges(
+    pv: pyvoronoi.Pyvoronoi,
+    vertices: FloatArray,
+    segs: FloatArray,
+    workspace: Workspace,
+    origin: FloatArray,
+    factor: int,
+    max_chord: float,
+    sagitta: float,
+) -> list[_RawEdge]:
     """The finite primary GVD edges in the free space that keep off the walls, discretised, as raw edges.
 
     Everything is decided on arrays before any edge is discretised: the Boost output is read once,
@@ -487,8 +504,9 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
     linear_pts = {int(k): with_d[bounds[j] : bounds[j + 1]] for j, k in enumerate(lin)}
 
     arcs = np.flatnonzero(keep & curved)
-    arc_pts, arc_counts = _parabola_pieces(fa[arcs], sa[arcs], sb[arcs], p0[arcs], p1[arcs], max_chord,
-                                           sagitta)
+    arc_pts, arc_counts = _parabola_pieces(
+        fa[arcs], sa[arcs], sb[arcs], p0[arcs], p1[arcs], max_chord, sagitta
+    )
     arc_owner = np.repeat(np.arange(arcs.size), arc_counts)
     arc_d = _point_segment_distances(arc_pts, site_a[ca[arcs]][arc_owner], site_b[ca[arcs]][arc_owner])
     arc_with_d = np.column_stack((arc_pts, arc_d))
@@ -499,8 +517,10 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
     root_a = [find(v) for v in e_start[cand[kept]].tolist()]
     root_b = [find(v) for v in e_end[cand[kept]].tolist()]
     lin_set = linear_pts | arc_of
-    return [_RawEdge(a, b, lin_set[k], k not in linear_pts)
-            for a, b, k in zip(root_a, root_b, kept.tolist(), strict=True)]
+    return [
+        _RawEdge(a, b, lin_set[k], k not in linear_pts)
+        for a, b, k in zip(root_a, root_b, kept.tolist(), strict=True)
+    ]
 
 
 def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: float = 0.00025) -> Roadmap:
@@ -517,8 +537,11 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
         pv.AddSegment([[x1 / factor, y1 / factor], [x2 / factor, y2 / factor]])
     pv.Construct()
     boost_vertices = pv.GetVertices()
-    vertices = np.fromiter(itertools.chain.from_iterable(map(operator.attrgetter("X", "Y"), boost_vertices)),
-                           float, 2 * len(boost_vertices)).reshape(-1, 2)
+    vertices = np.fromiter(
+        itertools.chain.from_iterable(map(operator.attrgetter("X", "Y"), boost_vertices)),
+        float,
+        2 * len(boost_vertices),
+    ).reshape(-1, 2)
     raw = _primary_edges(pv, vertices, segments / factor, workspace, origin, factor, max_chord_m, sagitta_m)
     raw = [r for r in raw if r.a != r.b or len(r.points) > 2]
     vertex_xy = {v: vertices[v] for r in raw for v in (r.a, r.b)}
@@ -542,8 +565,11 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
         clearance = m.points[:, 2] - workspace.inflation_m
         saddle = saddle_index(pts, clearance)
         length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-        out.append(RoadmapEdge(index[m.a], index[m.b], pts, clearance, length, saddle,
-                               float(clearance.min()), m.parabolic))
+        out.append(
+            RoadmapEdge(
+                index[m.a], index[m.b], pts, clearance, length, saddle, float(clearance.min()), m.parabolic
+            )
+        )
     return Roadmap(nodes, node_clearance, tuple(out), factor)
 
 

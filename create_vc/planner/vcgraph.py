@@ -126,7 +126,8 @@ class VcGraph:
     # G^v as plain lists: vertices ((node, level), attributes) and arcs (a, b, key, attributes).
     cell_vertices: tuple[tuple[tuple[int, int], dict[str, object]], ...] = field(repr=False, compare=False)
     cell_arcs: tuple[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]], ...] = field(
-        repr=False, compare=False)
+        repr=False, compare=False
+    )
 
     @property
     def roadmap(self) -> Roadmap:
@@ -163,8 +164,14 @@ class RouteSet:
 # ---- connecting start and goal ---------------------------------------------------------------------
 
 
-def _make_edge(u: int, v: int, pts: FloatArray, workspace: Workspace, parabolic: bool,
-               clearance: FloatArray | None = None) -> RoadmapEdge:
+def _make_edge(
+    u: int,
+    v: int,
+    pts: FloatArray,
+    workspace: Workspace,
+    parabolic: bool,
+    clearance: FloatArray | None = None,
+) -> RoadmapEdge:
     c = workspace.clearance(pts) if clearance is None else clearance
     saddle = saddle_index(pts, c)
     length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
@@ -197,10 +204,12 @@ class _Builder:
         if point_index == len(e.points) - 1:
             return e.v
         mid = self.add_node(e.points[point_index], float(e.clearance[point_index]))
-        first = _make_edge(e.u, mid, e.points[: point_index + 1], workspace, e.parabolic,
-                           e.clearance[: point_index + 1])
-        second = _make_edge(mid, e.v, e.points[point_index:], workspace, e.parabolic,
-                            e.clearance[point_index:])
+        first = _make_edge(
+            e.u, mid, e.points[: point_index + 1], workspace, e.parabolic, e.clearance[: point_index + 1]
+        )
+        second = _make_edge(
+            mid, e.v, e.points[point_index:], workspace, e.parabolic, e.clearance[point_index:]
+        )
         self.edges[edge_index] = first
         self.edges.append(second)
         return mid
@@ -210,8 +219,9 @@ class _Builder:
         return Roadmap(nodes, np.array(self.node_clearance, dtype=float), tuple(self.edges), factor)
 
 
-def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str, max_chord: float
-                 ) -> tuple[int, int | None]:
+def _connect_one(
+    builder: _Builder, workspace: Workspace, pose: Pose, label: str, max_chord: float
+) -> tuple[int, int | None]:
     """Add ``pose`` as a node joined to the nearest visible roadmap point; return (node, connector edge)."""
     p = np.array([pose.x_m, pose.y_m], dtype=float)
     where = f"{label} ({pose.x_m:g}, {pose.y_m:g})"
@@ -251,8 +261,9 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
     )
 
 
-def connect_endpoints(roadmap: Roadmap, workspace: Workspace, start: Pose, goal: Pose,
-                      max_chord_m: float = 0.02) -> ConnectedRoadmap:
+def connect_endpoints(
+    roadmap: Roadmap, workspace: Workspace, start: Pose, goal: Pose, max_chord_m: float = 0.02
+) -> ConnectedRoadmap:
     """Join start and goal to the roadmap by straight segments the robot's disc can sweep safely."""
     builder = _Builder(roadmap)
     start_node, start_edge = _connect_one(builder, workspace, start, "start", max_chord_m)
@@ -292,8 +303,9 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
     for n, (x, y) in enumerate(rm.nodes):
         if n in (connected.start_node, connected.goal_node):
             continue
-        critical.append(CriticalPoint("II", float(x), float(y), float(rm.node_clearance[n]),
-                                      float(node_speed[n]), node=n))
+        critical.append(
+            CriticalPoint("II", float(x), float(y), float(rm.node_clearance[n]), float(node_speed[n]), node=n)
+        )
 
     incident: dict[int, list[int]] = {n: [] for n in range(len(rm.nodes))}
     for i, e in enumerate(rm.edges):
@@ -328,11 +340,23 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         for a, b, forward in ((e.u, e.v, True), (e.v, e.u, False)):
             va, vb = float(node_speed[a]), float(node_speed[b])
             cost = _type_a_cost(va, vb, ve, robot.decel_mps2, robot.accel_mps2)
-            arcs.append(((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))), (i, forward),
-                         {"kind": "A", "edge": i, "forward": forward, "paper_cost": cost,
-                          "weight": cost + _TIE_BREAK_S_PER_M * e.length_m}))
-    return VcGraph(connected, workspace, node_speed, edge_speed, tuple(critical), cells, tuple(vertices),
-                   tuple(arcs))
+            arcs.append(
+                (
+                    (a, cell_below(a, min(ve, va))),
+                    (b, cell_below(b, min(ve, vb))),
+                    (i, forward),
+                    {
+                        "kind": "A",
+                        "edge": i,
+                        "forward": forward,
+                        "paper_cost": cost,
+                        "weight": cost + _TIE_BREAK_S_PER_M * e.length_m,
+                    },
+                )
+            )
+    return VcGraph(
+        connected, workspace, node_speed, edge_speed, tuple(critical), cells, tuple(vertices), tuple(arcs)
+    )
 
 
 # ---- routes ----------------------------------------------------------------------------------------
@@ -344,15 +368,17 @@ def _edge_time_estimate(e: RoadmapEdge, workspace: Workspace) -> float:
     return float(np.sum(seg * 0.5 * (1.0 / v[:-1] + 1.0 / v[1:])))
 
 
-def _edge_time_estimates(edges: tuple[RoadmapEdge, ...] | list[RoadmapEdge], workspace: Workspace
-                         ) -> FloatArray:
+def _edge_time_estimates(
+    edges: tuple[RoadmapEdge, ...] | list[RoadmapEdge], workspace: Workspace
+) -> FloatArray:
     """``_edge_time_estimate`` of every edge at once (one pass over the concatenated polylines)."""
     if not edges:
         return np.zeros(0)
     counts = np.array([len(e.points) for e in edges])
     pts = np.concatenate([e.points for e in edges])
-    v = np.maximum(workspace.speed_limit_for_clearance(np.concatenate([e.clearance for e in edges])),
-                   _SPEED_FLOOR_MPS)
+    v = np.maximum(
+        workspace.speed_limit_for_clearance(np.concatenate([e.clearance for e in edges])), _SPEED_FLOOR_MPS
+    )
     piece = np.hypot(*np.diff(pts, axis=0).T) * 0.5 * (1.0 / v[:-1] + 1.0 / v[1:])
     starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
     piece = np.append(piece, 0.0)
@@ -375,8 +401,13 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
         skip = 1 if pieces else 0
         pieces.append(pts[skip:])
         clearances.append(c[skip:])
-        paper += _type_a_cost(float(vc.node_speed_mps[a]), float(vc.node_speed_mps[b]),
-                              float(vc.edge_speed_mps[i]), robot.decel_mps2, robot.accel_mps2)
+        paper += _type_a_cost(
+            float(vc.node_speed_mps[a]),
+            float(vc.node_speed_mps[b]),
+            float(vc.edge_speed_mps[i]),
+            robot.decel_mps2,
+            robot.accel_mps2,
+        )
     if pieces:
         polyline = np.concatenate(pieces)
         clearance = np.concatenate(clearances)
@@ -447,8 +478,9 @@ def _require_connected(vc: VcGraph) -> ConnectedRoadmap:
     return con
 
 
-def _sparse_dijkstra_path(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray,
-                          source: int, target: int) -> list[int] | None:
+def _sparse_dijkstra_path(
+    n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray, source: int, target: int
+) -> list[int] | None:
     """Least-weight directed path source → target (node indices), scipy's Dijkstra; None if none.
 
     Parallel arcs keep their cheapest weight (a sparse matrix would add them up); zero weights become
@@ -471,8 +503,9 @@ def _sparse_dijkstra_path(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], 
     return path[::-1]
 
 
-def _dijkstra_cells(vc: VcGraph, source: tuple[int, int], target: tuple[int, int]
-                    ) -> list[tuple[int, int]] | None:
+def _dijkstra_cells(
+    vc: VcGraph, source: tuple[int, int], target: tuple[int, int]
+) -> list[tuple[int, int]] | None:
     """nx.dijkstra_path(vc.graph, source, target, weight="weight"), on the arc lists through scipy."""
     nodes = [c for c, _ in vc.cell_vertices]
     index = {c: i for i, c in enumerate(nodes)}
@@ -525,8 +558,14 @@ def shortest_route(vc: VcGraph) -> Route:
     if con.start_node == con.goal_node:
         nodes = [con.start_node]
     elif idx.size:
-        nodes = _sparse_dijkstra_path(len(rm.nodes), np.concatenate((u, v)), np.concatenate((v, u)),
-                                      np.concatenate((length, length)), con.start_node, con.goal_node)
+        nodes = _sparse_dijkstra_path(
+            len(rm.nodes),
+            np.concatenate((u, v)),
+            np.concatenate((v, u)),
+            np.concatenate((length, length)),
+            con.start_node,
+            con.goal_node,
+        )
     if nodes is None:
         _raise_unreachable(vc)
         raise AssertionError  # unreachable: _raise_unreachable always raises
@@ -573,9 +612,13 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     first[1:] = (lo[order][1:] != lo[order][:-1]) | (hi[order][1:] != hi[order][:-1])
     tree = order[first & (lo[order] != hi[order])]
     n = len(rm.nodes)
-    mat = csr_matrix((np.concatenate((w[tree], w[tree])),
-                      (np.concatenate((lo[tree], hi[tree])), np.concatenate((hi[tree], lo[tree])))),
-                     shape=(n, n))
+    mat = csr_matrix(
+        (
+            np.concatenate((w[tree], w[tree])),
+            (np.concatenate((lo[tree], hi[tree])), np.concatenate((hi[tree], lo[tree]))),
+        ),
+        shape=(n, n),
+    )
     dist, pred = dijkstra(mat, directed=True, indices=[s, t], return_predecessors=True)
     ds, dt = dist[0], dist[1]
     pair_edge = {(int(lo[j]), int(hi[j])): int(idx[j]) for j in tree}
@@ -608,8 +651,10 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
         if len(set(nodes)) != len(nodes):
             continue  # the two tree paths meet: not a simple route
         via = len(to_a) - 1  # the position of the via edge (a, b) in the node list
-        edge_ids = [int(idx[j]) if m == via else pair_edge[(min(x, y), max(x, y))]
-                    for m, (x, y) in enumerate(zip(nodes[:-1], nodes[1:], strict=True))]
+        edge_ids = [
+            int(idx[j]) if m == via else pair_edge[(min(x, y), max(x, y))]
+            for m, (x, y) in enumerate(zip(nodes[:-1], nodes[1:], strict=True))
+        ]
         key = tuple(edge_ids)
         if key in seen:
             continue
@@ -618,8 +663,9 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     return routes
 
 
-def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
-                     shortest: Route | None = None) -> list[Route]:
+def candidate_routes(
+    vc: VcGraph, k: int = 20, paper: Route | None = None, shortest: Route | None = None
+) -> list[Route]:
     """Up to k distinct simple routes by increasing travel-time estimate, always incl. paper and shortest.
 
     Routes come from Yen's k-shortest simple paths (networkx.shortest_simple_paths) weighted by the
@@ -673,8 +719,14 @@ def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
     return sorted(chosen.values(), key=lambda r: r.time_estimate_s)
 
 
-def plan_routes(workspace: Workspace, start: Pose, goal: Pose, k: int = 20, max_chord_m: float = 0.02,
-                roadmap: Roadmap | None = None) -> RouteSet:
+def plan_routes(
+    workspace: Workspace,
+    start: Pose,
+    goal: Pose,
+    k: int = 20,
+    max_chord_m: float = 0.02,
+    roadmap: Roadmap | None = None,
+) -> RouteSet:
     """One call for the planner: roadmap, connection, G^v, and the paper, shortest and candidate routes."""
     base = roadmap if roadmap is not None else build_roadmap(workspace, max_chord_m)
     connected = connect_endpoints(base, workspace, start, goal, max_chord_m)

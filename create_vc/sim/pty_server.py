@@ -92,6 +92,7 @@ class PtyServer:
                 if data:
                     self.bytes_from_host += len(data)
                     sim.run_until(clock.now())
+                    sim.host_baud = self.client_baud()  # the client may have just opened and set it
                     sim.receive(data, sim.time_s)
 
     def client_baud(self) -> int | None:
