@@ -353,7 +353,9 @@ class Create:
         # After detach() the robot is left as it is (a Create 1 playing its script): nothing is sent.
         goodbye = () if self._detached else (STOP.encode(), commands.pause_resume(False), commands.start())
         settle_s = MODE_SETTLE_S
-        if self._woke_at is not None:
+        # A detached robot is playing its script: the port is let go at once (a short low period then
+        # remains possible, see link.MIN_SESSION_S).
+        if self._woke_at is not None and not self._detached:
             # Closing drops RTS: never end a BRC low period inside the 50-500 ms of a baud pulse (link.py).
             try:
                 settle_s = max(settle_s, link.MIN_SESSION_S - (self.clock.now() - self._woke_at))

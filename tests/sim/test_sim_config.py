@@ -44,7 +44,8 @@ def test_every_url_parameter_parses() -> None:
     ("query", "named"),
     [
         ("slip=lots", "'slip'"),
-        ("sleep=1", "'sleep'"),
+        ("nap=1", "'nap'"),
+        ("sleep=-1", "'sleep'"),
         ("model=roomba", "'model'"),
         ("baud=12345", "'baud'"),
         ("box=1,2,3", "'box'"),

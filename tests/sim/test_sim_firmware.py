@@ -92,7 +92,7 @@ def test_any_change_to_passive_or_off_stops_the_wheels(change: bytes) -> None:
 
 
 def test_short_command_waits_for_its_missing_bytes_and_swallows_what_follows() -> None:
-    port = open_sim("create1")
+    port = open_sim("create1", accel=1.5)  # the wheels reach -0.5 m/s within the 0.5 s read below
     port.write(bytes([128, 131]))
     port.write(bytes([145, 0, 100]))  # Drive Direct with two of its four data bytes
     read_for(port, 0.5)
