@@ -144,3 +144,11 @@ def test_upload_at_an_explicit_baud(tmp_path: Path) -> None:
     )
     assert result.exit_code == 0, result.output
     assert "identical" in result.output
+
+
+@pytest.mark.parametrize("model", ["create1", "create2"])
+def test_runs_at_19200_on_the_small_stream_set_reach_the_goal(tmp_path: Path, model: str) -> None:
+    mission = _mission(tmp_path, model)
+    result = run_cli("run", str(mission), "--sim", "--quiet", "--baud", "19200", "--sim-opts", "baud=19200")
+    assert result.returncode == 0, result.stderr
+    assert "goal reached" in result.stdout and "warning" not in result.stderr
