@@ -76,7 +76,11 @@ def _sim_port(mission: Any, start: tuple[float, float, float], realtime: bool) -
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             yaml.safe_dump(mission_to_dict(mission), stream)
         x, y, h = start
-        url = f"createsim://?model=create1&mission={path}&start={x!r},{y!r},{math.degrees(h)!r}"
+        # wait_reflexes=0: the spec read literally, as the README assumes (reflexes may not act in a wait).
+        url = (
+            f"createsim://?model=create1&mission={path}&start={x!r},{y!r},{math.degrees(h)!r}"
+            "&wait_reflexes=0"
+        )
         if realtime:
             url += "&clock=realtime"
         try:
