@@ -103,6 +103,13 @@ class Create:
     simulated port's time), else the monotonic wall clock; every wait goes through it. ``remainder``
     says whether Create 1 firmware drops ("drop", the default) or keeps the fractions of packets 19/20;
     ``odometry_read_s`` is how often a Create 1 stream queries them (0: never, the stream alone).
+
+    The link (link.py): ``wake`` sends a BRC pulse on RTS/DTR at connect and keeps a Create 2 awake in
+    Passive; ``baud_search`` (default: only when ``baud`` is not given) tries the other documented rates
+    and switches a robot found there back; ``connect_timeout_s`` bounds the handshake's retries;
+    ``open_settle_s`` is the pause after opening (default 1 s for a device path, 0 for URLs and open
+    ports); ``wheel_accel_mps2`` is the motor model (default ``robot_spec(model).wheel_accel_mps2``);
+    ``warn`` gets the user-facing warnings (default: the ``create_vc.driver`` logger).
     """
 
     def __init__(
