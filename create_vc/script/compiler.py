@@ -128,8 +128,9 @@ MAX_RADIUS_M = CREATE1.max_radius_m
 
 BUMP_NOTE = (
     "a bump does NOT stop the script: while a wait runs the Create 1 ignores all input, so the robot "
-    "keeps pushing (Wait Distance counts wheel turns, and wheels that slip keep counting); Safe mode "
-    "still stops the motors on a cliff or a wheel drop (lift the robot to stop it)"
+    "keeps pushing (Wait Distance counts wheel turns, and wheels that slip keep counting); whether Safe "
+    "mode's cliff and wheel-drop stops act during a wait is unconfirmed (the C1 spec says a waiting "
+    "robot reacts to no input), so assume they do not: keep the robot away from drops and catch it by hand"
 )
 OPEN_LOOP_NOTE = (
     "open loop: the script assumes the robot starts exactly at the mission's start pose and heading; "

@@ -35,7 +35,7 @@ class FirmwareModel:
     ``tick_s`` is the firmware's update period: a wait notices its target up to one tick late.
     """
 
-    accel_mps2: float = 1.0
+    accel_mps2: float = robot_spec(Model.CREATE1).wheel_accel_mps2
     decel_bound_mps2: float = 0.5
     tick_s: float = CREATE1.stream_period_s
 

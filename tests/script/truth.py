@@ -100,14 +100,21 @@ def mission_file(mission: Mission, folder: Path) -> Path:
     return path
 
 
+#: The simulated motors the script tests compile for (their SIM_FIRMWARE), not the spec default.
+SIM_MOTOR_ACCEL_MPS2 = 1.5
+
+
 def play(
     script: CompiledScript, mission_path: Path | str | None = None, extra: str = "", slack_s: float = 2.0
 ) -> Run:
     """Upload and play ``script`` on a lockstep createsim:// Create 1 at its start pose; the true trace.
 
     ``mission_path`` is the world the simulator uses (default: the script's mission, written to a
-    temporary file); ``extra`` adds URL parameters (e.g. ``&accel=1.0`` for the motors' rate).
+    temporary file); ``extra`` adds URL parameters (e.g. ``&accel=1.0`` for the motors' rate). The motors
+    run at ``SIM_MOTOR_ACCEL_MPS2`` (the rate these tests compile for) unless ``extra`` names another.
     """
+    if "accel=" not in extra:
+        extra += f"&accel={SIM_MOTOR_ACCEL_MPS2!r}"
     with tempfile.TemporaryDirectory() as folder:
         path = mission_path if mission_path is not None else mission_file(script.mission, Path(folder))
         x, y, h = script.start_pose
