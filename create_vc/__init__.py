@@ -1,13 +1,19 @@
 """create-vc: vc-method planning and a safe executive for the iRobot Create."""
 
-from importlib.metadata import PackageNotFoundError, version
+# First of all: a stop signal (Ctrl-C, SIGTERM, SIGHUP) while the program starts is recorded for the command
+# instead of ending it with a traceback in the middle of an import (create_vc/startup_signals.py).
+from create_vc.startup_signals import install_early as _install_early  # isort: skip
+
+_install_early()
+
+from importlib.metadata import PackageNotFoundError, version  # noqa: E402
 
 try:
     __version__ = version("create-vc")
 except PackageNotFoundError:  # running from a source tree without an install
     __version__ = "0.0.0+unknown"
 
-import serial as _serial
+import serial as _serial  # noqa: E402
 
 # Make `serial.serial_for_url("createsim://...")` find the simulated robot's URL handler
 # (module create_vc.sim.protocol_createsim), the way pyserial finds its own loop:// and spy://.

@@ -7,25 +7,92 @@ goes through ``write_atomic``: a temp file beside the target, fsync, then os.rep
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from create_vc.errors import CreateVcError, InputError
 
+#: Largest plan file read (bytes): a plan's samples are 0.05 s apart, ~50 bytes each, so 16 MB is hours of
+#: driving; a bigger file is refused before it is read or parsed (a 45 MB plan once took 96 s and 1.1 GB).
+MAX_PLAN_BYTES = 16 * 1024 * 1024
+#: Largest mission file read (bytes): a mission is a few polygons; 2 MB is thousands of vertices.
+MAX_MISSION_BYTES = 2 * 1024 * 1024
+#: Deepest nesting of lists and mappings accepted in a plan or mission file (plans use 5 levels).
+MAX_NESTING = 32
+#: Longest run of digits accepted in a number (an IEEE double needs 17 significant digits; 1e308 is 309).
+MAX_NUMBER_DIGITS = 400
 
-def read_text(path: str | os.PathLike[str], what: str) -> str:
-    """The UTF-8 text of ``path``; InputError "<path>: cannot read the <what> (...)" otherwise."""
+_JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"')
+_LONG_NUMBER = re.compile(rb"[0-9]{%d,}" % (MAX_NUMBER_DIGITS + 1))
+
+
+def read_text(path: str | os.PathLike[str], what: str, max_bytes: int | None = None) -> str:
+    """The UTF-8 text of ``path``; InputError "<path>: cannot read the <what> (...)" otherwise.
+
+    ``max_bytes`` refuses a bigger file before reading it (one line naming the size and the limit);
+    a directory is refused by name.
+    """
     source = os.fspath(path)
     try:
+        if os.path.isdir(source):
+            raise InputError(f"{source}: is a folder, not a {what}")
+        if max_bytes is not None:
+            size = os.stat(source).st_size
+            if size > max_bytes:
+                raise InputError(
+                    f"{source}: {size / 1e6:.1f} MB is too big for a {what} "
+                    f"(at most {max_bytes / 1e6:.0f} MB)"
+                )
         with open(source, encoding="utf-8") as stream:
             return stream.read()
     except OSError as error:
         raise InputError(f"{source}: cannot read the {what} ({error.strerror or error})") from None
     except UnicodeDecodeError:
         raise InputError(f"{source}: not a text (UTF-8) file; expected a {what}") from None
+
+
+def nesting_depth(data: bytes) -> int:
+    """The deepest nesting of [ ] and { } in JSON (or flow YAML) text, strings skipped; linear time."""
+    import numpy as np
+
+    bare = _JSON_STRING.sub(b'""', data)
+    codes = np.frombuffer(bare, dtype=np.uint8)
+    step = (np.isin(codes, (ord("["), ord("{"))).astype(np.int32)) - np.isin(codes, (ord("]"), ord("}")))
+    return int(np.max(np.cumsum(step), initial=0))
+
+
+def check_structure(text: str, source: str, what: str) -> None:
+    """Refuse text nested deeper than MAX_NESTING or with a number longer than MAX_NUMBER_DIGITS digits,
+    before any parser sees it (deep nesting exhausts the parsers' recursion; a 5000-digit integer
+    makes Python's int conversion fail)."""
+    data = text.encode("utf-8", "surrogatepass")
+    depth = nesting_depth(data)
+    if depth > MAX_NESTING:
+        raise InputError(f"{source}: nested {depth} levels deep; a {what} needs at most {MAX_NESTING}")
+    long_number = _LONG_NUMBER.search(_JSON_STRING.sub(b'""', data))
+    if long_number is not None:
+        line = data.count(b"\n", 0, long_number.start()) + 1
+        raise InputError(
+            f"{source}: line {line}: a number with more than {MAX_NUMBER_DIGITS} digits; not a {what} value"
+        )
+
+
+def parse_json(text: str, source: str, what: str) -> Any:
+    """``json.loads`` behind the structure limits; every failure is one InputError naming ``source``."""
+    check_structure(text, source, what)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InputError(
+            f"{source}: line {error.lineno}, column {error.colno}: not valid JSON: {error.msg}"
+        ) from None
+    except (ValueError, RecursionError, OverflowError) as error:
+        raise InputError(f"{source}: not a valid {what}: {' '.join(str(error).split())}") from None
 
 
 def write_atomic(

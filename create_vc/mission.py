@@ -19,7 +19,7 @@ import shapely.validation
 import yaml
 
 from create_vc.errors import InputError
-from create_vc.files import read_text
+from create_vc.files import MAX_MISSION_BYTES, check_structure, read_text
 
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
@@ -124,7 +124,10 @@ class _Checker:
         """A finite real number (ints allowed, booleans not)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(path, f"expected a number, got {_kind(value)}")
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:
+            raise self.fail(path, "expected a finite number, got a number too large for a float") from None
         if not math.isfinite(number):
             raise self.fail(path, f"expected a finite number, got {value}")
         return number
@@ -294,9 +297,12 @@ def mission_from_dict(data: object, source: str) -> Mission:
 def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read and validate a mission YAML file; raises InputError with a one-line message on any problem."""
     source = os.fspath(path)
-    text = read_text(source, "mission file")
+    text = read_text(source, "mission file", max_bytes=MAX_MISSION_BYTES)
+    check_structure(text, source, "mission file")  # depth and number limits before YAML sees it
     try:
         data = yaml.safe_load(text)
+    except (RecursionError, ValueError, OverflowError) as error:
+        raise InputError(f"{source}: not a valid mission file: {' '.join(str(error).split())}") from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         problem = getattr(error, "problem", None) or str(error).splitlines()[0]

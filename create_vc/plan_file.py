@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from create_vc.errors import InputError
-from create_vc.files import read_text, write_atomic
+from create_vc.files import MAX_PLAN_BYTES, parse_json, read_text, write_atomic
 from create_vc.mission import Mission, mission_from_dict, mission_to_dict
 from create_vc.planner.trajectory import ArcSegment, LineSegment, Segment, TurnInPlace
 
@@ -315,14 +315,12 @@ def plan_from_dict(data: Any, source: str) -> PlanFile:
 def load_plan(path: str | os.PathLike[str]) -> PlanFile:
     """Read and validate a plan file; raises InputError (one line, naming file and field) on any problem."""
     source = os.fspath(path)
-    text = read_text(source, "plan file")
+    text = read_text(source, "plan file", max_bytes=MAX_PLAN_BYTES)
+    data = parse_json(text, source, "plan file")  # size, depth and number limits first (files.py)
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise InputError(
-            f"{source}: line {error.lineno}, column {error.colno}: not valid JSON: {error.msg}"
-        ) from None
-    return plan_from_dict(data, source)
+        return plan_from_dict(data, source)
+    except (OverflowError, RecursionError, ValueError) as error:  # e.g. a 400-digit number in a float field
+        raise InputError(f"{source}: not a valid plan file: {' '.join(str(error).split())}") from None
 
 
 def is_plan_file(path: str | os.PathLike[str]) -> bool:

@@ -8,8 +8,12 @@ from __future__ import annotations
 
 import sys
 
-from create_vc.cli.app import app, state
-from create_vc.errors import CreateVcError
+from create_vc.cli import signals as _signals  # isort: skip
+
+_signals.install_early()  # before the slow imports: a stop signal while starting is recorded, not lost
+
+from create_vc.cli.app import app, state  # noqa: E402
+from create_vc.errors import CreateVcError  # noqa: E402
 
 # Subcommand modules register themselves on `app` when imported (keep this list sorted).
 from create_vc.cli import decode  # noqa: E402,F401  isort: skip
@@ -25,6 +29,11 @@ __all__ = ["app", "main"]
 
 def main() -> None:
     """Console-script entry point: run the app, turning project errors into one-line messages."""
+    device_command = sys.argv[1:2] in (["run"], ["sensors"], ["upload"])
+    early = _signals.started(raising=not device_command)
+    if early is not None and not device_command:
+        print(f"create-vc: interrupted ({early}) while starting", file=sys.stderr)
+        sys.exit(130)
     try:
         app()
     except CreateVcError as error:
@@ -32,6 +41,8 @@ def main() -> None:
             raise
         print(f"create-vc: error: {error}", file=sys.stderr)
         sys.exit(error.exit_code)
-    except KeyboardInterrupt:
-        print("create-vc: interrupted", file=sys.stderr)
-        sys.exit(130)
+    except KeyboardInterrupt as error:
+        # A stop signal before a device command installed its own handling: nothing was sent yet.
+        name = getattr(error, "name", "SIGINT")
+        print(f"create-vc: interrupted ({name}); nothing was sent to the robot", file=sys.stderr)
+        sys.exit(0 if sys.argv[1:2] == ["sensors"] else 130)

@@ -13,6 +13,7 @@ from typing import Any
 import typer
 
 from create_vc.cli.app import app
+from create_vc.cli.signals import active, stops_on_signals
 from create_vc.errors import DeviceError, InputError, SafetyStop
 
 _MODELS = ("create1", "create2")
@@ -128,6 +129,7 @@ class _Progress:
 
 
 @app.command()
+@stops_on_signals(what="nothing was sent to the robot yet")
 def run(
     mission_or_plan: str = typer.Argument(..., help="Mission (.yaml, planned first) or plan file (.json)."),
     port: str | None = typer.Option(None, "--port", help="Serial device of the robot, e.g. /dev/ttyUSB0."),
@@ -218,6 +220,15 @@ def run(
                 obstacles=[[list(p) for p in o] for o in mission.world.obstacles],
                 samples=[[round(float(v), 5) for v in row] for row in plan["samples"]],
             )
+            truth: dict[str, str] = {}
+
+            def write_truth(run_log: Any) -> None:  # before the summary, which stays the last line
+                if serial_port is not None:
+                    truth["line"] = _write_truth(run_log, serial_port.sim, mission)
+
+            signals = active()
+            if signals is not None:
+                signals.raising = False  # from here the loop polls: no signal lands inside driver I/O
             result = execute(
                 create,
                 ref,
@@ -227,10 +238,12 @@ def run(
                 log=run_log,
                 progress=progress,
                 warn=progress.warn,
+                interrupted=signals.reason if signals is not None else None,
+                before_summary=write_truth,
             )
-            truth_line = None
-            if serial_port is not None:
-                truth_line = _write_truth(run_log, serial_port.sim, mission)
+            if signals is not None:
+                signals.handled = True  # the run's own result reports it
+            truth_line = truth.get("line")
     finally:
         progress.close()
     if result.exit_code == 0:

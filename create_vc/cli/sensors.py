@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from create_vc.cli.app import app
+from create_vc.cli.signals import StopSignals, active, stops_on_signals
 from create_vc.errors import InputError
 
 if TYPE_CHECKING:
@@ -55,11 +56,18 @@ def _stats_caption(stats: StreamStats) -> str:
     return f"frames {stats.frames}, corrupt {stats.corrupt_frames}, bytes skipped {stats.bytes_skipped}"
 
 
-def _watch(robot: Create, title: str, max_frames: int | None) -> None:
+def _watch(robot: Create, title: str, max_frames: int | None, signals: StopSignals | None) -> None:
+    """Stream and redraw until ``max_frames`` or a stop signal, polled once per frame (never raised inside
+    driver I/O or a redraw, so an early Ctrl-C cannot leave a half-closed session behind)."""
     from rich.live import Live
 
     from create_vc.driver import ALL_SENSORS_GROUP
 
+    def stopping() -> bool:
+        return signals is not None and signals.poll() is not None
+
+    if stopping():
+        return
     robot.start_stream([ALL_SENSORS_GROUP[robot.model]])
     frame = robot.read_frame()
     shown_at = frame.time_s
@@ -67,7 +75,7 @@ def _watch(robot: Create, title: str, max_frames: int | None) -> None:
     first = sensor_table(robot.model.value, frame.values, title, robot.stream_stats, robot.mode_offset)
     with Live(first, auto_refresh=False) as live:
         try:
-            while max_frames is None or count < max_frames:
+            while (max_frames is None or count < max_frames) and not stopping():
                 frame = robot.read_frame()
                 count += 1
                 if frame.time_s - shown_at >= 0.1 or count == max_frames:  # redraw at ~10 Hz
@@ -80,6 +88,7 @@ def _watch(robot: Create, title: str, max_frames: int | None) -> None:
 
 
 @app.command()
+@stops_on_signals(exit_code=0, raising=False, what="the robot was stopped and left in Passive")
 def sensors(
     port: str | None = typer.Option(None, "--port", help="Serial device or pyserial URL of the robot."),
     sim: bool = typer.Option(False, "--sim", help="Use the simulated robot (createsim://)."),
@@ -101,7 +110,7 @@ def sensors(
     title = f"{model} sensors on {'the simulator' if sim else port}"
     with Create(target, model=model, baud=baud) as robot:
         if watch:
-            _watch(robot, title, max_frames)
+            _watch(robot, title, max_frames, active())
         else:
             values = robot.read_all()
             Console().print(sensor_table(model, values, title, mode_offset=robot.mode_offset))

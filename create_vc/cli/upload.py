@@ -11,6 +11,7 @@ from typing import Any, Optional
 import typer
 
 from create_vc.cli.app import app
+from create_vc.cli.signals import stops_on_signals
 from create_vc.errors import DeviceError, InputError
 
 #: The simulated motors' acceleration (create_vc.sim.physics default), used for --sim unless overridden.
@@ -92,6 +93,7 @@ def _open_device(device: str) -> Any:
 
 
 @app.command()
+@stops_on_signals(what="the upload was abandoned; the robot was stopped and left in Passive unless playing")
 def upload(
     mission_or_plan: Path = typer.Argument(  # noqa: B008
         ..., help="Mission YAML (planned first) or plan JSON (used as is)."

@@ -311,6 +311,17 @@ class Create:
         self._check_no_stream("read_exact")
         return self._read_exact(size, wait_s)
 
+    def set_host_baud(self, baud: int) -> None:
+        """Change the host side's serial rate only (nothing is sent): link recovery (driver/stop.py) tries
+        the known bauds after a corrupted byte may have become a Baud (129) command on the robot."""
+        baud_code(baud)
+        self._check_open()
+        try:
+            self._port.baudrate = baud
+        except _PORT_ERRORS as error:
+            raise self._lost("setting the baud", error) from None
+        self.baud = baud
+
     def _check_no_stream(self, what: str) -> None:
         if self._streaming:
             raise RuntimeError(f"{what}() while a sensor stream runs: call stop_stream() first")

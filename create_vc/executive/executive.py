@@ -19,6 +19,7 @@ the braking monitor allowed.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import statistics
 import time
@@ -34,9 +35,11 @@ from create_vc.driver.frames import SensorFrame
 from create_vc.driver.motion import STOP as STOP_COMMAND
 from create_vc.driver.motion import DriveCommand, drive_command, drive_direct_command, spin_command
 from create_vc.driver.odometry import Pose2D
+from create_vc.driver.stop import StopCheck, verified_stop
 from create_vc.errors import CreateVcError, DeviceError
 from create_vc.executive.controller import Command, LoopContext, LoopState, StepResult, step
 from create_vc.executive.dither import WheelDither
+from create_vc.executive.echo import EchoCheck
 from create_vc.executive.governor import SpeedLimits
 from create_vc.executive.monitor import StopReason, frame_fault, odometry_jump
 from create_vc.executive.reference import ReferencePath
@@ -108,7 +111,7 @@ class RunResult:
                 f"{self.max_lateral_error_m * 1000:.1f} mm"
             )
         text = f"run stopped: {self.reason} {where}"
-        if self.stop_code == "connection":
+        if self.stop_code in ("connection", "unconfirmed") and "may still be moving" not in text:
             # The wheels keep the last command (oi_facts §7.5) and nothing can reach the robot any more.
             text += "; the robot may still be moving: switch it off"
         return text
@@ -249,12 +252,21 @@ def execute(
     log: RunLog | None = None,
     progress: Callable[[dict[str, Any]], None] | None = None,
     warn: Callable[[str], None] | None = None,
+    interrupted: Callable[[], str | None] | None = None,
+    before_summary: Callable[[RunLog], None] | None = None,
 ) -> RunResult:
     """Run the plan on ``create`` (not yet connected; this owns the session and closes it).
 
     Returns a RunResult; never raises once the loop runs: a fault, Ctrl-C or any exception in the loop
     stops the wheels and becomes a result with exit code 1 (a lost connection: 3). Before the loop, a robot
     that does not answer, refuses the mode or has a flat battery raises DeviceError (exit 3).
+    ``interrupted`` is polled once per frame: a stop reason (a signal, create_vc.cli.signals) ends the
+    run like Ctrl-C, from the loop rather than from inside driver I/O.
+
+    Every exit path that sent motion ends with the verified stop (driver/stop.py): the stop seen obeyed
+    in a checksummed frame, else link recovery, else exit 3 "the robot may still be moving". The log
+    gets an event for every stop reason, the stop commands, and a summary line last (also when the run
+    is refused before the loop); ``before_summary`` writes more lines (the simulator's truth) before it.
     """
     options = options or RunOptions()
     log = log or RunLog(None)
@@ -265,6 +277,8 @@ def execute(
     tracker = _Tracker(ref, mission, limits)
     result: RunResult
     in_loop = False
+    refused: BaseException | None = None
+    check: StopCheck | None = None
     try:
         create.connect()
         for w in _check_battery(create, log):
@@ -289,9 +303,10 @@ def execute(
             start_pose=list(create.pose),
         )
         in_loop = True
-        outcome = _loop(create, ctx, expected_mode, sender, tracker, log, progress)
+        outcome = _loop(create, ctx, expected_mode, sender, tracker, log, progress, interrupted)
         in_loop = False
         if outcome is None:  # goal reached
+            check = _verified_stop(create, log)  # before the song and Passive: the loop's last stop
             if options.song:
                 try:
                     create.define_song(GOAL_SONG_SLOT, GOAL_SONG)
@@ -301,39 +316,91 @@ def execute(
             create.passive()
             result = tracker.result(0, "goal reached", None, create.pose, warnings)
         else:
-            _safe_stop(create)
+            _safe_stop(create, log)
             result = tracker.result(outcome[0], outcome[1].detail, outcome[1].code, create.pose, warnings)
     except ConnectionLost as error:
-        _safe_stop(create)
+        _safe_stop(create, log)
         result = tracker.result(3, " ".join(str(error).split()), "connection", create.pose, warnings)
-    except KeyboardInterrupt:
-        _safe_stop(create)
-        result = tracker.result(1, "interrupted (Ctrl-C)", "interrupted", create.pose, warnings)
+    except KeyboardInterrupt as error:
+        _safe_stop(create, log)
+        reason = getattr(error, "reason", "interrupted (Ctrl-C)")  # a StopSignal names its signal
+        result = tracker.result(1, reason, "interrupted", create.pose, warnings)
     except Exception as error:
-        _safe_stop(create)
-        if not in_loop:
-            raise  # connect, mode or battery failures: DeviceError (exit 3) from the driver
+        _safe_stop(create, log)
         text = " ".join(str(error).split()) or "no message"
-        log.write("event", t=create.clock.now(), event="exception", traceback=traceback.format_exc())
-        result = tracker.result(
-            1, f"unexpected error ({type(error).__name__}: {text})", "exception", create.pose, warnings
-        )
+        if not in_loop:
+            # connect, mode or battery failures: DeviceError (exit 3) from the driver, re-raised after
+            # the summary line, so a refused run's log is complete too
+            refused = error
+            code = getattr(error, "exit_code", 3)
+            result = tracker.result(code, text, "refused", create.pose, warnings)
+        else:
+            log.write("event", t=create.clock.now(), event="exception", traceback=traceback.format_exc())
+            result = tracker.result(
+                1, f"unexpected error ({type(error).__name__}: {text})", "exception", create.pose, warnings
+            )
     except BaseException:
-        _safe_stop(create)
+        _safe_stop(create, log)
         raise
     finally:
+        if check is None and create.last_command is not None and not create.detached:
+            check = _verified_stop(create, log)  # every exit path that sent motion, exceptions included
         create.close()
+    if check is not None and not check.confirmed and result.stop_code != "connection":
+        result = dataclasses.replace(
+            result,
+            exit_code=3,
+            stop_code="unconfirmed",
+            reason=f"{result.reason}; the stop could not be confirmed (tried: {check.describe()})",
+        )
+    elif check is not None and not check.confirmed:
+        result = dataclasses.replace(result, reason=f"{result.reason} (tried: {check.describe()})")
+    if result.exit_code != 0:
+        log.write("event", t=create.clock.now(), event="stop", code=result.stop_code, detail=result.reason)
+    if before_summary is not None:
+        try:
+            before_summary(log)
+        except Exception:  # noqa: BLE001 - extra lines must never cost the summary
+            pass
     log.write("summary", **tracker.summary(result))
+    if refused is not None:
+        if check is not None and not check.confirmed:
+            raise DeviceError(f"{result.reason}; the robot may still be moving: switch it off") from None
+        raise refused
     return result
 
 
-def _safe_stop(create: Create) -> None:
-    """Stop the wheels, never raising (the port may be gone)."""
+def _verified_stop(create: Create, log: RunLog) -> StopCheck:
+    """The verified stop (driver/stop.py), its commands and outcome logged as events; never raises."""
+
+    def note(kind: str, fields: Any) -> None:
+        try:
+            now = create.clock.now()
+        except Exception:  # noqa: BLE001
+            now = None
+        log.write("event", **{"t": now, **dict(fields), "event": kind})
+
+    try:
+        return verified_stop(create, note)
+    except Exception as error:  # noqa: BLE001 - the outcome says what happened
+        return StopCheck(False, (f"the stop check failed: {type(error).__name__}: {error}",))
+
+
+def _safe_stop(create: Create, log: RunLog | None = None) -> None:
+    """Stop the wheels, never raising (the port may be gone); the stop command is logged."""
     try:
         if not create.closed:
             create.stop()
+            if log is not None:
+                log.write("event", t=create.clock.now(), event="stop_command", command="drive_direct 0 0")
     except Exception:  # noqa: BLE001 - close() tries again
         pass
+
+
+def _stop_now(create: Create, log: RunLog) -> None:
+    """The loop's stop for a fault: Drive Direct 0 at once, then logged."""
+    create.stop()
+    log.write("event", t=create.clock.now(), event="stop_command", command="drive_direct 0 0")
 
 
 def _loop(
@@ -344,29 +411,40 @@ def _loop(
     tracker: _Tracker,
     log: RunLog,
     progress: Callable[[dict[str, Any]], None] | None,
+    interrupted: Callable[[], str | None] | None = None,
 ) -> tuple[int, StopReason] | None:
     """The stream-clocked loop: None at the goal, else (exit code, reason) once the wheels are stopped."""
     state: LoopState | None = None
     previous_time: float | None = None
     previous_pose: tuple[float, float, float] | None = None
     gain = SpeedGain()
+    echo = EchoCheck()
     while True:
         try:
             frame: SensorFrame = create.read_frame()
         except StreamStalled as error:
-            create.stop()
+            _stop_now(create, log)
             tracker.note_stop_step(create.clock.now())
             return 1, StopReason("stream", f"lost sensor stream: {error}")
         t0 = time.thread_time()
         now = frame.time_s
         pose = tuple(create.pose)
         assert len(pose) == 3
-        fault = frame_fault(frame, expected_mode)
+        why = interrupted() if interrupted is not None else None
+        if why is not None:
+            _stop_now(create, log)
+            tracker.note_stop_step(now)
+            return 1, StopReason("interrupted", why)
+        # Safety decisions from checksummed data only: a Create 1 Query List reply (``queried``, no
+        # checksum) feeds the odometry (after the driver's plausibility check), never a stop or a mode.
+        fault = None if frame.queried else frame_fault(frame, expected_mode)
+        if fault is None and not frame.queried:
+            fault = echo.check(frame.values, now)
         dt = 0.015 if previous_time is None else max(now - previous_time, 1e-3)
         if fault is None and previous_pose is not None:
             fault = odometry_jump(previous_pose, pose, dt, 2.0 * ctx.limits.half_track_m)  # type: ignore[arg-type]
         if fault is not None:
-            create.stop()  # at once, before anything else
+            _stop_now(create, log)  # at once, before anything else
             tracker.note_stop_step(now)
             log.write(
                 "event",
@@ -383,6 +461,8 @@ def _loop(
         used_gain = gain.gain
         result: StepResult = step(state, now, pose, dt, ctx, used_gain)  # type: ignore[arg-type]
         command, sent = sender.send(result.command, now)
+        if sent:
+            echo.sent(command, now)
         gain.observe(
             _forward_travel(previous_pose, pose),  # type: ignore[arg-type]
             dt,
@@ -402,7 +482,7 @@ def _loop(
         if progress is not None:
             progress(tracker.progress())
         if result.fault is not None:
-            create.stop()
+            _stop_now(create, log)
             return 1, result.fault
         state = result.state
         previous_time, previous_pose = now, pose

@@ -2,7 +2,9 @@
 
 Line kinds (key ``kind``): ``header`` (plan and mission summary, the planned path and speed profile),
 ``step`` (one per loop step), ``event`` (phase changes, faults, warnings) and ``summary`` (the result).
-A log cut short by a crash simply has no summary line; ``create-vc report`` says so.
+Every run that opened the log ends it with the summary line, refusals before the loop included; a log
+cut short by a crash simply has no summary line; ``create-vc report`` says so. A failed write (a full
+disk) never stops the run's stop path: the log goes quiet instead.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ import json
 import math
 from pathlib import Path
 from typing import IO, Any
+
+from create_vc.errors import InputError
 
 FORMAT = "create-vc/run@1"
 
@@ -33,14 +37,23 @@ class RunLog:
         self.path = Path(path) if path is not None else None
         self._file: IO[str] | None = None
         if self.path is not None:
-            self._file = open(self.path, "w", encoding="utf-8")  # noqa: SIM115 - closed in close()
+            if self.path.is_dir():
+                raise InputError(f"--log {self.path}: is a folder; name a file for the run log")
+            try:
+                self._file = open(self.path, "w", encoding="utf-8")  # noqa: SIM115 - closed in close()
+            except OSError as error:
+                why = error.strerror or error
+                raise InputError(f"--log {self.path}: cannot write the run log ({why})") from None
 
     def write(self, kind: str, **fields: Any) -> None:
         """Append one line ``{"kind": kind, ...fields}`` and flush it to the OS."""
         if self._file is None:
             return
-        self._file.write(json.dumps(_clean({"kind": kind, **fields}), separators=(",", ":")) + "\n")
-        self._file.flush()
+        try:
+            self._file.write(json.dumps(_clean({"kind": kind, **fields}), separators=(",", ":")) + "\n")
+            self._file.flush()
+        except OSError:
+            self._file = None  # a full disk or a lost mount must not interrupt the stop path
 
     def close(self) -> None:
         if self._file is not None:

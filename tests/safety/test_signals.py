@@ -1,0 +1,116 @@
+"""SIGTERM, SIGHUP and SIGQUIT stop a real `create-vc` process like Ctrl-C: wheels stopped, one line."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.executive.test_executive_simruns import mission_paths, planned
+
+MISSION = mission_paths()[-2]  # the embedded two-box room (Create 2)
+
+
+@pytest.fixture(scope="module")
+def plan_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    _, plan, _ = planned(str(MISSION))
+    path = tmp_path_factory.mktemp("plan") / "plan.json"
+    path.write_text(json.dumps(plan))
+    return path
+
+
+def _wait_for(predicate, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.02)
+    raise AssertionError("timed out waiting")
+
+
+def _moving_steps(log: Path) -> int:
+    """Step lines with a forward command of at least 50 mm/s (the robot is really driving)."""
+    if not log.exists():
+        return 0
+    count = 0
+    for line in log.read_text().splitlines():
+        if '"kind":"step"' not in line:
+            continue
+        try:
+            cmd = json.loads(line)["cmd"]
+        except (ValueError, KeyError):
+            continue  # a line being written
+        speed = cmd.get("v_mm_s", (cmd.get("left_mm_s", 0) + cmd.get("right_mm_s", 0)) / 2)
+        count += abs(speed) >= 50
+    return count
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT])
+def test_a_stop_signal_during_a_realtime_run_stops_the_wheels(plan_file: Path, tmp_path: Path, sig) -> None:
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "create_vc", "run", str(plan_file), "--sim", "--realtime", "--quiet"]
+        + ["--log", str(log)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        _wait_for(lambda: _moving_steps(log) >= 20)
+        proc.send_signal(sig)
+        time.sleep(0.01)
+        proc.send_signal(sig)  # a second signal during the stop must not cut it short
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"interrupted ({sig.name})" in err
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    summary = next(line for line in lines if line["kind"] == "summary")
+    assert summary["stop_code"] == "interrupted" and summary["exit_code"] == 1
+    steps = [line for line in lines if line["kind"] == "step"]
+    last_step_t = steps[-1]["t"]
+    truth = next(line for line in lines if line["kind"] == "truth")
+    # Ground truth (simulator ticks): the wheels were turning before the signal and are at rest at the end.
+    trace = truth["trace"]
+    assert max(abs(row[4]) for row in trace) > 0.05
+    # The stop: commanded at once, then seen obeyed (packets 39-42 all 0 in a checksummed frame) within
+    # 0.1 s of the last step, and the summary is the log's last line.
+    events = [line for line in lines if line["kind"] == "event"]
+    assert any(e["event"] == "stop_command" for e in events)
+    confirmed = [e for e in events if e["event"] == "stop_confirmed"]
+    assert confirmed and confirmed[0]["t"] - last_step_t <= 0.1
+    assert lines[-1]["kind"] == "summary"
+
+
+@pytest.mark.parametrize("delay_s", [0.15, 0.4, 0.7, 1.2])
+def test_an_early_signal_in_sensors_watch_ends_cleanly(delay_s: float) -> None:
+    """The early-signal race: a signal while the program starts (imports, connect, first frame) ends the
+    watch like Ctrl-C does later: exit 0, no traceback, no hang. (Fixed delays are the point here: they
+    land in the different start-up phases; the output goes to a pipe, so there is nothing to wait for.)"""
+    env = {**os.environ, "COLUMNS": "160"}
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "create_vc", "sensors", "--sim", "--watch"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        time.sleep(delay_s)
+        proc.send_signal(sig)
+        try:
+            _, err = proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 0, (sig, delay_s, err)
+        assert "Traceback" not in err and err.count("\n") <= 1, err
