@@ -36,10 +36,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
 from test_executive_sim import IMPERFECT, SLIP, VISIBLE, slip_drift_sigma_m  # noqa: E402
-from tests.executive.test_executive_simruns import mission_paths, planned, run_on_sim  # noqa: E402
 
 from create_vc.executive import RunOptions, TrackingGains  # noqa: E402
 from firmware_protocol import geometry  # noqa: E402
+from tests.executive.test_executive_simruns import mission_paths, planned, run_on_sim  # noqa: E402
 
 GOAL_M = 0.03
 GOAL_RATIO = 5.0
