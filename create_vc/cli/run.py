@@ -39,6 +39,9 @@ def load_run_input(path: Path, cost: str = "exact") -> tuple[Any, dict[str, Any]
         raise InputError(f"{path}: no such file; give a mission (.yaml) or a plan (.json)")
     if is_plan_file(path):
         plan_file = load_plan(path)
+        from create_vc.plan_check import recertify_plan_file
+
+        recertify_plan_file(plan_file)  # the certificate is never taken on trust: re-certified here
         certificate = plan_file.certificate or {}
         if not certificate.get("ok", False):
             raise InputError(f"{path}: certificate: the plan is not certified safe (ok is false); re-plan it")
@@ -148,6 +151,9 @@ def run(
         None, "--wheel-scale", help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel."
     ),
     no_correction: bool = typer.Option(False, "--no-correction", help="Open loop (no tracking feedback)."),
+    check_mission: str | None = typer.Option(
+        None, "--mission", help="Check a plan file against this mission (the map you have now); drive on it."
+    ),
 ) -> None:
     """Drive a plan on the robot: Safe mode, align, track with the braking monitor, stop at the goal."""
     if (port is None) == (not sim):
@@ -166,6 +172,8 @@ def run(
     from create_vc.planner.workspace import Workspace
 
     mission, plan, how = load_run_input(source)
+    if check_mission is not None:
+        mission = _check_against(source, how, check_mission)
     ref = ReferencePath.from_plan_dict(plan, source=str(source))
     robot_model = model or mission.robot.model
     if robot_model != mission.robot.model:
@@ -254,6 +262,19 @@ def run(
     if result.exit_code == 3:
         raise DeviceError(result.message())
     raise SafetyStop(result.message())
+
+
+def _check_against(source: Path, how: str, mission_path: str) -> Any:
+    """``--mission``: re-certify the plan file against the mission given (its map and robot); that mission."""
+    from create_vc.mission import load_mission
+    from create_vc.plan_check import recertify_plan_file
+    from create_vc.plan_file import load_plan
+
+    if how != "plan file":
+        raise InputError("--mission checks a plan file (.json); a mission file is planned on its own map")
+    mission = load_mission(mission_path)
+    recertify_plan_file(load_plan(source), mission)
+    return mission
 
 
 def _open_sim(
