@@ -174,6 +174,7 @@ class Create:
         self._last_frame_s = 0.0
         self._stall_grace_s = 0.0  # extra wait for the first frame after a Stream or Resume request
         self._old_stats = ParserStats()
+        self._stream_mode_raw: int | None = None  # packet 35 of the last checksummed stream frame
         # Odometry bookkeeping: clock time of the last reading fed to it.
         self._odometry_time_s: float | None = None
         self._frames_consecutive = False  # the last odometry reading was a frame of the running stream
@@ -222,7 +223,7 @@ class Create:
             self._flush_input()
             self._write(commands.query_list(self.model, [35]))
             data = self._read_exact(1)
-            if len(data) == 1 and self._modes.decode(data[0]) is not None:
+            if len(data) == 1 and self._modes.decode(data[0], checked=False) is not None:
                 raw = data[0]
                 break
         if raw is None:
@@ -331,7 +332,7 @@ class Create:
     def mode(self) -> Mode:
         """The robot's OI mode from packet 35, corrected for the +1 report of some 6xx firmware."""
         raw = self._mode_raw()
-        mode = self._modes.decode(raw)
+        mode = self._modes.decode(raw, checked=False)
         if mode is None:
             raise ModeError(f"robot on {self.port_name} reported OI mode value {raw}, which is no mode")
         return mode
@@ -360,7 +361,7 @@ class Create:
             raw = self._mode_raw()
         else:
             raw = first_raw
-        if self._modes.decode(raw) == expected:
+        if self._modes.decode(raw, checked=False) == expected:
             return
         suspect = self._modes.suspects_offset(raw, expected)
         # Re-send once: a lost byte or a slow mode change looks like a mismatch on the first read.
@@ -369,7 +370,7 @@ class Create:
         second = self._mode_raw()
         if suspect and second == raw:
             self._modes.confirm_offset()  # two consistent expected+1 reports: +1 firmware (modes.py)
-        seen = self._modes.decode(second)
+        seen = self._modes.decode(second, checked=False)
         if seen == expected:
             return
         seen_text = seen.name.capitalize() if seen is not None else f"invalid value {second}"
@@ -613,6 +614,9 @@ class Create:
             if values is None
             else tuple(p for p in counters if not self._plausible(p, values[p], since[p]))
         )
+        last_mode = self._stream_mode_raw
+        if values is not None and last_mode is not None and 35 in values and values[35] != last_mode:
+            bad = counters  # the reply (no checksum) disagrees with the last checksummed frame: corrupt
         if bad:
             self.odometry_reads_rejected += 1
             self.odometry.skip_read(dt, bad)  # the robot reset those counters: keep the prediction
@@ -623,7 +627,9 @@ class Create:
         if values is None:
             return
         self.odometry_reads += 1
-        self._absorb({pid: v for pid, v in values.items() if pid not in bad}, read_time_s=stamp)
+        # Only the counters feed the odometry: the reply's copies of the safety packets (mode, bumps,
+        # cliffs) have no checksum, so they are no grounds for any decision (the executive skips them).
+        self._absorb({pid: values[pid] for pid in counters if pid not in bad}, read_time_s=stamp)
         self._pending.append(
             SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset, queried=True)
         )
@@ -725,6 +731,7 @@ class Create:
                 values = frame.values
                 if 35 in values:
                     self._modes.decode(values[35])  # a raw 4 latches the +1 correction
+                    self._stream_mode_raw = values[35]
                 self._pending.append(SensorFrame(time_s=now, values=values, mode_offset=self._modes.offset))
                 self._absorb(values, now)
             self._tick_s = now - self._frame_bytes * 10.0 / self.baud
@@ -766,7 +773,9 @@ class Create:
             if pid in values:
                 self._counters_read_s[pid] = now
         if 35 in values:
-            mode = self._modes.decode(values[35])
+            # Called for one-shot replies (no checksum): a lone corrupted 4 must not latch the +1 mode
+            # workaround (stream frames were decoded, checksummed, in _parse already).
+            mode = self._modes.decode(values[35], checked=stream_frame)
             if mode in (Mode.OFF, Mode.PASSIVE):
                 self.odometry.command(0.0, 0.0)  # the firmware stops the wheels in Passive
         dead_reckon = stream_frame and self._odometry_read_due_s is not None and not Odometry.uses(values)

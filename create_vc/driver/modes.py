@@ -28,20 +28,31 @@ class ModeReader:
     def __init__(self, workaround: bool | None = None) -> None:
         self.workaround = workaround
         self._offset = 1 if workaround else 0
+        self._unchecked_four = False  # the last unchecksummed report was a raw 4
 
     @property
     def offset(self) -> int:
         """The correction currently applied (0 or 1)."""
         return self._offset
 
-    def decode(self, raw: int) -> Mode | None:
-        """The corrected mode for a raw report, or None if the value cannot be a mode."""
+    def decode(self, raw: int, checked: bool = True) -> Mode | None:
+        """The corrected mode for a raw report, or None if the value cannot be a mode.
+
+        ``checked``: the report came in a checksummed stream frame. An unchecksummed one (a Query List
+        or Sensors reply, where one corrupted byte reads as 4) latches the offset only when the previous
+        unchecksummed report was a raw 4 too (two agreeing reads); until then a lone 4 is no mode.
+        """
         if not 0 <= raw <= _MAX_RAW:
             return None
         if raw == _MAX_RAW:
             if self.workaround is False:
                 return None
+            if not checked and self._offset == 0 and not self._unchecked_four:
+                self._unchecked_four = True
+                return None
             self._offset = 1
+        if not checked:
+            self._unchecked_four = raw == _MAX_RAW
         if raw == 0:
             return Mode.OFF
         return Mode(raw - self._offset)

@@ -265,8 +265,10 @@ def execute(
 
     Every exit path that sent motion ends with the verified stop (driver/stop.py): the stop seen obeyed
     in a checksummed frame, else link recovery, else exit 3 "the robot may still be moving". The log
-    gets an event for every stop reason, the stop commands, and a summary line last (also when the run
-    is refused before the loop); ``before_summary`` writes more lines (the simulator's truth) before it.
+    gets an event for every stop reason (``fault`` or ``stop``) and each stop command of the loop
+    (``stop_command``); the summary line comes last (also when the run is refused before the loop) and
+    holds the stop commands sent after the loop and the verified stop's outcome (``stop``);
+    ``before_summary`` writes more lines (the simulator's truth) before it.
     """
     options = options or RunOptions()
     log = log or RunLog(None)
@@ -279,6 +281,7 @@ def execute(
     in_loop = False
     refused: BaseException | None = None
     check: StopCheck | None = None
+    stops: list[dict[str, Any]] = []  # the stop commands after the loop and the verified stop's steps
     try:
         create.connect()
         for w in _check_battery(create, log):
@@ -306,7 +309,7 @@ def execute(
         outcome = _loop(create, ctx, expected_mode, sender, tracker, log, progress, interrupted)
         in_loop = False
         if outcome is None:  # goal reached
-            check = _verified_stop(create, log)  # before the song and Passive: the loop's last stop
+            check = _verified_stop(create, stops)  # before the song and Passive: the loop's last stop
             if options.song:
                 try:
                     create.define_song(GOAL_SONG_SLOT, GOAL_SONG)
@@ -316,17 +319,19 @@ def execute(
             create.passive()
             result = tracker.result(0, "goal reached", None, create.pose, warnings)
         else:
-            _safe_stop(create, log)
+            _safe_stop(create, stops)
             result = tracker.result(outcome[0], outcome[1].detail, outcome[1].code, create.pose, warnings)
     except ConnectionLost as error:
-        _safe_stop(create, log)
+        _safe_stop(create, stops)
         result = tracker.result(3, " ".join(str(error).split()), "connection", create.pose, warnings)
+        _stop_event(create, log, "connection", result.reason)
     except KeyboardInterrupt as error:
-        _safe_stop(create, log)
+        _safe_stop(create, stops)
         reason = getattr(error, "reason", "interrupted (Ctrl-C)")  # a StopSignal names its signal
         result = tracker.result(1, reason, "interrupted", create.pose, warnings)
+        _stop_event(create, log, "interrupted", reason)
     except Exception as error:
-        _safe_stop(create, log)
+        _safe_stop(create, stops)
         text = " ".join(str(error).split()) or "no message"
         if not in_loop:
             # connect, mode or battery failures: DeviceError (exit 3) from the driver, re-raised after
@@ -334,17 +339,18 @@ def execute(
             refused = error
             code = getattr(error, "exit_code", 3)
             result = tracker.result(code, text, "refused", create.pose, warnings)
+            _stop_event(create, log, "refused", text)
         else:
             log.write("event", t=create.clock.now(), event="exception", traceback=traceback.format_exc())
             result = tracker.result(
                 1, f"unexpected error ({type(error).__name__}: {text})", "exception", create.pose, warnings
             )
     except BaseException:
-        _safe_stop(create, log)
+        _safe_stop(create, stops)
         raise
     finally:
         if check is None and create.last_command is not None and not create.detached:
-            check = _verified_stop(create, log)  # every exit path that sent motion, exceptions included
+            check = _verified_stop(create, stops)  # every exit path that sent motion, exceptions included
         create.close()
     if check is not None and not check.confirmed and result.stop_code != "connection":
         result = dataclasses.replace(
@@ -355,14 +361,19 @@ def execute(
         )
     elif check is not None and not check.confirmed:
         result = dataclasses.replace(result, reason=f"{result.reason} (tried: {check.describe()})")
-    if result.exit_code != 0:
-        log.write("event", t=create.clock.now(), event="stop", code=result.stop_code, detail=result.reason)
     if before_summary is not None:
         try:
             before_summary(log)
         except Exception:  # noqa: BLE001 - extra lines must never cost the summary
             pass
-    log.write("summary", **tracker.summary(result))
+    summary = tracker.summary(result)
+    summary["stop"] = {
+        "confirmed": None if check is None else check.confirmed,
+        "confirmed_at": None if check is None else check.confirmed_at_s,
+        "tried": [] if check is None else list(check.tried),
+        "steps": stops,  # every stop command sent after the loop, and the verified stop's outcome
+    }
+    log.write("summary", **summary)
     if refused is not None:
         if check is not None and not check.confirmed:
             raise DeviceError(f"{result.reason}; the robot may still be moving: switch it off") from None
@@ -370,15 +381,23 @@ def execute(
     return result
 
 
-def _verified_stop(create: Create, log: RunLog) -> StopCheck:
-    """The verified stop (driver/stop.py), its commands and outcome logged as events; never raises."""
+def _stop_event(create: Create, log: RunLog, code: str, detail: str) -> None:
+    """The event of a stop reason the loop did not log itself (a lost port, a signal, a refusal)."""
+    log.write("event", t=_now(create), event="stop", code=code, detail=detail)
+
+
+def _now(create: Create) -> float | None:
+    try:
+        return float(create.clock.now())
+    except Exception:  # noqa: BLE001 - a clock behind a dead port
+        return None
+
+
+def _verified_stop(create: Create, stops: list[dict[str, Any]]) -> StopCheck:
+    """The verified stop (driver/stop.py), its commands and outcome recorded in ``stops``; never raises."""
 
     def note(kind: str, fields: Any) -> None:
-        try:
-            now = create.clock.now()
-        except Exception:  # noqa: BLE001
-            now = None
-        log.write("event", **{"t": now, **dict(fields), "event": kind})
+        stops.append({"t": _now(create), **dict(fields), "step": kind})
 
     try:
         return verified_stop(create, note)
@@ -386,13 +405,13 @@ def _verified_stop(create: Create, log: RunLog) -> StopCheck:
         return StopCheck(False, (f"the stop check failed: {type(error).__name__}: {error}",))
 
 
-def _safe_stop(create: Create, log: RunLog | None = None) -> None:
-    """Stop the wheels, never raising (the port may be gone); the stop command is logged."""
+def _safe_stop(create: Create, stops: list[dict[str, Any]] | None = None) -> None:
+    """Stop the wheels, never raising (the port may be gone); the stop command is recorded."""
     try:
         if not create.closed:
             create.stop()
-            if log is not None:
-                log.write("event", t=create.clock.now(), event="stop_command", command="drive_direct 0 0")
+            if stops is not None:
+                stops.append({"t": _now(create), "step": "stop_command", "command": "drive_direct 0 0"})
     except Exception:  # noqa: BLE001 - close() tries again
         pass
 
@@ -425,7 +444,9 @@ def _loop(
         except StreamStalled as error:
             _stop_now(create, log)
             tracker.note_stop_step(create.clock.now())
-            return 1, StopReason("stream", f"lost sensor stream: {error}")
+            reason = StopReason("stream", f"lost sensor stream: {error}")
+            log.write("event", t=create.clock.now(), event="fault", code=reason.code, detail=reason.detail)
+            return 1, reason
         t0 = time.thread_time()
         now = frame.time_s
         pose = tuple(create.pose)
@@ -434,6 +455,7 @@ def _loop(
         if why is not None:
             _stop_now(create, log)
             tracker.note_stop_step(now)
+            log.write("event", t=now, event="stop", code="interrupted", detail=why)
             return 1, StopReason("interrupted", why)
         # Safety decisions from checksummed data only: a Create 1 Query List reply (``queried``, no
         # checksum) feeds the odometry (after the driver's plausibility check), never a stop or a mode.
@@ -483,6 +505,7 @@ def _loop(
             progress(tracker.progress())
         if result.fault is not None:
             _stop_now(create, log)
+            log.write("event", t=now, event="fault", code=result.fault.code, detail=result.fault.detail)
             return 1, result.fault
         state = result.state
         previous_time, previous_pose = now, pose

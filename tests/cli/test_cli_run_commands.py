@@ -45,7 +45,8 @@ def test_run_a_plan_file_on_the_sim_then_report(monkeypatch, capsys, tmp_path: P
     assert "ETA" in err  # the plain progress lines on a non-tty
     lines = [json.loads(line) for line in log.read_text().splitlines()]
     kinds = [line["kind"] for line in lines]
-    assert kinds[0] == "header" and "step" in kinds and "summary" in kinds and kinds[-1] == "truth"
+    assert kinds[0] == "header" and "step" in kinds and "summary" in kinds and "truth" in kinds
+    assert kinds[-1] == "summary"  # issue 12: the summary is the last line, after the simulator's truth
     step = next(line for line in lines if line["kind"] == "step" and line["phase"] == "track")
     assert {
         "t",

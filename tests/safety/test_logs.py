@@ -34,8 +34,8 @@ def test_goal_run_ends_with_the_summary_after_the_truth(monkeypatch, capsys, tmp
     assert code == 0, err
     assert lines[-1]["kind"] == "summary" and lines[-1]["exit_code"] == 0
     assert any(line["kind"] == "truth" for line in lines)
-    events = [e["event"] for e in _events(lines)]
-    assert "stop_command" in events and "stop_confirmed" in events
+    stop = lines[-1]["stop"]
+    assert stop["confirmed"] is True and any(step["step"] == "stop_confirmed" for step in stop["steps"])
 
 
 def test_battery_refusal_has_a_summary(monkeypatch, capsys, tmp_path: Path) -> None:
@@ -43,6 +43,7 @@ def test_battery_refusal_has_a_summary(monkeypatch, capsys, tmp_path: Path) -> N
     assert code == 3 and "battery" in err and err.count("\n") == 1, err
     assert lines[0]["kind"] == "header"
     assert lines[-1]["kind"] == "summary" and lines[-1]["exit_code"] == 3 and "battery" in lines[-1]["reason"]
+    assert any(e["event"] == "stop" and e["code"] == "refused" for e in _events(lines))
 
 
 def test_no_answer_at_connect_has_a_summary(monkeypatch, capsys, tmp_path: Path) -> None:
@@ -56,12 +57,13 @@ def test_stream_loss_logs_its_stop_event_and_the_stop_commands(monkeypatch, caps
     code, err, lines = run_logged(monkeypatch, capsys, tmp_path, "--sim-opts", "stop_stream_at=5")
     assert code == 1 and "lost sensor stream" in err, err
     events = _events(lines)
-    stop = [e for e in events if e["event"] == "stop"]
+    stop = [e for e in events if e["event"] == "fault"]
     assert stop and stop[0]["code"] == "stream" and "lost sensor stream" in stop[0]["detail"]
     assert any(e["event"] == "stop_command" for e in events)
     # The stop is confirmed from a frame of a restarted stream (the old one stopped at 5 s).
-    assert any(e["event"] == "stop_confirmed" for e in events)
-    assert lines[-1]["kind"] == "summary" and lines[-1]["stop_code"] == "stream"
+    summary = lines[-1]
+    assert summary["kind"] == "summary" and summary["stop_code"] == "stream"
+    assert summary["stop"]["confirmed"] is True
 
 
 @pytest.mark.parametrize("fault", ["cliff_at=4", "wheel_drop_at=4"])
@@ -69,6 +71,6 @@ def test_every_fault_stop_has_an_event(monkeypatch, capsys, tmp_path: Path, faul
     code, err, lines = run_logged(monkeypatch, capsys, tmp_path, "--sim-opts", fault)
     assert code == 1, err
     events = _events(lines)
-    assert any(e["event"] == "stop" for e in events)
+    assert any(e["event"] in ("fault", "stop") for e in events)
     assert any(e["event"] == "stop_command" for e in events)
-    assert lines[-1]["kind"] == "summary"
+    assert lines[-1]["kind"] == "summary" and lines[-1]["stop"]["confirmed"] is True

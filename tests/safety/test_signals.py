@@ -86,9 +86,10 @@ def test_a_stop_signal_during_a_realtime_run_stops_the_wheels(plan_file: Path, t
     # 0.1 s of the last step, and the summary is the log's last line.
     events = [line for line in lines if line["kind"] == "event"]
     assert any(e["event"] == "stop_command" for e in events)
-    confirmed = [e for e in events if e["event"] == "stop_confirmed"]
-    assert confirmed and confirmed[0]["t"] - last_step_t <= 0.1
+    assert any(e["event"] == "stop" and e["code"] == "interrupted" for e in events)
     assert lines[-1]["kind"] == "summary"
+    stop = lines[-1]["stop"]
+    assert stop["confirmed"] is True and stop["confirmed_at"] - last_step_t <= 0.1
 
 
 @pytest.mark.parametrize("delay_s", [0.15, 0.4, 0.7, 1.2])
