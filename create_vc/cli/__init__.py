@@ -29,20 +29,30 @@ __all__ = ["app", "main"]
 
 def main() -> None:
     """Console-script entry point: run the app, turning project errors into one-line messages."""
-    device_command = sys.argv[1:2] in (["run"], ["sensors"], ["upload"])
+    command = next((arg for arg in sys.argv[1:] if not arg.startswith("-")), None)
+    device_command = command in ("run", "sensors", "upload")
     early = _signals.started(raising=not device_command)
     if early is not None and not device_command:
-        print(f"create-vc: interrupted ({early}) while starting", file=sys.stderr)
+        _say(f"create-vc: interrupted ({early}) while starting")
         sys.exit(130)
     try:
         app()
     except CreateVcError as error:
         if state.debug:
             raise
-        print(f"create-vc: error: {error}", file=sys.stderr)
+        _say(f"create-vc: error: {error}")
         sys.exit(error.exit_code)
     except KeyboardInterrupt as error:
         # A stop signal before a device command installed its own handling: nothing was sent yet.
         name = getattr(error, "name", "SIGINT")
-        print(f"create-vc: interrupted ({name}); nothing was sent to the robot", file=sys.stderr)
-        sys.exit(0 if sys.argv[1:2] == ["sensors"] else 130)
+        _say(f"create-vc: interrupted ({name}); nothing was sent to the robot")
+        sys.exit(0 if command == "sensors" else 130)
+
+
+def _say(line: str) -> None:
+    """One line on stderr; a terminal gone with a dropped SSH session (SIGHUP) must not turn the exit
+    code into a traceback's."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass

@@ -115,3 +115,61 @@ def test_an_early_signal_in_sensors_watch_ends_cleanly(delay_s: float) -> None:
                 proc.kill()
         assert proc.returncode == 0, (sig, delay_s, err)
         assert "Traceback" not in err and err.count("\n") <= 1, err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_a_stop_signal_during_a_run_over_a_pty_stops_the_wheels(plan_file: Path, tmp_path: Path, sig) -> None:
+    """`create-vc sim` on a pseudo-terminal, `create-vc run --port` on it: after the signal the encoders
+    (read straight from the pty, no driver) no longer move, and the stop was confirmed within 0.1 s."""
+    import serial
+    import yaml
+
+    mission = tmp_path / "mission.yaml"
+    mission.write_text(yaml.safe_dump(json.loads(plan_file.read_text())["mission"]))
+    server = subprocess.Popen(
+        [sys.executable, "-m", "create_vc", "sim", "--mission", str(mission)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    log = tmp_path / "run.jsonl"
+    try:
+        assert server.stdout is not None
+        device = server.stdout.readline().strip()
+        assert device.startswith("/dev/"), device
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "create_vc", "run", str(plan_file), "--port", device, "--quiet"]
+            + ["--log", str(log)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            _wait_for(lambda: _moving_steps(log) >= 20)
+            proc.send_signal(sig)
+            _, err = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 1, err
+        assert err.count("\n") == 1 and f"interrupted ({sig.name})" in err
+        lines = [json.loads(line) for line in log.read_text().splitlines()]
+        last_step_t = [line for line in lines if line["kind"] == "step"][-1]["t"]
+        stop = lines[-1]["stop"]
+        assert lines[-1]["kind"] == "summary" and stop["confirmed"] is True
+        assert stop["confirmed_at"] - last_step_t <= 0.1
+        # Ground truth from the robot itself: encoders 43/44 read twice, 0.3 s apart, do not change.
+        with serial.Serial(device, 115200, timeout=0.5) as port:
+            readings = []
+            for _ in range(2):
+                port.reset_input_buffer()
+                port.write(bytes([149, 2, 43, 44]))
+                readings.append(port.read(4))
+                time.sleep(0.3)
+        assert len(readings[0]) == 4 and readings[0] == readings[1], readings
+    finally:
+        server.send_signal(signal.SIGINT)
+        try:
+            server.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            server.kill()
