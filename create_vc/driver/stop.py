@@ -29,8 +29,10 @@ from firmware_protocol.models import BAUD_CODES, DEFAULT_BAUD
 
 #: Packets that show what the robot obeys: requested velocity, radius, right and left wheel (OI 39-42).
 OBEYED_IDS = (39, 40, 41, 42)
-#: The stream a confirmation reads when the running one lacks 39-42: mode plus 39-42 (11 bytes a frame).
-CONFIRM_STREAM_IDS = (35, 39, 40, 41, 42)
+#: The stream a confirmation reads when none runs (or the running one lacks 39-42): mode plus 39-42, and
+#: 19/20, so that a Create 1 stream is not "sparse" (its start would first query 19/20, a reply a
+#: damaged link may not give; the counters are no longer needed once stopping). 17 bytes a frame.
+CONFIRM_STREAM_IDS = (35, 39, 40, 41, 42, 19, 20)
 #: Frames to wait for the stop to show (the command in flight and the robot's 15 ms cycle: 2 suffice on
 #: a good link; a USB adapter's batching may hold a few more).
 CONFIRM_FRAMES = 8
@@ -52,8 +54,20 @@ class StopCheck:
     confirmed_at_s: float | None = None
 
     def describe(self) -> str:
-        """What was tried, for the one-line message of an unconfirmed stop."""
-        return "; ".join(self.tried) if self.tried else "nothing could be sent"
+        """What was tried, in a few words for the one-line message (the full list is in ``tried``)."""
+        if not self.tried:
+            return "nothing could be sent"
+        recoveries = [step for step in self.tried if "fill bytes" in step]
+        rates = {step.split(" baud")[0].split()[-1] for step in recoveries if " baud" in step}
+        bauds = sorted(rates, key=int)
+        text = self.tried[0]
+        if recoveries:
+            text += f", then {len(recoveries)} link recoveries (fill bytes, Start, Safe, Drive Direct 0"
+            text += f"; at {', '.join(bauds)} baud)" if bauds else ")"
+        failures = [step for step in self.tried if "failed" in step or step.startswith("lost")]
+        if failures:
+            text += f"; last failure: {failures[-1]}"
+        return text
 
 
 def obeys_stop(values: Mapping[int, int]) -> bool:
@@ -132,7 +146,7 @@ def _attempt(
     """One recovery step; a StopCheck if confirmed, None otherwise (a lost port is noted in ``tried``)."""
     what = f"{fill} fill bytes, Start, Safe, Drive Direct 0"
     if other_baud is not None:
-        what = f"at {other_baud} baud: Start, Baud {home}, then {what}"
+        what = f"from {other_baud} baud: Start, Baud {home}, then {what}"
     try:
         if create.streaming:
             create.stop_stream()
@@ -148,14 +162,14 @@ def _attempt(
         )
         create.clock.sleep(0.03 + fill * 10.0 / home)
         note("stop_command", {"command": what, "baud": create.baud})
-        tried.append(what)
+        tried.append(f"{what} at {create.baud} baud")
         at = confirm_stop(create)
         if at is not None:
             return _confirmed(tried, at, note)
     except ConnectionLost as error:
         tried.append(f"lost the port during recovery: {error}")
     except (CreateVcError, RuntimeError, ValueError) as error:
-        tried.append(f"{what} failed: {error}")
+        tried.append(f"{what} failed: {' '.join(str(error).split())}")
     return None
 
 
