@@ -66,8 +66,8 @@ def _watch(robot: Create, title: str, max_frames: int | None, signals: StopSigna
     def stopping() -> bool:
         return signals is not None and signals.poll() is not None
 
-    if stopping():
-        return
+    # Even after an early signal the first frame is read and shown (one table, ~50 ms): the watch ends
+    # the same way whenever the signal comes.
     robot.start_stream([ALL_SENSORS_GROUP[robot.model]])
     frame = robot.read_frame()
     shown_at = frame.time_s
