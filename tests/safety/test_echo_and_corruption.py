@@ -86,6 +86,7 @@ def test_verified_stop_says_so_when_the_robot_is_gone() -> None:
     port.clock.sleep(0.6)
     check = verified_stop(create)
     assert not check.confirmed and check.tried
+    assert check.describe().startswith("Drive Direct 0") and "lost" in check.describe()
     create.close()
 
 
