@@ -8,8 +8,12 @@ from __future__ import annotations
 
 import sys
 
-from create_vc.cli.app import app, state
-from create_vc.errors import CreateVcError
+from create_vc.cli import signals as _signals  # isort: skip
+
+_signals.install_early()  # before the slow imports: a stop signal while starting is recorded, not lost
+
+from create_vc.cli.app import app, state  # noqa: E402
+from create_vc.errors import CreateVcError  # noqa: E402
 
 # Subcommand modules register themselves on `app` when imported (keep this list sorted).
 from create_vc.cli import decode  # noqa: E402,F401  isort: skip
@@ -26,13 +30,30 @@ __all__ = ["app", "main"]
 
 def main() -> None:
     """Console-script entry point: run the app, turning project errors into one-line messages."""
+    command = next((arg for arg in sys.argv[1:] if not arg.startswith("-")), None)
+    device_command = command in ("run", "sensors", "upload")
+    early = _signals.started(raising=not device_command)
+    if early is not None and not device_command:
+        _say(f"create-vc: interrupted ({early}) while starting")
+        sys.exit(130)
     try:
         app()
     except CreateVcError as error:
         if state.debug:
             raise
-        print(f"create-vc: error: {error}", file=sys.stderr)
+        _say(f"create-vc: error: {error}")
         sys.exit(error.exit_code)
-    except KeyboardInterrupt:
-        print("create-vc: interrupted", file=sys.stderr)
-        sys.exit(130)
+    except KeyboardInterrupt as error:
+        # A stop signal before a device command installed its own handling: nothing was sent yet.
+        name = getattr(error, "name", "SIGINT")
+        _say(f"create-vc: interrupted ({name}); nothing was sent to the robot")
+        sys.exit(0 if command == "sensors" else 130)
+
+
+def _say(line: str) -> None:
+    """One line on stderr; a terminal gone with a dropped SSH session (SIGHUP) must not turn the exit
+    code into a traceback's."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import typer
 
 from create_vc.cli.app import app
+from create_vc.cli.signals import active, stops_on_signals
 from create_vc.errors import DeviceError, InputError, SafetyStop
 
 if TYPE_CHECKING:
@@ -59,7 +60,11 @@ def load_run_input(path: Path, cost: str = "exact") -> RunInput:
         raise InputError(f"{path}: no such file; give a mission (.yaml) or a plan (.json)")
     if is_plan_file(path):
         plan_file = load_plan(path)
-        if not plan_file.certificate.get("ok", False):
+        from create_vc.plan_check import recertify_plan_file
+
+        recertify_plan_file(plan_file)  # the certificate is never taken on trust: re-certified here
+        certificate = plan_file.certificate or {}
+        if not certificate.get("ok", False):
             raise InputError(f"{path}: certificate: the plan is not certified safe (ok is false); re-plan it")
         return RunInput(plan_file, "plan file")
     from create_vc.mission import load_mission
@@ -148,6 +153,7 @@ class _Progress:
 
 
 @app.command()
+@stops_on_signals(what="nothing was sent to the robot yet")
 def run(
     mission_or_plan: str = typer.Argument(..., help="Mission (.yaml, planned first) or plan file (.json)."),
     port: str | None = typer.Option(None, "--port", help="Serial device of the robot, e.g. /dev/ttyUSB0."),
@@ -175,6 +181,9 @@ def run(
         "--remainder",
         help="Create 1: whether its firmware keeps (keep) or drops (drop) the fraction of packets 19/20.",
     ),
+    check_mission: str | None = typer.Option(
+        None, "--mission", help="Check a plan file against this mission (the map you have now); drive on it."
+    ),
 ) -> None:
     """Drive a plan on the robot: Safe mode, align, track with the braking monitor, stop at the goal."""
     if (port is None) == (not sim):
@@ -196,6 +205,8 @@ def run(
 
     run_input = load_run_input(source)
     mission, plan, how = run_input.mission, run_input.plan, run_input.how
+    if check_mission is not None:
+        mission = _check_against(source, how, check_mission)
     ref = ReferencePath.from_plan(plan)
     robot_model = model or mission.robot.model
     if robot_model != mission.robot.model:
@@ -254,6 +265,15 @@ def run(
                 obstacles=[[list(p) for p in o] for o in mission.world.obstacles],
                 samples=[[round(float(v), 5) for v in row] for row in plan.samples],
             )
+            truth: dict[str, str] = {}
+
+            def write_truth(run_log: Any) -> None:  # before the summary, which stays the last line
+                if serial_port is not None:
+                    truth["line"] = _write_truth(run_log, serial_port.sim, mission)
+
+            signals = active()
+            if signals is not None:
+                signals.raising = False  # from here the loop polls: no signal lands inside driver I/O
             result = execute(
                 create,
                 ref,
@@ -263,10 +283,12 @@ def run(
                 log=run_log,
                 progress=progress,
                 warn=progress.warn,
+                interrupted=signals.reason if signals is not None else None,
+                before_summary=write_truth,
             )
-            truth_line = None
-            if serial_port is not None:
-                truth_line = _write_truth(run_log, serial_port.sim, mission)
+            if signals is not None:
+                signals.handled = True  # the run's own result reports it
+            truth_line = truth.get("line")
     finally:
         progress.close()
     if result.exit_code == 0:
@@ -277,6 +299,19 @@ def run(
     if result.exit_code == 3:
         raise DeviceError(result.message())
     raise SafetyStop(result.message())
+
+
+def _check_against(source: Path, how: str, mission_path: str) -> Any:
+    """``--mission``: re-certify the plan file against the mission given (its map and robot); that mission."""
+    from create_vc.mission import load_mission
+    from create_vc.plan_check import recertify_plan_file
+    from create_vc.plan_file import load_plan
+
+    if how != "plan file":
+        raise InputError("--mission checks a plan file (.json); a mission file is planned on its own map")
+    mission = load_mission(mission_path)
+    recertify_plan_file(load_plan(source), mission)
+    return mission
 
 
 def _open_sim(

@@ -11,6 +11,7 @@ from typing import Any, Optional
 import typer
 
 from create_vc.cli.app import app
+from create_vc.cli.signals import stops_on_signals
 from create_vc.errors import DeviceError, InputError
 from firmware_protocol.models import Model
 from firmware_protocol.robot_spec import robot_spec
@@ -104,6 +105,7 @@ def _open_device(device: str, baud: int | None) -> Any:
 
 
 @app.command()
+@stops_on_signals(what="the upload was abandoned; the robot was stopped and left in Passive unless playing")
 def upload(
     mission_or_plan: Path = typer.Argument(  # noqa: B008
         ..., help="Mission YAML (planned first) or plan JSON (used as is)."

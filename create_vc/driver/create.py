@@ -22,7 +22,7 @@ import serial
 from create_vc.driver import link
 from create_vc.driver.clock import Clock
 from create_vc.driver.create1_counters import ANGLE_READ_S, ODOMETRY_READ_S, Create1Counters
-from create_vc.driver.errors import ModeError, NoAnswer, StreamStalled, no_answer_message
+from create_vc.driver.errors import ConnectionLost, ModeError, NoAnswer, StreamStalled, no_answer_message
 from create_vc.driver.frames import SensorFrame, StreamStats
 from create_vc.driver.modes import ModeReader
 from create_vc.driver.motion import (
@@ -282,7 +282,7 @@ class Create:
             transport.flush_input()
             transport.write(commands.query_list(self.model, [35]))
             data = transport.read_exact(1)
-            if len(data) == 1 and self._modes.decode(data[0]) is not None:
+            if len(data) == 1 and self._modes.decode(data[0], checked=False) is not None:
                 return data[0]
         return None
 
@@ -415,6 +415,17 @@ class Create:
         self._check_no_stream("read_exact")
         return self._transport.read_exact(size, wait_s)
 
+    def set_host_baud(self, baud: int) -> None:
+        """Change the host side's serial rate only (nothing is sent): link recovery (driver/stop.py) tries
+        the known bauds after a corrupted byte may have become a Baud (129) command on the robot."""
+        baud_code(baud)
+        self._check_open()
+        try:
+            self._transport.set_baud(baud)
+        except DeviceError as error:
+            raise ConnectionLost(str(error)) from None
+        self.baud = baud
+
     def _check_no_stream(self, what: str) -> None:
         if self._stream.streaming:
             raise RuntimeError(f"{what}() while a sensor stream runs: call stop_stream() first")
@@ -424,7 +435,7 @@ class Create:
     def mode(self) -> Mode:
         """The robot's OI mode from packet 35, corrected for the +1 report of some 6xx firmware."""
         raw = self._mode_raw()
-        mode = self._modes.decode(raw)
+        mode = self._modes.decode(raw, checked=False)
         if mode is None:
             raise ModeError(f"robot on {self.port_name} reported OI mode value {raw}, which is no mode")
         return mode
@@ -456,7 +467,7 @@ class Create:
             raw = self._mode_raw()
         else:
             raw = first_raw
-        if self._modes.decode(raw) == expected:
+        if self._modes.decode(raw, checked=False) == expected:
             return
         suspect = self._modes.suspects_offset(raw, expected)
         # Re-send once: a lost byte or a slow mode change looks like a mismatch on the first read.
@@ -465,7 +476,7 @@ class Create:
         second = self._mode_raw()
         if suspect and second == raw:
             self._modes.confirm_offset()  # two consistent expected+1 reports: +1 firmware (modes.py)
-        seen = self._modes.decode(second)
+        seen = self._modes.decode(second, checked=False)
         if seen == expected:
             return
         seen_text = seen.name.capitalize() if seen is not None else f"invalid value {second}"

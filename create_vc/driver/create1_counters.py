@@ -142,6 +142,9 @@ class Create1Counters:
             if values is None
             else tuple(p for p in counters if not self._plausible(p, values[p], since[p]))
         )
+        last_mode = stream.mode_raw
+        if values is not None and last_mode is not None and 35 in values and values[35] != last_mode:
+            bad = counters  # the reply (no checksum) disagrees with the last checksummed frame: corrupt
         if bad:
             self.rejected += 1
             self.odometry.skip_read(dt, bad)  # the robot reset those counters: keep the prediction
@@ -152,7 +155,9 @@ class Create1Counters:
         if values is None:
             return
         self.reads += 1
-        feed.absorb({pid: v for pid, v in values.items() if pid not in bad}, read_time_s=stamp)
+        # Only the counters feed the odometry: the reply's copies of the safety packets (mode, bumps,
+        # cliffs) have no checksum, so they are no grounds for any decision (the executive skips them).
+        feed.absorb({pid: values[pid] for pid in counters if pid not in bad}, read_time_s=stamp)
         stream.push(SensorFrame(time_s=now, values=values, mode_offset=feed.modes.offset, queried=True))
 
     def _next_interval(self, which: int) -> float:

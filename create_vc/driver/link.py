@@ -1,6 +1,6 @@
 """The serial link under the OI: BRC wake pulses, keep-awake, the baud search, USB latency and the RTT.
 
-Facts and their sources (oi_facts.md §1, §7):
+Facts and their sources (docs/oi_notes.md §1, §7):
 
 - BRC (mini-DIN pin 5) is active low. A falling edge wakes a sleeping Create 2, and a low pulse restarts
   its 5-minute Passive sleep count (C2 spec, which suggests a pulse every minute; robotics.SE #9684 and
@@ -45,7 +45,7 @@ MIN_SESSION_S = 0.6
 KEEP_AWAKE_S = 30.0
 #: Baud command: wait this long before using the new rate (both specs).
 BAUD_SWITCH_WAIT_S = 0.1
-#: Every rate the OI's Baud command knows is a candidate, but a robot is found at these (oi_facts §1).
+#: Every rate the OI's Baud command knows is a candidate, but a robot is found at these (docs/oi_notes.md §1).
 SEARCH_BAUDS = (115200, 57600, 19200)
 #: Round-trip samples measured at connect (Query List [35], one reply byte each).
 RTT_SAMPLES = 3

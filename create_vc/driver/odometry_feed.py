@@ -48,7 +48,9 @@ class OdometryFeed:
             if pid in values:
                 self.counters_read_s[pid] = now
         if 35 in values:
-            mode = self.modes.decode(values[35])
+            # One-shot replies carry no checksum: a lone corrupted 4 must not latch the +1 mode workaround
+            # (stream frames were decoded, checksummed, by the stream reader already).
+            mode = self.modes.decode(values[35], checked=stream_frame)
             if mode in (Mode.OFF, Mode.PASSIVE):
                 self.odometry.command(0.0, 0.0)  # the firmware stops the wheels in Passive
         uses = Odometry.uses(values)

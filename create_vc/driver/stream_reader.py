@@ -60,6 +60,7 @@ class StreamReader:
         self._last_frame_s = 0.0
         self._stall_grace_s = 0.0  # extra wait for the first frame after a Stream or Resume request
         self._old_stats = ParserStats()
+        self.mode_raw: int | None = None  # packet 35 of the last checksummed stream frame
 
     # --- start / stop ------------------------------------------------------------------------------
 
@@ -134,6 +135,7 @@ class StreamReader:
                 values = frame.values
                 if 35 in values:
                     self.modes.decode(values[35])  # a raw 4 latches the +1 correction
+                    self.mode_raw = values[35]
                 self._pending.append(SensorFrame(time_s=now, values=values, mode_offset=self.modes.offset))
                 self.feed.absorb(values, now)
             self.tick_s = now - self.frame_bytes * BITS_PER_BYTE / self.transport.baud

@@ -1,12 +1,12 @@
 """The robot's BRC pin (mini-DIN pin 5) as the host's RTS or DTR line drives it: wake, keep awake, 19200.
 
-Sources (oi_facts.md §1): BRC is active low and pulled high. On a Create 2 a falling edge wakes the
+Sources (docs/oi_notes.md §1): BRC is active low and pulled high. On a Create 2 a falling edge wakes the
 sleeping robot and a low pulse restarts its 5-minute Passive sleep count (C2 spec; robotics.SE #10666,
 #12846); users on firmware 3.2.6 found pulses did not always restart it (robotics.SE #9684): the
 ``sleep_brc=0`` switch. Three low pulses of 50-500 ms each, "about 2 s after power-on", switch either
 model to 19200 baud (both specs); the simulator does not check the time since power-on, the pessimistic
-reading, since users report RTS toggling itself leaving robots at 19200 (oi_facts §7.9). The iRobot cable
-wires RTS to BRC (pycreate2 and YARC toggle RTS and DTR); an FTDI RTS#/DTR# output is active low, so the
+reading, since users report RTS toggling itself leaving robots at 19200 (docs/oi_notes.md §7.9). The
+iRobot cable wires RTS to BRC (pycreate2 and YARC toggle RTS and DTR); an FTDI RTS#/DTR# output is active low, so the
 line asserted is BRC low. Closing the port drops the lines (Linux HUPCL): BRC goes high again.
 """
 
