@@ -83,7 +83,7 @@ def test_the_model_replays_a_script_where_the_simulator_ends() -> None:
     )
     from create_vc.script.upload import upload_script
 
-    port = open_sim("create1", start="2.0,2.0,0.0")
+    port = open_sim("create1", start="2.0,2.0,0.0", accel=1.5)  # the motors the replay below models
     try:
         upload_script(port, body, play=True)
         port.clock.sleep(10.0)
