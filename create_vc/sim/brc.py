@@ -7,7 +7,8 @@ sleeping robot and a low pulse restarts its 5-minute Passive sleep count (C2 spe
 model to 19200 baud (both specs); the simulator does not check the time since power-on, the pessimistic
 reading, since users report RTS toggling itself leaving robots at 19200 (docs/oi_notes.md §7.9). The
 iRobot cable wires RTS to BRC (pycreate2 and YARC toggle RTS and DTR); an FTDI RTS#/DTR# output is
-active low, so the line asserted is BRC low. Closing the port drops the lines (Linux HUPCL): BRC goes high again.
+active low, so the line asserted is BRC low. Closing the port drops the lines (Linux HUPCL): BRC goes
+high again.
 """
 
 from __future__ import annotations
