@@ -52,7 +52,10 @@ def decode(
         Model.CREATE2, "--model", help="Robot model whose packet tables apply."
     ),
     packet: int | None = typer.Option(  # noqa: B008
-        None, "--packet", help="Decode BYTES as the reply to Sensors (142) for this packet or group id."
+        None,
+        "--packet",
+        metavar="ID",
+        help="Decode BYTES as the reply to Sensors (142) for this packet or group id.",
     ),
     headerless: bool = typer.Option(  # noqa: B008
         False,

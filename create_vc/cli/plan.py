@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import typer
 
 from create_vc.cli.app import app
@@ -50,7 +52,9 @@ def plan(
     plot: str | None = typer.Option(
         None, "--plot", metavar="PLAN.png", help="Write the plan figure (PNG) here."
     ),
-    cost: str = typer.Option("exact", "--cost", help="Route cost: exact (true travel time) or paper."),
+    cost: Literal["exact", "paper"] = typer.Option(
+        "exact", "--cost", help="Route cost: exact (true travel time) or paper (the paper's Type A cost)."
+    ),
 ) -> None:
     """Plan a fast, certified path for a mission and print its summary."""
     from create_vc.mission import load_mission

@@ -9,8 +9,12 @@ from create_vc.cli.app import app
 
 @app.command()
 def report(
-    log: str = typer.Argument(..., help="Run log (.jsonl) written by create-vc run --log."),
-    plot: str | None = typer.Option(None, "--plot", help="Write a figure (PNG/PDF/SVG)."),
+    log: str = typer.Argument(
+        ..., metavar="RUN.jsonl", help="Run log (.jsonl) written by create-vc run --log."
+    ),
+    plot: str | None = typer.Option(
+        None, "--plot", metavar="REPORT.png", help="Write the report figure (PNG, PDF or SVG) here."
+    ),
 ) -> None:
     """Planned against executed path and speed (the paper's Fig. 17), travel time, errors, braking margin."""
     from create_vc.executive.report import format_summary, load_run, plot_run

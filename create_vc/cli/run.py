@@ -8,7 +8,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import typer
 
@@ -129,21 +129,32 @@ class _Progress:
 
 @app.command()
 def run(
-    mission_or_plan: str = typer.Argument(..., help="Mission (.yaml, planned first) or plan file (.json)."),
-    port: str | None = typer.Option(None, "--port", help="Serial device of the robot, e.g. /dev/ttyUSB0."),
+    mission_or_plan: str = typer.Argument(
+        ..., metavar="MISSION_OR_PLAN", help="Mission (.yaml, planned first) or plan file (.json)."
+    ),
+    port: str | None = typer.Option(
+        None, "--port", metavar="DEVICE", help="Serial device of the robot, e.g. /dev/ttyUSB0."
+    ),
     sim: bool = typer.Option(False, "--sim", help="Dry run on the simulated robot (createsim://)."),
-    model: str | None = typer.Option(None, "--model", help="create1 | create2 (default: the mission's)."),
-    log: str | None = typer.Option(None, "--log", help="Write a JSONL log, one line per step."),
+    model: Literal["create1", "create2"] | None = typer.Option(
+        None, "--model", help="Robot model (default: the mission's)."
+    ),
+    log: str | None = typer.Option(
+        None, "--log", metavar="RUN.jsonl", help="Write a JSONL log, one line per step."
+    ),
     realtime: bool = typer.Option(
         False, "--realtime", help="Simulator at wall-clock speed (default lockstep)."
     ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress line."),
     full: bool = typer.Option(False, "--full", help="Full mode instead of Safe: firmware safety stops OFF."),
     sim_opts: str = typer.Option(
-        "", "--sim-opts", help='Simulator switches, e.g. "gain_left=1.03&slip=0.01".'
+        "", "--sim-opts", metavar="KEY=VALUE&...", help='Simulator switches, e.g. "gain_left=1.03&slip=0.01".'
     ),
     wheel_scale: str | None = typer.Option(
-        None, "--wheel-scale", help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel."
+        None,
+        "--wheel-scale",
+        metavar="LEFT,RIGHT",
+        help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel.",
     ),
     no_correction: bool = typer.Option(False, "--no-correction", help="Open loop (no tracking feedback)."),
 ) -> None:

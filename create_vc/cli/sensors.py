@@ -7,7 +7,7 @@ same group and refreshes the table live until Ctrl-C. The robot is left stopped 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import typer
 
@@ -81,9 +81,11 @@ def _watch(robot: Create, title: str, max_frames: int | None) -> None:
 
 @app.command()
 def sensors(
-    port: str | None = typer.Option(None, "--port", help="Serial device or pyserial URL of the robot."),
+    port: str | None = typer.Option(
+        None, "--port", metavar="DEVICE", help="Serial device or pyserial URL of the robot."
+    ),
     sim: bool = typer.Option(False, "--sim", help="Use the simulated robot (createsim://)."),
-    model: str = typer.Option("create2", "--model", help="Robot model: create1 or create2."),
+    model: Literal["create1", "create2"] = typer.Option("create2", "--model", help="Robot model."),
     baud: int | None = typer.Option(None, "--baud", help="Serial rate (default: the model's)."),
     watch: bool = typer.Option(False, "--watch", help="Refresh the table live from the stream until Ctrl-C."),
     max_frames: int | None = typer.Option(None, "--max-frames", hidden=True),

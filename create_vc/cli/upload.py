@@ -6,7 +6,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Literal, Optional
 
 import typer
 
@@ -99,21 +99,30 @@ def _open_device(device: str) -> Any:
 @app.command()
 def upload(
     mission_or_plan: Path = typer.Argument(  # noqa: B008
-        ..., help="Mission YAML (planned first) or plan JSON (used as is)."
+        ..., metavar="MISSION_OR_PLAN", help="Mission YAML (planned first) or plan JSON (used as is)."
     ),
-    port: Optional[str] = typer.Option(None, "--port", help="Serial device of the Create 1."),  # noqa: UP007, UP045
+    port: str | None = typer.Option(None, "--port", metavar="DEVICE", help="Serial device of the Create 1."),  # noqa: UP007, UP045
     sim: bool = typer.Option(False, "--sim", help="Upload to a simulated Create 1 on the mission's world."),
     play: bool = typer.Option(
         False, "--play", help="Start the script after verifying it (Play Script, 153)."
     ),
     dry_run: bool = typer.Option(False, "--dry-run", help="Compile and print the script; no device."),
-    model: str | None = typer.Option(None, "--model", help="Robot model: create1 (create2 has no scripts)."),  # noqa: UP007, UP045
+    model: Literal["create1", "create2"] | None = typer.Option(
+        None, "--model", help="Robot model: only create1 stores scripts (default: the mission's)."
+    ),  # noqa: UP007, UP045
     firmware_accel: Optional[float] = typer.Option(  # noqa: UP007, UP045
-        None, "--firmware-accel", help="The robot's own wheel acceleration, m/s² (default 1.0; --sim: 1.5)."
+        None,
+        "--firmware-accel",
+        metavar="M/S²",
+        help="The robot's own wheel acceleration, m/s² (default 1.0; --sim: 1.5).",
     ),
-    delay: float = typer.Option(0.0, "--delay", help="Seconds (up to 25.5) the script waits before moving."),
+    delay: float = typer.Option(
+        0.0, "--delay", metavar="S", help="Seconds (up to 25.5) the script waits before moving."
+    ),
     on_button: bool = typer.Option(False, "--on-button", help="The script waits for the Play button first."),
-    cost: str = typer.Option("exact", "--cost", help="Route cost when planning a mission: exact | paper."),
+    cost: Literal["exact", "paper"] = typer.Option(
+        "exact", "--cost", help="Route cost when planning a mission."
+    ),
 ) -> None:
     """Store a mission as an OI script in a Create 1 (plan on a laptop, upload, unplug, press play)."""
     from create_vc.cli.run import load_run_input
