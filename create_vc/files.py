@@ -23,7 +23,8 @@ def read_text(path: str | os.PathLike[str], what: str) -> str:
         with open(source, encoding="utf-8") as stream:
             return stream.read()
     except OSError as error:
-        raise InputError(f"{source}: cannot read the {what} ({error.strerror or error})") from None
+        reason = str(error.strerror or error)
+        raise InputError(f"{source}: cannot read the {what} ({reason[:1].lower() + reason[1:]})") from None
     except UnicodeDecodeError:
         raise InputError(f"{source}: not a text (UTF-8) file; expected a {what}") from None
 

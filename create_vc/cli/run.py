@@ -35,7 +35,9 @@ def load_run_input(path: Path, cost: str = "exact") -> tuple[Any, dict[str, Any]
     from create_vc.plan_file import is_plan_file, load_plan, plan_to_dict
 
     if not path.exists():
-        raise InputError(f"{path}: no such file; give a mission (.yaml) or a plan (.json)")
+        raise InputError(
+            f"{path}: cannot read the mission (.yaml) or plan (.json) file (no such file or directory)"
+        )
     if is_plan_file(path):
         plan_file = load_plan(path)
         certificate = plan_file.certificate or {}
@@ -278,9 +280,11 @@ def _open_sim(
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             yaml.safe_dump(mission_to_dict(mission), stream)
-        return open_on(path)
+        port = open_on(path)
     finally:
         os.unlink(path)
+    port.name = f"the simulator (createsim://, {model}, the plan's mission)"  # not the deleted temp file
+    return port
 
 
 def _write_truth(run_log: Any, simulator: Any, mission: Any) -> str:

@@ -80,11 +80,13 @@ def _sim_port(mission: Any, start: tuple[float, float, float], realtime: bool) -
         if realtime:
             url += "&clock=realtime"
         try:
-            return serial.serial_for_url(url, baudrate=_CREATE1_BAUD, timeout=0.1)
+            port = serial.serial_for_url(url, baudrate=_CREATE1_BAUD, timeout=0.1)
         except (serial.SerialException, ValueError) as error:
             raise InputError(f"--sim: {error}") from None
     finally:
         os.unlink(path)
+    port.name = "the simulator (createsim://, create1)"  # messages must not name the deleted temp file
+    return port
 
 
 def _open_device(device: str) -> Any:

@@ -488,7 +488,13 @@ class _Tracker:
 
     def progress(self) -> dict[str, Any]:
         remaining = max(self.ref.length_m - self.s, 0.0)
-        eta = max(self.ref.travel_time_s - self.ref.plan_time_at(self.s), 0.0)
+        plan_t = self.ref.plan_time_at(self.s)
+        if self.phase in ("connect", "align"):
+            # At s = 0 the plan's time is the end of the start turn; count only the part of it done.
+            started, last = self.start_time, self.last_time
+            done = 0.0 if started is None or last is None else last - started
+            plan_t = min(plan_t, max(done, 0.0))
+        eta = max(self.ref.travel_time_s - plan_t, 0.0)
         return {
             "phase": self.phase,
             "s": self.s,

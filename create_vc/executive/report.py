@@ -1,4 +1,8 @@
-"""Reading a run log back: summary figures and the planned-against-executed figure (the paper's Fig. 17).
+"""Reading a run log back: summary figures and the planned-against-executed figure.
+
+The figure sets what was executed beside what was planned as the paper's experiment shows its plans
+(Fig. 16 the path, Fig. 17 the speed profiles): the path with start and goal, v against progress s
+(so a lagging run is compared at the same place, not the same time) and the lateral error against s.
 
 Figures are recomputed from the step lines (not copied from the summary line), so a log cut short by a
 crash still reports what happened up to its last step.
@@ -11,7 +15,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,6 +23,9 @@ from create_vc.braking import braking_distance
 from create_vc.errors import InputError
 from create_vc.executive.telemetry import FORMAT
 from create_vc.files import read_text, write_atomic
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 @dataclass
@@ -40,7 +47,14 @@ class RunData:
 def load_run(path: str | os.PathLike[str]) -> RunData:
     """Parse a JSONL run log; InputError naming the file and line on anything malformed."""
     source = os.fspath(path)
-    lines = read_text(source, "create-vc run log").splitlines(keepends=True)
+    text = read_text(source, "create-vc run log")
+    if _is_plan_text(text):
+        raise InputError(
+            f"{source}: this is a plan file, not a run log; `create-vc report` reads the log of a run: "
+            f"`create-vc run {source} --sim --log run.jsonl`, then `create-vc report run.jsonl` "
+            "(`create-vc plan MISSION --plot plan.png` draws a plan)"
+        )
+    lines = text.splitlines(keepends=True)
     header: dict[str, Any] | None = None
     data = RunData(source, {}, [])
     for number, line in enumerate(lines, 1):
@@ -81,6 +95,20 @@ def load_run(path: str | os.PathLike[str]) -> RunData:
     if not data.steps:
         raise InputError(f"{source}: the log has no steps (the run ended before the loop started)")
     return data
+
+
+def _is_plan_text(text: str) -> bool:
+    """True when the text is a create-vc plan file (one JSON object with the plan format)."""
+    from create_vc.plan_file import PLAN_FORMAT
+
+    head = text.lstrip()
+    if not head.startswith("{") or PLAN_FORMAT not in text[:4096]:
+        return False
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError:
+        return False
+    return isinstance(data, dict) and data.get("format") == PLAN_FORMAT
 
 
 def polyline_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -165,64 +193,178 @@ def format_summary(run: RunData) -> str:
     return "\n".join(lines)
 
 
+def signed_polyline_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Signed distance of each point to a polyline: positive to the left of the direction of travel."""
+    a, b = path[:-1], path[1:]
+    d = b - a
+    len2 = np.maximum((d * d).sum(axis=1), 1e-18)
+    out = np.empty(len(points))
+    for i in range(0, len(points), 256):
+        p = points[i : i + 256, None, :]
+        t = np.clip(((p - a) * d).sum(axis=2) / len2, 0.0, 1.0)
+        foot = a + t[..., None] * d
+        dist = np.sqrt(((p - foot) ** 2).sum(axis=2))
+        k = dist.argmin(axis=1)
+        rows = np.arange(len(k))
+        rel = p[rows, 0, :] - a[k]
+        cross = d[k, 0] * rel[:, 1] - d[k, 1] * rel[:, 0]
+        out[i : i + 256] = np.where(cross >= 0.0, 1.0, -1.0) * dist[rows, k]
+    return out
+
+
+def planned_progress(samples: np.ndarray) -> np.ndarray:
+    """Arc length s (m) of each plan sample [t, x, y, heading, v] (turns in place add nothing)."""
+    if len(samples) == 0:
+        return np.zeros(0)
+    step = np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2]))
+    return np.r_[0.0, np.cumsum(step)]
+
+
+def truth_along_path(run: RunData) -> dict[str, np.ndarray] | None:
+    """The simulator's truth against progress: s (from the steps at the same time), signed lateral error
+    to the planned path (m) and true speed (m/s); None without a truth trace or a plan."""
+    samples = np.asarray(run.header.get("samples") or [], dtype=float)
+    trace = np.asarray((run.truth or {}).get("trace") or [], dtype=float)
+    track = run.track_steps
+    if len(samples) < 2 or len(trace) == 0 or not track:
+        return None
+    t_steps = np.array([st["t"] for st in track])
+    s_steps = np.array([st.get("s", 0.0) for st in track])
+    inside = (trace[:, 0] >= t_steps[0]) & (trace[:, 0] <= t_steps[-1])
+    trace = trace[inside]
+    if len(trace) == 0:
+        return None
+    path = samples[np.r_[True, np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2])) > 0.0]][:, 1:3]
+    return {
+        "s": np.interp(trace[:, 0], t_steps, s_steps),
+        "lateral_error": signed_polyline_distance(trace[:, 1:3], path),
+        "speed": trace[:, 4],
+        "xy": trace[:, 1:3],
+    }
+
+
+def summary_title(run: RunData) -> str:
+    """The figure's title: the run's summary figures on two lines."""
+    f = figures(run)
+
+    def mm(key: str) -> str:
+        v = f.get(key)
+        return "n/a" if v is None else f"{v * 1000:.1f} mm"
+
+    first = f"{f['mission']} ({f['model']}): {f['result']}"
+    if "travel_time" in f:
+        plan = f.get("plan_time")
+        first += f", {f['travel_time']:.2f} s" + (f" (plan {plan:.2f} s)" if plan else "")
+    second = (
+        f"max lateral error {mm('max_lateral_error')}, final {mm('final_position_error')} from the goal "
+        "(odometry)"
+    )
+    if "truth_final_position_error" in f:
+        second += f", {mm('truth_final_position_error')} (simulator truth)"
+    second += f"; min braking margin {mm('min_braking_margin')}"
+    return f"{first}\n{second}"
+
+
+def run_figure(run: RunData) -> Figure:
+    """The report figure (a matplotlib Figure, no pyplot state): the path with start and goal (left),
+    v(s) planned, commanded, measured and the monitor's limit (top right), and the lateral error
+    against s, magnified to mm (bottom right); simulator truth beside odometry when the log has it."""
+    from matplotlib.figure import Figure
+
+    h = run.header
+    samples = np.asarray(h.get("samples") or [], dtype=float)
+    poses = np.asarray([st["pose"] for st in run.steps], dtype=float)
+    track = run.track_steps
+    truth = truth_along_path(run)
+    fig = Figure(figsize=(13.0, 7.0), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.0, 1.25])
+    ax_path = fig.add_subplot(grid[:, 0])
+    ax_speed = fig.add_subplot(grid[0, 1])
+    ax_err = fig.add_subplot(grid[1, 1], sharex=ax_speed)
+
+    for ring in [h.get("boundary") or [], *(h.get("obstacles") or [])]:
+        if ring:
+            pts = np.asarray([*ring, ring[0]], dtype=float)
+            ax_path.fill(pts[:, 0], pts[:, 1], fill=False, color="0.3", lw=1)
+    if len(samples):
+        ax_path.plot(samples[:, 1], samples[:, 2], color="tab:blue", lw=3.0, alpha=0.35, label="planned")
+    ax_path.plot(poses[:, 0], poses[:, 1], color="tab:orange", lw=1.0, label="executed (odometry)")
+    if truth is not None:
+        ax_path.plot(
+            truth["xy"][:, 0],
+            truth["xy"][:, 1],
+            ":",
+            color="tab:green",
+            lw=1.2,
+            label="executed (simulator truth)",
+        )
+    start = samples[0, 1:3] if len(samples) else poses[0, :2]
+    ax_path.plot(*start, "s", color="#2ca02c", ms=8, zorder=5, label="start")
+    if h.get("goal"):
+        ax_path.plot(*h["goal"], "*", color="#d62728", ms=13, zorder=5, label="goal")
+    ax_path.set_aspect("equal")
+    ax_path.set_xlabel("x (m)")
+    ax_path.set_ylabel("y (m)")
+    ax_path.set_title("path (errors are mm: see the lower right panel)", fontsize=9)
+    ax_path.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8)
+
+    if len(samples):
+        ax_speed.plot(planned_progress(samples), samples[:, 4], color="tab:blue", lw=2.0, label="planned")
+    if track:
+        s = np.array([st.get("s", 0.0) for st in track])
+        ax_speed.plot(s, [st["v_cmd"] for st in track], color="tab:orange", lw=1.0, label="commanded")
+        ax_speed.plot(
+            s,
+            [st.get("v_meas", np.nan) for st in track],
+            color="tab:red",
+            lw=0.8,
+            label="measured (odometry)",
+        )
+        ax_speed.plot(
+            s,
+            [st.get("v_safe", np.nan) for st in track],
+            ":",
+            color="0.3",
+            lw=1.0,
+            label="braking monitor limit",
+        )
+        ax_err.plot(
+            s,
+            [1000.0 * st.get("lateral_error", np.nan) for st in track],
+            color="tab:orange",
+            lw=1.0,
+            label="odometry (executive's estimate)",
+        )
+    if truth is not None:
+        ax_speed.plot(
+            truth["s"], truth["speed"], color="tab:green", lw=0.8, label="measured (simulator truth)"
+        )
+        ax_err.plot(
+            truth["s"], 1000.0 * truth["lateral_error"], color="tab:green", lw=1.0, label="simulator truth"
+        )
+    top = float(samples[:, 4].max()) if len(samples) else 0.5
+    ax_speed.set_ylim(0.0, max(0.05, 1.2 * top))
+    ax_speed.set_ylabel("v (m/s)")
+    ax_speed.set_title("speed against progress s along the plan", fontsize=9)
+    ax_speed.grid(alpha=0.3)
+    ax_speed.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
+    ax_err.axhline(0.0, color="0.6", lw=0.6)
+    ax_err.set_xlabel("s, progress along the planned path (m)")
+    ax_err.set_ylabel("lateral error (mm, left +)")
+    ax_err.set_title("lateral error against s (magnified)", fontsize=9)
+    ax_err.grid(alpha=0.3)
+    ax_err.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
+    fig.suptitle(summary_title(run), fontsize=10)
+    return fig
+
+
 def plot_run(run: RunData, path: str | os.PathLike[str]) -> None:
-    """Planned against executed path, and planned against commanded and measured speed; atomic write."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """Write the report figure (run_figure) to ``path`` (PNG, PDF or SVG by suffix), atomically."""
     target = Path(path)
     suffix = target.suffix.lower().lstrip(".") or "png"
     if suffix not in ("png", "pdf", "svg"):
         raise InputError(f"--plot {target}: use a .png, .pdf or .svg file name")
     if not target.parent.exists():
         raise InputError(f"--plot {target}: the folder {target.parent} does not exist")
-    h = run.header
-    samples = np.asarray(h.get("samples") or [], dtype=float)
-    poses = np.asarray([s["pose"] for s in run.steps], dtype=float)
-    track = run.track_steps
-    fig, (ax_path, ax_speed) = plt.subplots(1, 2, figsize=(12, 5))
-    for ring in [h.get("boundary") or [], *(h.get("obstacles") or [])]:
-        if ring:
-            pts = np.asarray([*ring, ring[0]], dtype=float)
-            ax_path.fill(pts[:, 0], pts[:, 1], fill=False, color="0.3", lw=1)
-    if len(samples):
-        ax_path.plot(samples[:, 1], samples[:, 2], "--", color="tab:blue", label="planned")
-    ax_path.plot(poses[:, 0], poses[:, 1], color="tab:orange", label="executed (odometry)")
-    if run.truth and run.truth.get("trace"):
-        trace = np.asarray(run.truth["trace"], dtype=float)
-        ax_path.plot(trace[:, 1], trace[:, 2], color="tab:green", lw=1, label="executed (simulator truth)")
-    ax_path.set_aspect("equal")
-    ax_path.set_xlabel("x (m)")
-    ax_path.set_ylabel("y (m)")
-    ax_path.set_title("path")
-    ax_path.legend(loc="best", fontsize=8)
-    if len(samples):
-        ax_speed.plot(samples[:, 0], samples[:, 4], "--", color="tab:blue", label="planned")
-    if track:
-        t0 = run.steps[0]["t"]  # the first step, like the plan's t = 0 (start turn included)
-        t = np.array([s["t"] - t0 for s in track])
-        ax_speed.plot(t, [s["v_cmd"] for s in track], color="tab:orange", label="commanded")
-        ax_speed.plot(
-            t, [s.get("v_meas", 0.0) for s in track], color="tab:red", lw=0.8, label="measured (odometry)"
-        )
-        ax_speed.plot(
-            t,
-            [s.get("v_safe", np.nan) for s in track],
-            ":",
-            color="0.4",
-            lw=0.8,
-            label="braking monitor limit",
-        )
-    ax_speed.set_ylim(0.0, max(0.05, 1.15 * (float(samples[:, 4].max()) if len(samples) else 0.5)))
-    ax_speed.set_xlabel("time since the start, start turn included (s)")
-    ax_speed.set_ylabel("speed (m/s)")
-    ax_speed.set_title("speed")
-    ax_speed.legend(loc="best", fontsize=8)
-    fig.suptitle(format_summary(run).splitlines()[0], fontsize=10)
-    fig.tight_layout()
-    try:
-        write_atomic(target, lambda stream: fig.savefig(stream, format=suffix, dpi=110), "report figure")
-    finally:
-        plt.close(fig)
+    fig = run_figure(run)
+    write_atomic(target, lambda stream: fig.savefig(stream, format=suffix, dpi=110), "report figure")
