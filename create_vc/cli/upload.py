@@ -22,13 +22,62 @@ _CREATE1_BAUD = robot_spec(Model.CREATE1).default_baud
 SIM_MOTOR_ACCEL_MPS2 = 1.5
 
 
-def _print_script(compiled: Any) -> None:
+def _turn_sweeps_deg(plan: Any) -> list[float]:
+    from create_vc.planner.trajectory import TurnInPlace
+
+    return [math.degrees(abs(g.sweep_rad)) for g in plan.segments if isinstance(g, TurnInPlace)]
+
+
+def script_remarks(compiled: Any, input_plan: Any) -> dict[int, str]:
+    """Plain-words remarks for script rows that look wrong at first sight, by body offset: a Drive from
+    rest (the firmware ramps, not the script) and a Wait Angle that differs from the plan's turn."""
+    import struct
+
+    compiled_turns = _turn_sweeps_deg(compiled.plan)
+    input_turns = _turn_sweeps_deg(input_plan)
+    remarks: dict[int, str] = {}
+    speed = 0
+    turn = 0
+    for offset, raw, _text in compiled.annotated():
+        if raw[0] == 137 and len(raw) == 5:  # Drive: velocity, radius (signed 16-bit, big-endian)
+            velocity, radius = struct.unpack(">hh", bytes(raw[1:5]))
+            if speed == 0 and velocity != 0 and radius not in (1, -1):
+                remarks[offset] = "from rest: the wheels ramp to it at the firmware's own rate"
+            speed = velocity
+        elif raw[0] == 157 and len(raw) == 3 and turn < len(compiled_turns):  # Wait Angle ends a turn
+            (wait,) = struct.unpack(">h", bytes(raw[1:3]))
+            sweep = compiled_turns[turn]
+            text = f"ends the turn in place of {sweep:.1f} deg"
+            if turn < len(input_turns) and abs(input_turns[turn] - sweep) >= 0.5:
+                text += (
+                    f"; the plan turns {input_turns[turn]:.1f} deg, the script's fitted path "
+                    "(see the note below) starts in another direction"
+                )
+            if abs(wait) < sweep - 0.5:
+                text += "; the wait ends early because the robot turns on while its wheels stop"
+            elif abs(wait) < sweep:
+                text += "; whole degrees, rounded down"
+            remarks[offset] = text
+            turn += 1
+    return remarks
+
+
+def _print_script(compiled: Any, input_plan: Any, firmware_accel_mps2: float) -> None:
     from create_vc.script import SCRIPT_CAPACITY_BYTES
 
     typer.echo(f"script: {compiled.size_bytes} of {SCRIPT_CAPACITY_BYTES} bytes")
     typer.echo("offset  bytes                 meaning")
+    remarks = script_remarks(compiled, input_plan)
     for offset, raw, text in compiled.annotated():
-        typer.echo(f"{offset:6d}  {' '.join(str(b) for b in raw):<20}  {text}")
+        remark = f"  ({remarks[offset]})" if offset in remarks else ""
+        typer.echo(f"{offset:6d}  {' '.join(str(b) for b in raw):<20}  {text}{remark}")
+    robot = compiled.mission.robot
+    typer.echo(
+        f"speeds: a script cannot ramp like the plan (accel {robot.accel_mps2:g}, decel {robot.decel_mps2:g} "
+        f"m/s²): each Drive changes the target at once and the wheels follow at the firmware's own rate "
+        f"(assumed {firmware_accel_mps2:g} m/s², --firmware-accel); so the steps stay below the plan's "
+        "speeds except on the ramps from and to rest, and the braking margin below is checked on that motion"
+    )
 
 
 def _print_summary(compiled: Any) -> None:
@@ -160,7 +209,7 @@ def upload(
         raise InputError(f"--firmware-accel: {error}") from None
     options = ScriptOptions(firmware=firmware, start_delay_s=delay, wait_for_play_button=on_button)
     compiled = compile_plan(plan, options)
-    _print_script(compiled)
+    _print_script(compiled, plan, accel)
     _print_summary(compiled)
     if dry_run:
         return
