@@ -10,6 +10,7 @@ import difflib
 import math
 import os
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -115,9 +116,11 @@ class _Checker:
                 expected = f" (expected one of: {', '.join(keys)})"
                 suggestion = f"; did you mean '{hint[0]}'?" if hint else expected
                 raise self.fail(_join(path, str(key)), f"unknown key{suggestion}")
-        for key, required in keys.items():
-            if required and key not in value:
-                raise self.fail(_join(path, key), "missing required field")
+        missing = [key for key, required in keys.items() if required and key not in value]
+        if len(missing) == 1:
+            raise self.fail(_join(path, missing[0]), "missing required field")
+        if missing:  # all at once, so a new mission does not take one run per field
+            raise self.fail(path, f"missing required fields: {', '.join(missing)}")
         return value
 
     def number(self, value: object, path: str) -> float:
@@ -240,8 +243,20 @@ def _check_pose(check: _Checker, data: object, path: str) -> Pose:
     x = check.number(raw["x"], f"{path}.x")
     y = check.number(raw["y"], f"{path}.y")
     heading = raw.get("heading")
-    heading_rad = None if heading is None else math.radians(check.number(heading, f"{path}.heading"))
+    heading_deg = None if heading is None else check.number(heading, f"{path}.heading")
+    if heading_deg is not None and looks_like_radians(heading_deg):
+        print(
+            f"create-vc: warning: {check.source}: {path}.heading: {heading_deg:g} is read as degrees; if you "
+            f"meant {heading_deg:g} rad, write {math.degrees(heading_deg):.0f}",
+            file=sys.stderr,
+        )
+    heading_rad = None if heading_deg is None else math.radians(heading_deg)
     return Pose(x_m=x, y_m=y, heading_rad=heading_rad)
+
+
+def looks_like_radians(heading_deg: float) -> bool:
+    """A heading in degrees that is probably radians typed by mistake: not whole, and within ±2π."""
+    return heading_deg != round(heading_deg) and abs(heading_deg) <= 2.0 * math.pi
 
 
 def _check_pose_room(check: _Checker, pose: Pose, path: str, world: World, robot: Robot) -> None:
