@@ -58,15 +58,24 @@ def limit_components(tr: Trajectory) -> dict[str, np.ndarray]:
     robot's max_speed, and the cap of each arc (outer wheel at the firmware's 0.5 m/s, and √(a_lat·R));
     NaN where a term does not apply. Their minimum is the trajectory's v_limit off turns in place."""
     from create_vc.braking import stoppable_speed
-    from create_vc.planner.trajectory import arc_speed_limit
+    from create_vc.planner.trajectory import CLEARANCE_SLACK_M, arc_speed_limit
 
     robot = tr.robot
-    kappa = np.abs(tr.curvature_at_s(tr.s))
+    # A junction sample belongs to both of its segments and takes the lower cap (as _leg_grid does).
+    kappa_after = np.abs(tr.curvature_at_s(tr.s))
+    kappa_before = np.abs(tr.curvature_at_s(np.maximum(tr.s - 1e-7, 0.0)))
     arc = np.full(len(tr.s), np.nan)
-    for i in np.flatnonzero(kappa > 0.0):
-        arc[i] = arc_speed_limit(1.0 / float(kappa[i]), robot)
+    for i in np.flatnonzero(np.maximum(kappa_after, kappa_before) > 0.0):
+        arc[i] = min(
+            arc_speed_limit(1.0 / float(k), robot) for k in (kappa_after[i], kappa_before[i]) if k > 0.0
+        )
+    # The clearance as the planner bounds it over each grid interval (1-Lipschitz: (c_i + c_i+1 − Δs)/2,
+    # less its slack), the lower of the two intervals at each sample: see trajectory._leg_grid.
+    c = np.asarray(tr.clearance, dtype=float)
+    c_int = 0.5 * (c[:-1] + c[1:] - np.diff(tr.s)) - CLEARANCE_SLACK_M
+    c_node = np.minimum(np.r_[c_int[:1], c_int], np.r_[c_int, c_int[-1:]])
     return {
-        "braking": np.asarray(stoppable_speed(tr.clearance, robot.decel_mps2, robot.reaction_time_s)),
+        "braking": np.asarray(stoppable_speed(c_node, robot.decel_mps2, robot.reaction_time_s)),
         "max_speed": np.full(len(tr.s), robot.max_speed_mps),
         "arc": arc,
     }
