@@ -100,9 +100,9 @@ def test_plan_limit_curve_terms_are_labelled(plan) -> None:  # type: ignore[no-u
 
 
 def test_plan_legends_do_not_cover_the_data(plan) -> None:  # type: ignore[no-untyped-def]
-    from create_vc.planner.plot import plan_figure
-
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from create_vc.planner.plot import plan_figure
 
     fig = plan_figure(plan)
     canvas = FigureCanvasAgg(fig)
