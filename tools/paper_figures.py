@@ -130,7 +130,8 @@ def fig_paths(data: Data, names: list[str], out: Path, filename: str, title: str
 
 
 def fig_experiment(data: Data, out: Path) -> Path | None:
-    """Fig. 16/17: the experiment's trajectories and their speed profiles."""
+    """Fig. 16 (the experiment setup: three obstacles, the trajectories traced) and Fig. 17 (the velocity
+    profiles of the three programmed paths), as the paper's §8 numbers them."""
     exp = data["experiment"]
     if not exp:
         return None
@@ -142,10 +143,10 @@ def fig_experiment(data: Data, out: Path) -> Path | None:
         ax.plot(*_columns(tr["path"]), color=f"C{k}", label=tr["label"])
         axv.plot(*_columns(tr["profile"]), color=f"C{k}", label=f"{tr['label']}: {tr['travel_time_s']:.1f} s")
     ax.legend(fontsize=8)
-    ax.set_title(f"Fig. 16: {m['name']}")
+    ax.set_title(f"Fig. 16: experiment setup and trajectories ({m['name']})")
     axv.set_xlabel("s (m)")
     axv.set_ylabel("v (m/s)")
-    axv.set_title("Fig. 17: speed profiles")
+    axv.set_title("Fig. 17: velocity profiles of the programmed paths")
     axv.legend(fontsize=8)
     path = out / "fig16_17_experiment.png"
     save_figure(fig, path)

@@ -25,7 +25,11 @@ def is_no_answer(error: DeviceError) -> bool:
     from create_vc.driver.errors import NoAnswer, StreamStalled
 
     text = str(error)
-    return isinstance(error, (NoAnswer, StreamStalled)) or text.startswith("short reply")
+    return (
+        isinstance(error, (NoAnswer, StreamStalled))
+        or text.startswith("short reply")
+        or "no reply to" in text
+    )
 
 
 def _default_baud(model: str) -> int:

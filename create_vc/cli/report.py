@@ -1,4 +1,4 @@
-"""`create-vc report`: summary figures of a run log, and a plot of planned against executed."""
+"""`create-vc report`: summary figures of a run log, and a plot of planned against executed (along s)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ def report(
         None, "--plot", metavar="REPORT.png", help="Write the report figure (PNG, PDF or SVG) here."
     ),
 ) -> None:
-    """Planned against executed path and speed (the paper's Fig. 17), travel time, errors, braking margin."""
+    """Summarise a run log (time, errors, braking margin); --plot draws planned against executed along s."""
     from create_vc.executive.report import format_summary, load_run, plot_run
 
     run_data = load_run(log)
