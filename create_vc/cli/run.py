@@ -57,7 +57,9 @@ def load_run_input(path: Path, cost: str = "exact") -> RunInput:
     from create_vc.plan_file import is_plan_file, load_plan, plan_file_of
 
     if not path.exists():
-        raise InputError(f"{path}: no such file; give a mission (.yaml) or a plan (.json)")
+        raise InputError(
+            f"{path}: cannot read the mission (.yaml) or plan (.json) file (no such file or directory)"
+        )
     if is_plan_file(path):
         plan_file = load_plan(path)
         from create_vc.plan_check import recertify_plan_file
@@ -155,21 +157,32 @@ class _Progress:
 @app.command()
 @stops_on_signals(what="nothing was sent to the robot yet")
 def run(
-    mission_or_plan: str = typer.Argument(..., help="Mission (.yaml, planned first) or plan file (.json)."),
-    port: str | None = typer.Option(None, "--port", help="Serial device of the robot, e.g. /dev/ttyUSB0."),
+    mission_or_plan: str = typer.Argument(
+        ..., metavar="MISSION_OR_PLAN", help="Mission (.yaml, planned first) or plan file (.json)."
+    ),
+    port: str | None = typer.Option(
+        None, "--port", metavar="DEVICE", help="Serial device of the robot, e.g. /dev/ttyUSB0."
+    ),
     sim: bool = typer.Option(False, "--sim", help="Dry run on the simulated robot (createsim://)."),
-    model: str | None = typer.Option(None, "--model", help="create1 | create2 (default: the mission's)."),
-    log: str | None = typer.Option(None, "--log", help="Write a JSONL log, one line per step."),
+    model: Literal["create1", "create2"] | None = typer.Option(
+        None, "--model", help="Robot model (default: the mission's)."
+    ),
+    log: str | None = typer.Option(
+        None, "--log", metavar="RUN.jsonl", help="Write a JSONL log, one line per step."
+    ),
     realtime: bool = typer.Option(
         False, "--realtime", help="Simulator at wall-clock speed (default lockstep)."
     ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress line."),
     full: bool = typer.Option(False, "--full", help="Full mode instead of Safe: firmware safety stops OFF."),
     sim_opts: str = typer.Option(
-        "", "--sim-opts", help='Simulator switches, e.g. "gain_left=1.03&slip=0.01".'
+        "", "--sim-opts", metavar="KEY=VALUE&...", help='Simulator switches, e.g. "gain_left=1.03&slip=0.01".'
     ),
     wheel_scale: str | None = typer.Option(
-        None, "--wheel-scale", help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel."
+        None,
+        "--wheel-scale",
+        metavar="LEFT,RIGHT",
+        help="Odometry calibration LEFT,RIGHT: ground travel per encoder travel.",
     ),
     no_correction: bool = typer.Option(False, "--no-correction", help="Open loop (no tracking feedback)."),
     baud: int | None = typer.Option(
@@ -338,9 +351,11 @@ def _open_sim(
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             yaml.safe_dump(mission_to_dict(mission), stream)
-        return open_on(path)
+        port = open_on(path)
     finally:
         os.unlink(path)
+    port.name = f"the simulator (createsim://, {model}, the plan's mission)"  # not the deleted temp file
+    return port
 
 
 def _write_truth(run_log: Any, simulator: Any, mission: Any) -> str:

@@ -7,7 +7,7 @@ same group and refreshes the table live until Ctrl-C. The robot is left stopped 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import typer
 
@@ -96,9 +96,11 @@ def _warn(message: str) -> None:
 @app.command()
 @stops_on_signals(exit_code=0, raising=False, what="the robot was stopped and left in Passive")
 def sensors(
-    port: str | None = typer.Option(None, "--port", help="Serial device or pyserial URL of the robot."),
+    port: str | None = typer.Option(
+        None, "--port", metavar="DEVICE", help="Serial device or pyserial URL of the robot."
+    ),
     sim: bool = typer.Option(False, "--sim", help="Use the simulated robot (createsim://)."),
-    model: str = typer.Option("create2", "--model", help="Robot model: create1 or create2."),
+    model: Literal["create1", "create2"] = typer.Option("create2", "--model", help="Robot model."),
     baud: int | None = typer.Option(None, "--baud", help="Serial rate (default: the model's)."),
     watch: bool = typer.Option(False, "--watch", help="Refresh the table live from the stream until Ctrl-C."),
     no_wake: bool = typer.Option(False, "--no-wake", help="Send no BRC wake pulse (RTS/DTR) on connect."),

@@ -6,7 +6,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Literal, Optional
 
 import typer
 
@@ -23,13 +23,62 @@ _CREATE1_BAUD = robot_spec(Model.CREATE1).default_baud
 SIM_MOTOR_ACCEL_MPS2 = robot_spec(Model.CREATE1).wheel_accel_mps2
 
 
-def _print_script(compiled: Any) -> None:
+def _turn_sweeps_deg(plan: Any) -> list[float]:
+    from create_vc.planner.trajectory import TurnInPlace
+
+    return [math.degrees(abs(g.sweep_rad)) for g in plan.segments if isinstance(g, TurnInPlace)]
+
+
+def script_remarks(compiled: Any, input_plan: Any) -> dict[int, str]:
+    """Plain-words remarks for script rows that look wrong at first sight, by body offset: a Drive from
+    rest (the firmware ramps, not the script) and a Wait Angle that differs from the plan's turn."""
+    import struct
+
+    compiled_turns = _turn_sweeps_deg(compiled.plan)
+    input_turns = _turn_sweeps_deg(input_plan)
+    remarks: dict[int, str] = {}
+    speed = 0
+    turn = 0
+    for offset, raw, _text in compiled.annotated():
+        if raw[0] == 137 and len(raw) == 5:  # Drive: velocity, radius (signed 16-bit, big-endian)
+            velocity, radius = struct.unpack(">hh", bytes(raw[1:5]))
+            if speed == 0 and velocity != 0 and radius not in (1, -1):
+                remarks[offset] = "from rest: the wheels ramp to it at the firmware's own rate"
+            speed = velocity
+        elif raw[0] == 157 and len(raw) == 3 and turn < len(compiled_turns):  # Wait Angle ends a turn
+            (wait,) = struct.unpack(">h", bytes(raw[1:3]))
+            sweep = compiled_turns[turn]
+            text = f"ends the turn in place of {sweep:.1f} deg"
+            if turn < len(input_turns) and abs(input_turns[turn] - sweep) >= 0.5:
+                text += (
+                    f"; the plan turns {input_turns[turn]:.1f} deg, the script's fitted path "
+                    "(see the note below) starts in another direction"
+                )
+            if abs(wait) < sweep - 0.5:
+                text += "; the wait ends early because the robot turns on while its wheels stop"
+            elif abs(wait) < sweep:
+                text += "; whole degrees, rounded down"
+            remarks[offset] = text
+            turn += 1
+    return remarks
+
+
+def _print_script(compiled: Any, input_plan: Any, firmware_accel_mps2: float) -> None:
     from create_vc.script import SCRIPT_CAPACITY_BYTES
 
     typer.echo(f"script: {compiled.size_bytes} of {SCRIPT_CAPACITY_BYTES} bytes")
     typer.echo("offset  bytes                 meaning")
+    remarks = script_remarks(compiled, input_plan)
     for offset, raw, text in compiled.annotated():
-        typer.echo(f"{offset:6d}  {' '.join(str(b) for b in raw):<20}  {text}")
+        remark = f"  ({remarks[offset]})" if offset in remarks else ""
+        typer.echo(f"{offset:6d}  {' '.join(str(b) for b in raw):<20}  {text}{remark}")
+    robot = compiled.mission.robot
+    typer.echo(
+        f"speeds: a script cannot ramp like the plan (accel {robot.accel_mps2:g}, decel {robot.decel_mps2:g} "
+        f"m/s²): each Drive changes the target at once and the wheels follow at the firmware's own rate "
+        f"(assumed {firmware_accel_mps2:g} m/s², --firmware-accel); so the steps stay below the plan's "
+        "speeds except on the ramps from and to rest, and the braking margin below is checked on that motion"
+    )
 
 
 def _print_summary(compiled: Any) -> None:
@@ -85,11 +134,13 @@ def _sim_port(mission: Any, start: tuple[float, float, float], realtime: bool) -
         if realtime:
             url += "&clock=realtime"
         try:
-            return serial.serial_for_url(url, baudrate=_CREATE1_BAUD, timeout=0.1)
+            port = serial.serial_for_url(url, baudrate=_CREATE1_BAUD, timeout=0.1)
         except (serial.SerialException, ValueError) as error:
             raise InputError(f"--sim: {error}") from None
     finally:
         os.unlink(path)
+    port.name = "the simulator (createsim://, create1)"  # messages must not name the deleted temp file
+    return port
 
 
 def _open_device(device: str, baud: int | None) -> Any:
@@ -108,23 +159,35 @@ def _open_device(device: str, baud: int | None) -> Any:
 @stops_on_signals(what="the upload was abandoned; the robot was stopped and left in Passive unless playing")
 def upload(
     mission_or_plan: Path = typer.Argument(  # noqa: B008
-        ..., help="Mission YAML (planned first) or plan JSON (used as is)."
+        ..., metavar="MISSION_OR_PLAN", help="Mission YAML (planned first) or plan JSON (used as is)."
     ),
-    port: Optional[str] = typer.Option(None, "--port", help="Serial device of the Create 1."),  # noqa: UP007, UP045
+    port: str | None = typer.Option(None, "--port", metavar="DEVICE", help="Serial device of the Create 1."),  # noqa: UP007, UP045
     sim: bool = typer.Option(False, "--sim", help="Upload to a simulated Create 1 on the mission's world."),
     play: bool = typer.Option(
         False, "--play", help="Start the script after verifying it (Play Script, 153)."
     ),
     dry_run: bool = typer.Option(False, "--dry-run", help="Compile and print the script; no device."),
-    model: str | None = typer.Option(None, "--model", help="Robot model: create1 (create2 has no scripts)."),  # noqa: UP007, UP045
+    model: Literal["create1", "create2"] | None = typer.Option(
+        None, "--model", help="Robot model: only create1 stores scripts (default: the mission's)."
+    ),  # noqa: UP007, UP045
     firmware_accel: Optional[float] = typer.Option(  # noqa: UP007, UP045
-        None, "--firmware-accel", help="Wheel acceleration, m/s² (default: the robot spec's, 1.0)."
+        None,
+        "--firmware-accel",
+        metavar="M/S²",
+        help="The robot's own wheel acceleration, m/s² (default: the robot spec's, 1.0).",
     ),
-    delay: float = typer.Option(0.0, "--delay", help="Seconds (up to 25.5) the script waits before moving."),
+    delay: float = typer.Option(
+        0.0, "--delay", metavar="S", help="Seconds (up to 25.5) the script waits before moving."
+    ),
     on_button: bool = typer.Option(False, "--on-button", help="The script waits for the Play button first."),
-    cost: str = typer.Option("exact", "--cost", help="Route cost when planning a mission: exact | paper."),
+    cost: Literal["exact", "paper"] = typer.Option(
+        "exact", "--cost", help="Route cost when planning a mission."
+    ),
     baud: Optional[int] = typer.Option(  # noqa: UP007, UP045
-        None, "--baud", help="Serial rate (default 57600, searching 19200 and 115200 if it gets no answer)."
+        None,
+        "--baud",
+        metavar="BPS",
+        help="Serial rate (default 57600, searching 19200 and 115200 if it gets no answer).",
     ),
     no_wake: bool = typer.Option(False, "--no-wake", help="Send no BRC wake pulse (RTS/DTR) on connect."),
 ) -> None:
@@ -161,14 +224,14 @@ def upload(
     options = ScriptOptions(firmware=firmware, start_delay_s=delay, wait_for_play_button=on_button)
     compiled = compile_plan(plan, options)
     if dry_run:
-        _print_script(compiled)
+        _print_script(compiled, plan, accel)
         _print_summary(compiled)
         return
     device = "createsim" if sim else str(port)
     serial_port = (
         _sim_port(compiled.mission, compiled.start_pose, False) if sim else _open_device(device, baud)
     )
-    _print_script(compiled)
+    _print_script(compiled, plan, accel)
     _print_summary(compiled)
     try:
         result = upload_script(serial_port, compiled.body, play=play, baud=baud, wake=not no_wake, warn=_warn)
