@@ -49,7 +49,6 @@ class PathClearance:
         self._a: FloatArray = segs[:, 0, :]
         self._b: FloatArray = segs[:, 1, :]
         self._tree = shapely.STRtree(shapely.linestrings(segs))
-        self._free = workspace.free_space
         self._inflation = float(workspace.inflation_m)
 
     def _nearest(self, pts: FloatArray) -> FloatArray:
@@ -104,7 +103,7 @@ class PathClearance:
         """Robot clearance (m) at each point (N, 2); negative where the point is not in free space."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         dist = self.distance(pts)
-        inside = shapely.contains_xy(self._free, pts[:, 0], pts[:, 1])
+        inside = self.workspace.contains_xy(pts[:, 0], pts[:, 1])
         return np.where(inside, dist, -dist) - self._inflation
 
     def segment_clearance(self, a: ArrayLike, b: ArrayLike) -> float:
@@ -127,7 +126,7 @@ class PathClearance:
         if (
             crosses
             or np.any(c_ends < -self._inflation)
-            or not np.all(shapely.contains_xy(self._free, ends[:, 0], ends[:, 1]))
+            or not np.all(self.workspace.contains_xy(ends[:, 0], ends[:, 1]))
         ):
             return float(min(np.min(c_ends), -self._inflation - 1e-9))
         if length == 0.0:

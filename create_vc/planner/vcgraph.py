@@ -38,6 +38,7 @@ the roadmap, as in the paper.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Literal
@@ -585,35 +586,43 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     a_end = np.where(forward <= backward, u, v)
     b_end = np.where(forward <= backward, v, u)
 
-    def tree_path(p: NDArray[np.int32], node: int, root: int) -> list[int] | None:
+    pred_s, pred_t = pred[0].tolist(), pred[1].tolist()  # Python lists: pointer chasing in C-speed steps
+
+    def tree_path(p: list[int], node: int, root: int) -> list[int] | None:
         out = [node]
         while node != root:
-            node = int(p[node])
+            node = p[node]
             if node < 0:
                 return None
             out.append(node)
         return out
 
     routes: list[Route] = []
-    seen: set[tuple[int, ...]] = set()
-    for j in np.argsort(cost, kind="stable")[: _VIA_EXAMINED_PER_ROUTE * max(k, 1)]:
-        if not np.isfinite(cost[j]) or len(routes) >= k:
+    # A route is known by its node sequence and, when its via edge is not the cheapest of its parallel
+    # edges (the one every other step uses), that edge and its position: the edge list follows from it.
+    seen: set[tuple[object, ...]] = set()
+    idx_list, a_list, b_list = idx.tolist(), a_end.tolist(), b_end.tolist()
+    for j in np.argsort(cost, kind="stable")[: _VIA_EXAMINED_PER_ROUTE * max(k, 1)].tolist():
+        if not math.isfinite(cost[j]) or len(routes) >= k:
             break
-        a, b = int(a_end[j]), int(b_end[j])
-        to_a = tree_path(pred[0], a, s)
-        from_b = tree_path(pred[1], b, t)
+        a, b = a_list[j], b_list[j]
+        to_a = tree_path(pred_s, a, s)
+        from_b = tree_path(pred_t, b, t)
         if to_a is None or from_b is None:
             continue
-        nodes = to_a[::-1] + from_b
+        to_a.reverse()
+        nodes = to_a + from_b
         if len(set(nodes)) != len(nodes):
             continue  # the two tree paths meet: not a simple route
         via = len(to_a) - 1  # the position of the via edge (a, b) in the node list
-        edge_ids = [int(idx[j]) if m == via else pair_edge[(min(x, y), max(x, y))]
-                    for m, (x, y) in enumerate(zip(nodes[:-1], nodes[1:], strict=True))]
-        key = tuple(edge_ids)
+        via_edge = idx_list[j]
+        tree_edge = pair_edge[(a, b) if a < b else (b, a)]
+        key = (tuple(nodes),) if via_edge == tree_edge else (tuple(nodes), via, via_edge)
         if key in seen:
             continue
         seen.add(key)
+        edge_ids = [via_edge if m == via else pair_edge[(x, y) if x < y else (y, x)]
+                    for m, (x, y) in enumerate(itertools.pairwise(nodes))]
         routes.append(_route_from_edges(vc, nodes, edge_ids))
     return routes
 

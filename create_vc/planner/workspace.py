@@ -25,15 +25,26 @@ from create_vc.mission import Mission, Robot, World
 FloatArray = NDArray[np.float64]
 
 
-def _rings(geometry: shapely.Geometry) -> list[FloatArray]:
-    """The closed coordinate rings (exterior and holes) of a polygonal geometry."""
-    rings: list[FloatArray] = []
-    for polygon in shapely.get_parts(geometry):
-        if polygon.is_empty:
+def _ring_segments(geometry: shapely.Geometry) -> FloatArray:
+    """Every edge of the rings of a polygonal geometry, (S, 2, 2), in the order of ``_rings``."""
+    rings = shapely.get_rings(shapely.get_parts(geometry))
+    coords, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[:-1] == ring[1:]
+    return np.stack([coords[:-1][same], coords[1:][same]], axis=1).astype(float).reshape(-1, 2, 2)
+
+
+def _polygons(rings: tuple[tuple[tuple[float, float], ...], ...]) -> list[shapely.Polygon]:
+    """``[shapely.Polygon(r) for r in rings]``, built in one call per vertex count (10x faster)."""
+    out = np.empty(len(rings), dtype=object)
+    by_count: dict[int, list[int]] = {}
+    for i, r in enumerate(rings):
+        by_count.setdefault(len(r), []).append(i)
+    for count, members in by_count.items():
+        if count < 3:  # let shapely raise its usual error
+            out[members] = [shapely.Polygon(rings[i]) for i in members]
             continue
-        rings.append(np.asarray(polygon.exterior.coords, dtype=float))
-        rings.extend(np.asarray(hole.coords, dtype=float) for hole in polygon.interiors)
-    return rings
+        out[members] = shapely.polygons(np.array([rings[i] for i in members], dtype=float))
+    return list(out)
 
 
 #: Above this many wall segments, distance queries go through an STRtree of the segments. On 5000
@@ -61,7 +72,7 @@ class Workspace:
         self.world = world
         self.robot = robot
         boundary = shapely.Polygon(world.boundary)
-        polygons = [shapely.Polygon(o) for o in world.obstacles]
+        polygons = _polygons(world.obstacles)
         merged = _merge_obstacles(polygons)
         # Touching or overlapping obstacles are merged here; one obstacle per connected blob.
         self.obstacles: tuple[shapely.Polygon, ...] = tuple(
@@ -72,10 +83,13 @@ class Workspace:
         self.walls: shapely.Geometry = shapely.boundary(self.free_space)
         shapely.prepare(self.free_space)
         shapely.prepare(self.walls)
-        segments = [np.stack([ring[:-1], ring[1:]], axis=1) for ring in _rings(self.free_space)]
-        self._segments: FloatArray = (
-            np.concatenate(segments, axis=0) if segments else np.zeros((0, 2, 2))
-        )  # (S, 2, 2): start and end of every wall segment
+        self._segments: FloatArray = _ring_segments(self.free_space)  # (S, 2, 2): every wall segment
+        # Membership in the free space's interior: inside the boundary and touching no obstacle. Same
+        # answer as contains_xy(free_space), but GEOS's point-in-polygon on a polygon with thousands of
+        # holes walks every hole edge crossing the point's row (0.2 s per 30,000 points in a long hall).
+        self._outer = shapely.Polygon(world.boundary)
+        shapely.prepare(self._outer)
+        self._obstacle_tree = shapely.STRtree(self.obstacles) if self.obstacles else None
         # Many walls: a tree of the segments answers nearest-segment queries in O(log S) per point.
         many = len(self._segments) > _TREE_MIN_SEGMENTS
         self._tree = shapely.STRtree(shapely.linestrings(self._segments)) if many else None
@@ -115,6 +129,16 @@ class Workspace:
         _, dist = self._tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)
         return np.asarray(dist, dtype=float)
 
+    def contains_xy(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each point (x[i], y[i]) is in the interior of the free space (as shapely.contains_xy)."""
+        xs, ys = np.asarray(x, dtype=float).reshape(-1), np.asarray(y, dtype=float).reshape(-1)
+        inside = np.asarray(shapely.contains_xy(self._outer, xs, ys), dtype=bool)
+        if self._obstacle_tree is not None and inside.any():
+            where = np.flatnonzero(inside)
+            hits = self._obstacle_tree.query(shapely.points(xs[where], ys[where]), predicate="intersects")[0]
+            inside[where[hits]] = False
+        return inside
+
     def distance(self, points: ArrayLike) -> FloatArray:
         """Signed distance in m from each point to the nearest wall or obstacle edge.
 
@@ -124,7 +148,7 @@ class Workspace:
         single = pts.ndim == 1
         pts2 = pts.reshape(-1, 2)
         dist = self._unsigned_distance(pts2)
-        inside = shapely.contains_xy(self.free_space, pts2[:, 0], pts2[:, 1])
+        inside = self.contains_xy(pts2[:, 0], pts2[:, 1])
         signed = np.where(inside, dist, -dist)
         return signed[0] if single else signed
 
