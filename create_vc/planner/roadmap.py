@@ -122,8 +122,87 @@ def saddle_index(points: FloatArray, clearance: FloatArray, tolerance_m: float =
     return int(run[np.argmin(np.abs(s[run] - middle))])
 
 
+def _sorted_unique_segments(a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Each segment once, its lexicographically smaller end first; np.unique sorts the rows."""
+    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
+    first = np.where(swap[:, None], b, a)
+    second = np.where(swap[:, None], a, b)
+    rows = np.unique(np.column_stack((first, second)), axis=0)
+    return rows.astype(np.int64).reshape(-1, 2, 2)
+
+
+#: The fast path of ``_input_segments`` needs non-neighbouring wall segments this many grid steps apart.
+_CLEAR_GRID_STEPS = 3.0
+
+
+def _snapped_if_clear(workspace: Workspace, origin: FloatArray, factor: int) -> NDArray[np.int64] | None:
+    """The rings' segments rounded to the grid, when that is provably what snapping and noding give.
+
+    When no two wall segments come within 3 grid steps of each other except neighbours on one ring
+    (whose far ends also stay 3 steps off the other), moving every vertex by at most half a diagonal
+    step can neither make segments cross or touch nor collapse one, so shapely's set_precision and
+    noding union leave exactly the rounded segments; no coordinate may lie within 1e-6 step of a
+    rounding tie (GEOS and numpy could round it apart). Returns None when the test fails.
+    """
+    rings = shapely.get_rings(shapely.get_parts(workspace.free_space))
+    coords, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[:-1] == ring[1:]
+    pos = np.flatnonzero(same)  # segment k runs from coords[pos[k]] to coords[pos[k] + 1]
+    if pos.size == 0:
+        return None
+    scaled = (coords - origin) * factor
+    frac = scaled - np.floor(scaled)
+    if np.any(np.abs(frac - 0.5) < 1e-6):
+        return None
+    a, b = coords[pos], coords[pos + 1]
+    near = _CLEAR_GRID_STEPS / factor
+    tree = shapely.STRtree(shapely.linestrings(np.stack((a, b), axis=1)))
+    lo, hi = np.minimum(a, b) - near, np.maximum(a, b) + near
+    i, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))  # boxes: 4x faster than dwithin
+    seg_ring = ring[pos]
+    # Neighbours on one ring: consecutive segments, and the last and first of a ring.
+    first_of_ring = np.concatenate(([True], seg_ring[1:] != seg_ring[:-1]))
+    ring_first = np.maximum.accumulate(np.where(first_of_ring, np.arange(pos.size), 0))
+    ring_last = np.concatenate((np.flatnonzero(first_of_ring)[1:] - 1, [pos.size - 1]))[
+        np.cumsum(first_of_ring) - 1]
+    nxt = np.where(np.arange(pos.size) == ring_last, ring_first, np.arange(pos.size) + 1)
+    pairs = i != j
+    i, j = i[pairs], j[pairs]
+    neighbours = (nxt[i] == j) | (nxt[j] == i)
+    if np.any(ring_last - ring_first < 2):
+        return None
+    others = ~neighbours
+    if np.any(_segment_distances(a[i[others]], b[i[others]], a[j[others]], b[j[others]]) < near):
+        return None
+    i, j = i[neighbours], j[neighbours]
+    # Neighbours: the far end of each must stay clear of the other segment (no spike to collapse).
+    far_i = np.where((nxt[i] == j)[:, None], a[i], b[i])
+    far_j = np.where((nxt[i] == j)[:, None], b[j], a[j])
+    if (np.any(_point_segment_distances(far_i, a[j], b[j]) < near)
+            or np.any(_point_segment_distances(far_j, a[i], b[i]) < near)):
+        return None
+    ints = np.rint(scaled).astype(np.int64)
+    sa, sb = ints[pos], ints[pos + 1]
+    moved = np.any(sa != sb, axis=1)
+    return _sorted_unique_segments(sa[moved], sb[moved])
+
+
+def _segment_distances(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
+    """Distance between segments a[i]→b[i] and c[i]→d[i]: 0 if they cross, else the least end distance."""
+    def orient(p: FloatArray, q: FloatArray, r: FloatArray) -> FloatArray:
+        return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+
+    cross = (orient(a, b, c) * orient(a, b, d) < 0.0) & (orient(c, d, a) * orient(c, d, b) < 0.0)
+    ends = np.minimum.reduce([_point_segment_distances(a, c, d), _point_segment_distances(b, c, d),
+                              _point_segment_distances(c, a, b), _point_segment_distances(d, a, b)])
+    return np.where(cross, 0.0, ends)
+
+
 def _input_segments(workspace: Workspace, origin: FloatArray, factor: int) -> NDArray[np.int64]:
     """The free space's rings as integer segments (M, 2, 2), snapped and noded: they meet only at ends."""
+    fast = _snapped_if_clear(workspace, origin, factor)
+    if fast is not None:
+        return fast
     grid = 1.0 / factor
     free = shapely.transform(workspace.free_space, lambda c: c - origin)
     free = shapely.set_precision(free, grid)
@@ -133,13 +212,7 @@ def _input_segments(workspace: Workspace, origin: FloatArray, factor: int) -> ND
     a, b = ints[:-1], ints[1:]
     same_part = part[:-1] == part[1:]
     moved = np.any(a != b, axis=1)
-    a, b = a[same_part & moved], b[same_part & moved]
-    # Each segment once, its lexicographically smaller end first; np.unique sorts the rows.
-    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
-    first = np.where(swap[:, None], b, a)
-    second = np.where(swap[:, None], a, b)
-    rows = np.unique(np.column_stack((first, second)), axis=0)
-    return rows.astype(np.int64).reshape(-1, 2, 2)
+    return _sorted_unique_segments(a[same_part & moved], b[same_part & moved])
 
 
 @dataclass
