@@ -319,6 +319,21 @@ def _peaks(d: FloatArray, prominence: float) -> list[int]:
     return found
 
 
+def _may_peak(edges: list[_RawEdge]) -> NDArray[np.bool_]:
+    """Per edge, whether its distance profile rises and later falls (else ``_peaks`` finds nothing)."""
+    if not edges:
+        return np.zeros(0, dtype=bool)
+    counts = np.array([len(e.points) for e in edges], dtype=np.intp)
+    d = np.concatenate([e.points[:, 2] for e in edges])
+    step = np.diff(d)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    step[starts[1:] - 1] = 0.0  # the step from one edge's last point to the next edge's first
+    at = np.arange(step.size)
+    first_rise = np.minimum.reduceat(np.where(step > 0.0, at, step.size), starts)
+    last_fall = np.maximum.reduceat(np.where(step < 0.0, at, -1), starts)
+    return first_rise < last_fall
+
+
 def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], prominence: float
                      ) -> list[_RawEdge]:
     """Split edges at interior local maxima of their distance profile, so each edge has one saddle.
@@ -343,7 +358,8 @@ def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], pr
                                     strict=True):
             out.append(_RawEdge(u, v, points[k0 : k1 + 1], parabolic))
 
-    for e in edges:
+    maybe = _may_peak(edges)
+    for e, may in zip(edges, maybe.tolist(), strict=True):
         d = e.points[:, 2]
         if e.loop and len(e.points) > 3:
             n = len(e.points) - 1  # points[0] and points[n] are the same anchor vertex
@@ -362,7 +378,7 @@ def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], pr
                 out.append(_RawEdge(u, v, ring[k0 : k1 + 1], e.parabolic))
             out.append(_RawEdge(ids[-1], ids[0], wrap, e.parabolic))
             continue
-        peaks = _peaks(d, prominence)
+        peaks = _peaks(d, prominence) if may else []
         if e.a == e.b and not peaks:
             peaks = [_halfway(e.points)]
         cut(e.points, e.a, e.b, peaks, e.parabolic)
@@ -611,17 +627,30 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
     index = {v: k for k, v in enumerate(kept)}
     nodes = np.array([vertex_xy[v] for v in kept], dtype=float) + origin
     node_clearance = workspace.clearance(nodes)
+    # All edges at once on their concatenated polylines; each edge keeps views of its rows.
+    counts = np.array([len(m.points) for m in merged], dtype=np.intp)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    ends = starts + counts
+    every = np.concatenate([m.points for m in merged])
+    ua = np.array([index[m.a] for m in merged], dtype=np.intp)
+    vb = np.array([index[m.b] for m in merged], dtype=np.intp)
+    pts_all = every[:, :2] + origin
+    pts_all[starts], pts_all[ends - 1] = nodes[ua], nodes[vb]
+    # On the GVD the nearest wall is the edge's own site, so the site distance is the distance to
+    # the walls (of the snapped input: within half a grid step of Workspace.distance).
+    clear_all = every[:, 2] - workspace.inflation_m
+    steps = np.hypot(*np.diff(pts_all, axis=0).T)
+    lowest = np.minimum.reduceat(clear_all, starts)
+    low = clear_all <= np.repeat(lowest, counts) + 1e-6  # saddle_index's test, all edges at once
+    n_low = np.add.reduceat(low, starts)
+    first_low = np.minimum.reduceat(np.where(low, np.arange(len(low)), len(low)), starts) - starts
     out: list[RoadmapEdge] = []
-    for m in merged:
-        pts = m.points[:, :2] + origin
-        pts[0], pts[-1] = nodes[index[m.a]], nodes[index[m.b]]
-        # On the GVD the nearest wall is the edge's own site, so the site distance is the distance to
-        # the walls (of the snapped input: within half a grid step of Workspace.distance).
-        clearance = m.points[:, 2] - workspace.inflation_m
-        saddle = saddle_index(pts, clearance)
-        length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-        out.append(RoadmapEdge(index[m.a], index[m.b], pts, clearance, length, saddle,
-                               float(clearance.min()), m.parabolic))
+    for k, m in enumerate(merged):
+        s0, s1 = int(starts[k]), int(ends[k])
+        pts, clearance = pts_all[s0:s1], clear_all[s0:s1]
+        saddle = int(first_low[k]) if n_low[k] == 1 else saddle_index(pts, clearance)
+        out.append(RoadmapEdge(int(ua[k]), int(vb[k]), pts, clearance, float(np.sum(steps[s0 : s1 - 1])),
+                               saddle, float(lowest[k]), m.parabolic))
     return Roadmap(nodes, node_clearance, tuple(out), factor)
 
 
