@@ -29,15 +29,23 @@ _MAX_HALF_DIAG_M = 0.6
 _MAX_CANDIDATES = 256
 
 
+def _point_segment_sq_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Squared distances (N, S) from points p (N, 2) to segments a→b (S, 2), on x and y planes (no
+    einsum: 2x faster on the (64, ≤256) blocks the path queries use)."""
+    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    dd = dx * dx + dy * dy
+    dd = np.where(dd > 0.0, dd, 1.0)
+    wx = p[:, 0, None] - a[None, :, 0]
+    wy = p[:, 1, None] - a[None, :, 1]
+    t = np.clip((wx * dx + wy * dy) / dd, 0.0, 1.0)
+    ex = wx - t * dx
+    ey = wy - t * dy
+    return ex * ex + ey * ey
+
+
 def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distances (N, S) from points p (N, 2) to segments a→b (S, 2)."""
-    d = b - a
-    dd = np.einsum("sk,sk->s", d, d)
-    dd = np.where(dd > 0.0, dd, 1.0)
-    w = p[:, None, :] - a[None, :, :]
-    t = np.clip(np.einsum("nsk,sk->ns", w, d) / dd[None, :], 0.0, 1.0)
-    diff = w - t[..., None] * d[None, :, :]
-    return np.sqrt(np.einsum("nsk,nsk->ns", diff, diff))
+    return np.sqrt(_point_segment_sq_distance(p, a, b))
 
 
 class PathClearance:
@@ -94,9 +102,9 @@ class PathClearance:
                 out[k : k + _CHUNK] = self._nearest(chunk)
                 hint = -1
                 continue
-            dist = _point_segment_distance(chunk, self._a[cand], self._b[cand])
-            out[k : k + _CHUNK] = dist.min(axis=1)
-            hint = int(cand[int(np.argmin(dist[-1]))])
+            sq = _point_segment_sq_distance(chunk, self._a[cand], self._b[cand])
+            out[k : k + _CHUNK] = np.sqrt(sq.min(axis=1))  # sqrt is monotone: the same minimum
+            hint = int(cand[int(np.argmin(sq[-1]))])
         return out
 
     def clearance(self, points: ArrayLike) -> FloatArray:

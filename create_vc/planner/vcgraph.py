@@ -602,10 +602,30 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     # edges (the one every other step uses), that edge and its position: the edge list follows from it.
     seen: set[tuple[object, ...]] = set()
     idx_list, a_list, b_list = idx.tolist(), a_end.tolist(), b_end.tolist()
+    # For each route found: its node tuple, each node's position on it, and whether the start tree's
+    # path to the node (goal tree's path from it) is the route's own prefix (suffix). A via edge (a, b)
+    # that is a step of such a route with both flags set gives that route's node sequence again, so it
+    # is known without walking the trees (most examined via edges are steps of the fastest route).
+    found: list[tuple[tuple[int, ...], dict[int, int], list[bool], list[bool]]] = []
+
+    def same_as_found(a: int, b: int) -> tuple[tuple[int, ...], int] | None:
+        for nodes_t, pos, pre, suf in found:
+            i = pos.get(a)
+            if i is not None and pos.get(b) == i + 1 and pre[i] and suf[i + 1]:
+                return nodes_t, i
+        return None
+
     for j in np.argsort(cost, kind="stable")[: _VIA_EXAMINED_PER_ROUTE * max(k, 1)].tolist():
         if not math.isfinite(cost[j]) or len(routes) >= k:
             break
         a, b = a_list[j], b_list[j]
+        known = same_as_found(a, b)
+        if known is not None:
+            nodes_t, via = known
+            via_edge = idx_list[j]
+            tree_edge = pair_edge[(a, b) if a < b else (b, a)]
+            if ((nodes_t,) if via_edge == tree_edge else (nodes_t, via, via_edge)) in seen:
+                continue
         to_a = tree_path(pred_s, a, s)
         from_b = tree_path(pred_t, b, t)
         if to_a is None or from_b is None:
@@ -624,6 +644,13 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
         edge_ids = [via_edge if m == via else pair_edge[(x, y) if x < y else (y, x)]
                     for m, (x, y) in enumerate(itertools.pairwise(nodes))]
         routes.append(_route_from_edges(vc, nodes, edge_ids))
+        pre = [True] * len(nodes)
+        for m in range(1, len(nodes)):
+            pre[m] = pre[m - 1] and pred_s[nodes[m]] == nodes[m - 1]
+        suf = [True] * len(nodes)
+        for m in range(len(nodes) - 2, -1, -1):
+            suf[m] = suf[m + 1] and pred_t[nodes[m]] == nodes[m + 1]
+        found.append((key[0], {x: m for m, x in enumerate(nodes)}, pre, suf))  # type: ignore[misc]
     return routes
 
 
