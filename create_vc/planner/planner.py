@@ -22,7 +22,7 @@ import numpy as np
 from create_vc.errors import InputError, PlanningError
 from create_vc.mission import Mission
 from create_vc.planner.clearance import PathClearance
-from create_vc.planner.roadmap import Roadmap, build_roadmap
+from create_vc.planner.roadmap import Roadmap, build_roadmap, paused_gc
 from create_vc.planner.shortcut import shorten_polyline
 from create_vc.planner.trajectory import (
     Certificate,
@@ -134,7 +134,13 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
     """Plan the mission; raises PlanningError when no route is realizable or certification fails.
 
     ``k`` is the number of candidate routes asked of the vc-graph (default: ``candidate_count``).
+    Python's cyclic garbage collector is paused meanwhile (roadmap.paused_gc: a third of the time).
     """
+    with paused_gc():
+        return _plan_mission(mission, cost, k)
+
+
+def _plan_mission(mission: Mission, cost: str, k: int | None) -> Plan:
     if cost not in COSTS:
         raise InputError(f"unknown cost {cost!r}: use one of {', '.join(COSTS)}")
     t0 = time.perf_counter()

@@ -36,8 +36,11 @@ narrow for the robot) are kept in the topology with their saddle clearance; the 
 
 from __future__ import annotations
 
+import gc
 import itertools
 import operator
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -99,6 +102,24 @@ class Roadmap:
 
 
 # ---- helpers ---------------------------------------------------------------------------------------
+
+
+@contextmanager
+def paused_gc() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector for an allocation-heavy stage, then restore it.
+
+    The planner's stages allocate hundreds of thousands of small objects (edges, cells, arcs), none of
+    them in reference cycles; each allocation burst triggers full collections that scan every live
+    object, which cost a third of the planning time at 10,000 obstacle vertices. Reference counting
+    still frees everything as usual; a collection runs at the next allocation after the stage.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def choose_scaling_factor(half_extent_m: float) -> int:
@@ -599,6 +620,11 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
 
 def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: float = 0.00025) -> Roadmap:
     """The pruned GVD of ``workspace``'s free space, with polylines and clearance profiles per edge."""
+    with paused_gc():
+        return _build_roadmap(workspace, max_chord_m, sagitta_m)
+
+
+def _build_roadmap(workspace: Workspace, max_chord_m: float, sagitta_m: float) -> Roadmap:
     if max_chord_m <= 0 or sagitta_m <= 0:
         raise ValueError("max_chord_m and sagitta_m must be positive")
     minx, miny, maxx, maxy = workspace.bounds

@@ -37,6 +37,7 @@ the roadmap, as in the paper.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -49,7 +50,7 @@ from numpy.typing import NDArray
 
 from create_vc.errors import PlanningError
 from create_vc.mission import Pose
-from create_vc.planner.roadmap import Roadmap, RoadmapEdge, build_roadmap, saddle_index
+from create_vc.planner.roadmap import Roadmap, RoadmapEdge, build_roadmap, paused_gc, saddle_index
 from create_vc.planner.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
@@ -286,49 +287,58 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
             node_speed[n] = 0.0
     saddles = np.array([e.saddle_clearance_m for e in rm.edges], dtype=float)
     edge_speed = workspace.speed_limit_for_clearance(saddles).astype(float).reshape(-1)
+    # Plain Python values throughout: this runs once per node and edge (20,000 at 10,000 vertices).
+    edge_speed_list = edge_speed.tolist()
+    node_speed_list = node_speed.tolist()
+    node_clear_list = rm.node_clearance.tolist()
+    node_pos = [tuple(p) for p in rm.nodes.tolist()]
+    ends = (connected.start_node, connected.goal_node)
     critical: list[CriticalPoint] = []
     for i, e in enumerate(rm.edges):
-        x, y = e.saddle_point
-        critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, float(edge_speed[i]), edge=i))
-    for n, (x, y) in enumerate(rm.nodes):
-        if n in (connected.start_node, connected.goal_node):
+        x, y = e.points[e.saddle_index].tolist()
+        critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, edge_speed_list[i], edge=i))
+    for n, (x, y) in enumerate(node_pos):
+        if n in ends:
             continue
-        critical.append(CriticalPoint("II", float(x), float(y), float(rm.node_clearance[n]),
-                                      float(node_speed[n]), node=n))
+        critical.append(CriticalPoint("II", x, y, node_clear_list[n], node_speed_list[n], node=n))
 
-    incident: dict[int, list[int]] = {n: [] for n in range(len(rm.nodes))}
+    incident: list[list[int]] = [[] for _ in range(len(rm.nodes))]
     for i, e in enumerate(rm.edges):
         incident[e.u].append(i)
         if e.v != e.u:
             incident[e.v].append(i)
     cells: dict[int, tuple[Cell, ...]] = {}
+    levels_of: list[list[float]] = []
     vertices: list[tuple[tuple[int, int], dict[str, object]]] = []
     arcs: list[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]]] = []
-    edge_speed_list = edge_speed.tolist()
-    node_pos = [tuple(p) for p in rm.nodes.tolist()]
     for n in range(len(rm.nodes)):
-        vn = float(node_speed[n])
+        vn = node_speed_list[n]
         bounds = sorted({edge_speed_list[i] for i in incident[n] if 0.0 < edge_speed_list[i] < vn})
         levels = [0.0, *bounds, vn]
+        levels_of.append(levels)
         stack = tuple(Cell(n, k, lo, hi) for k, (lo, hi) in enumerate(itertools.pairwise(levels)))
         cells[n] = stack
+        pos = node_pos[n]
         for c in stack:
-            vertices.append(((n, c.level), {"cell": c, "pos": node_pos[n], "speed": c.speed_mid_mps}))
-        for lower, upper in itertools.pairwise(stack):
-            arcs.append(((n, lower.level), (n, upper.level), 0, {"kind": "B", "weight": 0.0, "edge": None}))
-            arcs.append(((n, upper.level), (n, lower.level), 0, {"kind": "B", "weight": 0.0, "edge": None}))
+            vertices.append(((n, c.level), {"cell": c, "pos": pos, "speed": c.speed_mid_mps}))
+        for k in range(len(stack) - 1):
+            arcs.append(((n, k), (n, k + 1), 0, {"kind": "B", "weight": 0.0, "edge": None}))
+            arcs.append(((n, k + 1), (n, k), 0, {"kind": "B", "weight": 0.0, "edge": None}))
 
     def cell_below(n: int, speed: float) -> int:
-        stack = cells[n]
-        return next((c.level for c in stack if c.speed_low_mps < speed <= c.speed_high_mps), 0)
+        """The level of the cell with speed_low < speed ≤ speed_high (levels rise strictly), else 0."""
+        levels = levels_of[n]
+        k = bisect.bisect_left(levels, speed)
+        return k - 1 if 1 <= k < len(levels) and levels[k - 1] < speed else 0
 
+    decel, accel = robot.decel_mps2, robot.accel_mps2
     for i, e in enumerate(rm.edges):
-        ve = float(edge_speed[i])
+        ve = edge_speed_list[i]
         if ve <= 0.0 or e.saddle_clearance_m <= 0.0:
             continue  # too narrow for the robot: no vertical partition above the floor
         for a, b, forward in ((e.u, e.v, True), (e.v, e.u, False)):
-            va, vb = float(node_speed[a]), float(node_speed[b])
-            cost = _type_a_cost(va, vb, ve, robot.decel_mps2, robot.accel_mps2)
+            va, vb = node_speed_list[a], node_speed_list[b]
+            cost = _type_a_cost(va, vb, ve, decel, accel)
             arcs.append(((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))), (i, forward),
                          {"kind": "A", "edge": i, "forward": forward, "paper_cost": cost,
                           "weight": cost + _TIE_BREAK_S_PER_M * e.length_m}))
@@ -712,6 +722,12 @@ def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
 def plan_routes(workspace: Workspace, start: Pose, goal: Pose, k: int = 20, max_chord_m: float = 0.02,
                 roadmap: Roadmap | None = None) -> RouteSet:
     """One call for the planner: roadmap, connection, G^v, and the paper, shortest and candidate routes."""
+    with paused_gc():
+        return _plan_routes(workspace, start, goal, k, max_chord_m, roadmap)
+
+
+def _plan_routes(workspace: Workspace, start: Pose, goal: Pose, k: int, max_chord_m: float,
+                 roadmap: Roadmap | None) -> RouteSet:
     base = roadmap if roadmap is not None else build_roadmap(workspace, max_chord_m)
     connected = connect_endpoints(base, workspace, start, goal, max_chord_m)
     vc = build_vcgraph(connected, workspace)
