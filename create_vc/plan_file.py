@@ -82,7 +82,7 @@ def plan_to_dict(plan: Plan) -> dict[str, object]:
         "route": [_pt(p) for p in plan.route_points],
         "narrowest": {"at": _pt(plan.narrowest_point), "clearance": _r(plan.narrowest_clearance_m)},
         "segments": [segment_to_dict(g) for g in tr.segments],
-        "samples": [[_r(x) for x in row] for row in samples],
+        "samples": [[round(x, _DIGITS) + 0.0 for x in row] for row in samples.tolist()],  # = _r, 3x faster
         "certificate": _jsonable(plan.certificate.to_dict()),
     }
     if plan.shortest is not None:
@@ -111,9 +111,30 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+_SAMPLES_MARK = "\x00samples\x00"
+
+
+def _plan_json(data: dict[str, object]) -> str:
+    """``json.dumps(data, indent=1, allow_nan=False)``, the same text, with the samples rendered in bulk.
+
+    json's indenting encoder is pure Python (1 s per 100,000 numbers); the samples (a list of rows of
+    floats, most of the file) are joined here with the same layout and float repr, the rest by json.
+    """
+    samples = data.get("samples")
+    rows = samples if isinstance(samples, list) else []
+    flat = [x for row in rows if isinstance(row, list) for x in row]
+    if (not rows or len(flat) != sum(len(r) for r in rows) or not all(type(x) is float for x in flat)
+            or not all(math.isfinite(x) for x in flat) or any(not r for r in rows)):
+        return json.dumps(data, indent=1, allow_nan=False)
+    text = json.dumps({**data, "samples": _SAMPLES_MARK}, indent=1, allow_nan=False)
+    # A row at depth 2 of an indent=1 document: "[", its items at depth 3, "]" at depth 2.
+    body = ",\n  ".join("[\n   " + ",\n   ".join(map(float.__repr__, row)) + "\n  ]" for row in rows)
+    return text.replace(json.dumps(_SAMPLES_MARK), "[\n  " + body + "\n ]", 1)
+
+
 def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
     """Write the plan file atomically (the JSON is fully built before the file is touched)."""
-    text = json.dumps(plan_to_dict(plan), indent=1, allow_nan=False).encode("utf-8") + b"\n"
+    text = _plan_json(plan_to_dict(plan)).encode("utf-8") + b"\n"
     write_atomic(path, lambda stream: stream.write(text), "plan file")
 
 

@@ -42,12 +42,15 @@ import operator
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 import pyvoronoi
 import shapely
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # networkx costs 0.3-0.6 s to import: only where a graph is built
+    import networkx as nx
 
 from create_vc.errors import InputError
 from create_vc.planner.workspace import Workspace
@@ -93,6 +96,8 @@ class Roadmap:
 
     def graph(self) -> nx.MultiGraph:
         """The roadmap as a networkx MultiGraph; edge key and attribute "index" index ``edges``."""
+        import networkx as nx
+
         g = nx.MultiGraph()
         for i, (x, y) in enumerate(self.nodes):
             g.add_node(i, pos=(float(x), float(y)), clearance=float(self.node_clearance[i]))

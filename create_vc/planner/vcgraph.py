@@ -42,11 +42,13 @@ import itertools
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # networkx costs 0.3-0.6 s to import: only where a graph is built
+    import networkx as nx
 
 from create_vc.errors import PlanningError
 from create_vc.mission import Pose
@@ -141,6 +143,8 @@ class VcGraph:
         Built on first use: the search itself runs on the arc lists, and building the networkx graph
         took 0.3 s of the 2 s budget at 10,000 obstacle vertices.
         """
+        import networkx as nx
+
         g = nx.MultiDiGraph()
         g.add_nodes_from(self.cell_vertices)
         g.add_edges_from(self.cell_arcs)
@@ -421,6 +425,8 @@ def _passable(e: RoadmapEdge) -> bool:
 
 def _raise_unreachable(vc: VcGraph) -> None:
     """Explain why no passable route exists: separate rooms, or the narrowest gap on the widest route."""
+    import networkx as nx
+
     con = vc.connected
     rm = con.roadmap
     s, t = con.start_node, con.goal_node
@@ -683,6 +689,8 @@ def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
         chosen.setdefault(paper.edges, paper)
         chosen.setdefault(shortest.edges, shortest)
         return sorted(chosen.values(), key=lambda r: r.time_estimate_s)
+    import networkx as nx
+
     g = nx.Graph()
     rm = vc.roadmap
     for i, e in enumerate(rm.edges):
