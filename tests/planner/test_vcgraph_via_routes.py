@@ -108,3 +108,56 @@ def test_large_roadmap_uses_via_edges_and_exact_is_not_slower_than_paper() -> No
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
     assert exact.shortest is not None
     assert exact.trajectory.travel_time_s <= exact.shortest.travel_time_s + 1e-9
+
+
+def _via_edge_reference(vc, k: int) -> list[tuple[int, ...]]:
+    """The via-edge method written plainly: every via edge's route built in full, deduplicated by edges."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rm, con = vc.roadmap, vc.connected
+    s, t = con.start_node, con.goal_node
+    idx = np.array([i for i, e in enumerate(rm.edges) if e.saddle_clearance_m > 0.0])
+    w = np.maximum(vcgraph._edge_time_estimates([rm.edges[i] for i in idx], vc.workspace), 1e-12)
+    u = np.array([rm.edges[i].u for i in idx])
+    v = np.array([rm.edges[i].v for i in idx])
+    best: dict[tuple[int, int], int] = {}
+    for j in np.lexsort((w, np.maximum(u, v), np.minimum(u, v)))[::-1]:  # cheapest parallel edge wins
+        if u[j] != v[j]:
+            best[(min(u[j], v[j]), max(u[j], v[j]))] = j
+    tree = np.array(sorted(best.values()))
+    n = len(rm.nodes)
+    rows, cols = np.concatenate((u[tree], v[tree])), np.concatenate((v[tree], u[tree]))
+    mat = csr_matrix((np.concatenate((w[tree], w[tree])), (rows, cols)), shape=(n, n))
+    dist, pred = dijkstra(mat, directed=True, indices=[s, t], return_predecessors=True)
+    forward, backward = dist[0][u] + w + dist[1][v], dist[0][v] + w + dist[1][u]
+    cost = np.minimum(forward, backward)
+    routes: list[tuple[int, ...]] = []
+    for j in np.argsort(cost, kind="stable")[: 200 * k]:
+        if len(routes) >= k:
+            break
+        a, b = (u[j], v[j]) if forward[j] <= backward[j] else (v[j], u[j])
+        path = [int(a)]
+        while path[-1] != s:
+            path.append(int(pred[0][path[-1]]))
+        nodes = path[::-1] + [int(b)]
+        while nodes[-1] != t:
+            nodes.append(int(pred[1][nodes[-1]]))
+        if len(set(nodes)) != len(nodes):
+            continue
+        via = len(path) - 1
+        key = tuple(int(idx[j]) if m == via else int(idx[best[(min(x, y), max(x, y))]])
+                    for m, (x, y) in enumerate(zip(nodes[:-1], nodes[1:], strict=True)))
+        if key not in routes:
+            routes.append(key)
+    return routes
+
+
+def test_via_edge_routes_equal_the_plain_method_on_a_long_hall() -> None:
+    from tools.bench_plan import hall_mission
+
+    mission = hall_mission(1200, 3)
+    ws = Workspace.from_mission(mission)
+    vc = _vc(ws, mission.start, mission.goal)
+    for k in (1, 3, 6):
+        assert [r.edges for r in via_edge_routes(vc, k)] == _via_edge_reference(vc, k)
