@@ -87,7 +87,9 @@ def _convex(rng: np.random.Generator, cx: float, cy: float, r: float, n: int
     """A convex n-gon around (cx, cy): evenly spread angles jittered by at most a quarter spacing."""
     spacing = 2 * math.pi / n
     angles = rng.uniform(0, 2 * math.pi) + spacing * (np.arange(n) + rng.uniform(-0.25, 0.25, n))
-    return tuple((round(cx + r * math.cos(a), 4), round(cy + r * math.sin(a), 4)) for a in angles)
+    # float(round(...)): the same rounding as before (numpy's for numpy centres), plain floats for YAML.
+    return tuple((float(round(cx + r * math.cos(a), 4)), float(round(cy + r * math.sin(a), 4)))
+                 for a in angles)
 
 
 def hall_mission(n_vertices: int, seed: int = 0) -> Mission:
@@ -128,12 +130,12 @@ def hall_mission(n_vertices: int, seed: int = 0) -> Mission:
 WORLDS: dict[str, Callable[[int, int], Mission]] = {"room": random_mission, "hall": hall_mission}
 
 
-def voronoi_floor(mission: Mission) -> float:
-    """Wall time of the exact Voronoi diagram alone: union, free-space rings, pyvoronoi, reading it out."""
+def voronoi_floor(mission: Mission) -> tuple[float, float]:
+    """(wall s, CPU s) of the exact Voronoi diagram alone: union, free-space rings, pyvoronoi, read out."""
     import pyvoronoi
     import shapely
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     boundary = shapely.Polygon(mission.world.boundary)
     merged = shapely.unary_union([shapely.Polygon(o) for o in mission.world.obstacles])
     free = shapely.difference(boundary, merged)
@@ -150,7 +152,13 @@ def voronoi_floor(mission: Mission) -> float:
     pv.GetVertices()
     pv.GetEdges()
     pv.GetCells()
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
+def best_floor(mission: Mission, repeat: int) -> tuple[float, float]:
+    """The best wall and the best CPU time of ``repeat`` floor measurements."""
+    runs = [voronoi_floor(mission) for _ in range(repeat)]
+    return min(r[0] for r in runs), min(r[1] for r in runs)
 
 
 def best_of(fn: Callable[[], object], repeat: int) -> tuple[float, float, object]:
@@ -233,7 +241,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"paper_experiment.yaml: {t * 1e3:.1f} ms wall, {cpu * 1e3:.1f} ms CPU (goal <= 50 ms: "
               f"{t / 0.05:.2f} of it), travel {tr.travel_time_s:.6f} s")
 
-    header = ("vertices", "floor ms", "plan ms", "cpu ms", "x floor", "travel s", "length m")
+    header = ("vertices", "floor ms", "plan ms", "x floor", "floor cpu", "plan cpu", "x cpu", "travel s",
+              "length m")
     for kind in args.kinds:
         print(f"\n{kind}:")
         print(" ".join(f"{h:>9}" for h in header) + "  routes  (stages ms)")
@@ -241,16 +250,18 @@ def main(argv: list[str] | None = None) -> int:
         ys: list[float] = []
         cpus: list[float] = []
         ratios: list[float] = []
+        cpu_ratios: list[float] = []
         largest: Mission | None = None
         for n in args.sizes:
             mission = WORLDS[kind](n, args.seed)
-            floor = min(voronoi_floor(mission) for _ in range(args.repeat + 1))
+            floor, floor_cpu = best_floor(mission, args.repeat + 1)
             t, cpu, plan = time_plan(mission, args.repeat)
             tr = plan.trajectory  # type: ignore[attr-defined]
             nv = sum(len(o) for o in mission.world.obstacles)
             ms = {k: 1e3 * v for k, v in plan.timings_s.items()}  # type: ignore[attr-defined]
             print(
-                f"{nv:9d} {floor * 1e3:9.1f} {t * 1e3:9.1f} {cpu * 1e3:9.1f} {t / floor:9.2f} "
+                f"{nv:9d} {floor * 1e3:9.1f} {t * 1e3:9.1f} {t / floor:9.2f} {floor_cpu * 1e3:9.1f} "
+                f"{cpu * 1e3:9.1f} {cpu / floor_cpu:9.2f} "
                 f"{tr.travel_time_s:9.3f} {tr.length_m:9.2f} "
                 f"{plan.routes_realized:>3}/{plan.routes_considered:<3}"  # type: ignore[attr-defined]
                 f"  (roadmap {ms['roadmap']:.0f}, routes {ms['routes'] - ms['roadmap']:.0f}, trajectory "
@@ -260,15 +271,18 @@ def main(argv: list[str] | None = None) -> int:
             ys.append(t)
             cpus.append(cpu)
             ratios.append(t / floor)
+            cpu_ratios.append(cpu / floor_cpu)
             largest = mission
         if len(xs) >= 2:
             print(f"growth exponent: wall {_slope(xs, ys):.3f}, CPU {_slope(xs, cpus):.3f} (goal <= 1.1)")
-        print(f"at {xs[-1]:.0f} vertices: plan / floor = {ratios[-1]:.2f} (goal <= 2)")
+        print(f"at {xs[-1]:.0f} vertices: plan / floor = {ratios[-1]:.2f} wall, {cpu_ratios[-1]:.2f} CPU "
+              "(goal <= 2)")
         if args.cli and largest is not None:
-            floor = min(voronoi_floor(largest) for _ in range(args.repeat + 1))
+            floor, floor_cpu = best_floor(largest, args.repeat + 1)
             wall, cpu = time_cli(largest, max(1, args.repeat - 1))
             print(f"create-vc plan --out (subprocess) at {xs[-1]:.0f} vertices: {wall:.3f} s wall, "
-                  f"{cpu:.3f} s CPU, {wall / floor:.2f} x floor {floor:.3f} s (goal <= 2.5)")
+                  f"{cpu:.3f} s CPU; x floor {wall / floor:.2f} wall, {cpu / floor_cpu:.2f} CPU "
+                  f"(floor {floor:.3f} s, {floor_cpu:.3f} s CPU; goal <= 2.5)")
     return 0
 
 
