@@ -11,6 +11,7 @@ start_heading, sweep} for a turn in place at rest (no length).
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -111,30 +112,63 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-_SAMPLES_MARK = "\x00samples\x00"
+class _NotPlain(Exception):
+    """A value _indented_json does not render itself (json.dumps then does the whole document)."""
+
+
+def _indented_json(value: Any, depth: int = 0) -> str:
+    """``json.dumps(value, indent=1, allow_nan=False)``, the same text, for plain JSON data.
+
+    json's indenting encoder is pure Python and walks every number (1 s per 100,000); here lists of
+    floats (the samples, the obstacle rings: most of a plan file) are joined in one go. Raises
+    _NotPlain for anything but str keys, str, bool, None, int, finite float, list, tuple and dict.
+    """
+    inner = "\n" + " " * (depth + 1)
+    if isinstance(value, (list, tuple)):
+        if not value:
+            return "[]"
+        if all(type(x) is float for x in value):
+            if not all(math.isfinite(x) for x in value):
+                raise _NotPlain
+            items = map(float.__repr__, value)
+        else:
+            items = (_indented_json(x, depth + 1) for x in value)
+        return "[" + inner + ("," + inner).join(items) + "\n" + " " * depth + "]"
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        if not all(type(k) is str for k in value):
+            raise _NotPlain
+        return ("{" + inner + ("," + inner).join(json.dumps(k) + ": " + _indented_json(v, depth + 1)
+                                                 for k, v in value.items()) + "\n" + " " * depth + "}")
+    if value is None or value is True or value is False or type(value) in (str, int):
+        return json.dumps(value)
+    if type(value) is float and math.isfinite(value):
+        return float.__repr__(value)
+    raise _NotPlain
 
 
 def _plan_json(data: dict[str, object]) -> str:
-    """``json.dumps(data, indent=1, allow_nan=False)``, the same text, with the samples rendered in bulk.
-
-    json's indenting encoder is pure Python (1 s per 100,000 numbers); the samples (a list of rows of
-    floats, most of the file) are joined here with the same layout and float repr, the rest by json.
-    """
-    samples = data.get("samples")
-    rows = samples if isinstance(samples, list) else []
-    flat = [x for row in rows if isinstance(row, list) for x in row]
-    if (not rows or len(flat) != sum(len(r) for r in rows) or not all(type(x) is float for x in flat)
-            or not all(math.isfinite(x) for x in flat) or any(not r for r in rows)):
+    """The plan file's text: ``json.dumps(data, indent=1, allow_nan=False)``, rendered fast when plain."""
+    try:
+        return _indented_json(data)
+    except _NotPlain:
         return json.dumps(data, indent=1, allow_nan=False)
-    text = json.dumps({**data, "samples": _SAMPLES_MARK}, indent=1, allow_nan=False)
-    # A row at depth 2 of an indent=1 document: "[", its items at depth 3, "]" at depth 2.
-    body = ",\n  ".join("[\n   " + ",\n   ".join(map(float.__repr__, row)) + "\n  ]" for row in rows)
-    return text.replace(json.dumps(_SAMPLES_MARK), "[\n  " + body + "\n ]", 1)
 
 
 def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
-    """Write the plan file atomically (the JSON is fully built before the file is touched)."""
-    text = _plan_json(plan_to_dict(plan)).encode("utf-8") + b"\n"
+    """Write the plan file atomically (the JSON is fully built before the file is touched).
+
+    The cyclic garbage collector is paused while the text is built: its collections, triggered by the
+    many small lists, rescan the whole plan in memory each time (half the writing time).
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        text = _plan_json(plan_to_dict(plan)).encode("utf-8") + b"\n"
+    finally:
+        if enabled:
+            gc.enable()
     write_atomic(path, lambda stream: stream.write(text), "plan file")
 
 

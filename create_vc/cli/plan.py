@@ -63,12 +63,15 @@ def plan(
         from create_vc.planner.plot import plot_format
 
         plot_format(plot)  # refuse an unknown figure format before planning
-    planned = plan_mission(load_mission(mission), cost)
-    for line in summary_lines(planned):
-        typer.echo(line)
-    if out is not None:
-        write_plan(planned, out)
-        typer.echo(f"  plan written to {out}")
+    from create_vc.planner.roadmap import paused_gc
+
+    with paused_gc():  # loading, planning and writing make many small objects and no cycles to collect
+        planned = plan_mission(load_mission(mission), cost)
+        for line in summary_lines(planned):
+            typer.echo(line)
+        if out is not None:
+            write_plan(planned, out)
+            typer.echo(f"  plan written to {out}")
     if plot is not None:
         from create_vc.planner.plot import plot_plan
 
