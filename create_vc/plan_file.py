@@ -15,7 +15,7 @@ import gc
 import json
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -130,7 +130,7 @@ def _indented_json(value: Any, depth: int = 0) -> str:
         if all(type(x) is float for x in value):
             if not all(math.isfinite(x) for x in value):
                 raise _NotPlain
-            items = map(float.__repr__, value)
+            items: Iterable[str] = map(float.__repr__, value)
         else:
             items = (_indented_json(x, depth + 1) for x in value)
         return "[" + inner + ("," + inner).join(items) + "\n" + " " * depth + "]"
