@@ -87,9 +87,11 @@ class Workspace:
         # Membership in the free space's interior: inside the boundary and touching no obstacle. Same
         # answer as contains_xy(free_space), but GEOS's point-in-polygon on a polygon with thousands of
         # holes walks every hole edge crossing the point's row (0.2 s per 30,000 points in a long hall).
+        # Only worth it with many walls: on small worlds the single contains_xy is cheaper.
         self._outer = shapely.Polygon(world.boundary)
         shapely.prepare(self._outer)
-        self._obstacle_tree = shapely.STRtree(self.obstacles) if self.obstacles else None
+        many_walls = len(self._segments) > _TREE_MIN_SEGMENTS
+        self._obstacle_tree = shapely.STRtree(self.obstacles) if self.obstacles and many_walls else None
         # Many walls: a tree of the segments answers nearest-segment queries in O(log S) per point.
         many = len(self._segments) > _TREE_MIN_SEGMENTS
         self._tree = shapely.STRtree(shapely.linestrings(self._segments)) if many else None
@@ -132,8 +134,10 @@ class Workspace:
     def contains_xy(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
         """Whether each point (x[i], y[i]) is in the interior of the free space (as shapely.contains_xy)."""
         xs, ys = np.asarray(x, dtype=float).reshape(-1), np.asarray(y, dtype=float).reshape(-1)
+        if self._obstacle_tree is None:
+            return np.asarray(shapely.contains_xy(self.free_space, xs, ys), dtype=bool)
         inside = np.asarray(shapely.contains_xy(self._outer, xs, ys), dtype=bool)
-        if self._obstacle_tree is not None and inside.any():
+        if inside.any():
             where = np.flatnonzero(inside)
             hits = self._obstacle_tree.query(shapely.points(xs[where], ys[where]), predicate="intersects")[0]
             inside[where[hits]] = False

@@ -22,6 +22,9 @@ OBSTACLES = (
 
 def test_contains_xy_matches_the_free_space_polygon() -> None:
     ws = Workspace(World(BOUNDARY, OBSTACLES), ROBOT)
+    # Few walls: contains_xy would ask the free-space polygon itself; force the boundary + obstacle
+    # test used on worlds of more than _TREE_MIN_SEGMENTS walls.
+    ws._obstacle_tree = shapely.STRtree(ws.obstacles)
     rng = np.random.default_rng(3)
     pts = rng.uniform([-0.5, -0.5], [8.5, 5.5], (20_000, 2))
     # Points exactly on edges and vertices too (outside the interior for both tests).
@@ -31,6 +34,16 @@ def test_contains_xy_matches_the_free_space_polygon() -> None:
     assert np.array_equal(ws.contains_xy(pts[:, 0], pts[:, 1]), expected)
     assert ws.contains_xy([5.0], [2.0])[0]  # the pocket enclosed by the ring of boxes is free
     assert not ws.contains_xy([1.75], [1.75])[0]
+
+
+def test_contains_xy_on_a_large_world_uses_the_obstacle_test() -> None:
+    from tools.bench_plan import hall_mission
+
+    ws = Workspace.from_mission(hall_mission(3000, 1))
+    assert ws._obstacle_tree is not None
+    pts = np.random.default_rng(4).uniform(ws.bounds[:2], ws.bounds[2:], (20_000, 2))
+    expected = shapely.contains_xy(ws.free_space, pts[:, 0], pts[:, 1])
+    assert np.array_equal(ws.contains_xy(pts[:, 0], pts[:, 1]), expected)
 
 
 def test_contains_xy_without_obstacles() -> None:
