@@ -11,10 +11,11 @@ start_heading, sweep} for a turn in place at rest (no length).
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -82,7 +83,7 @@ def plan_to_dict(plan: Plan) -> dict[str, object]:
         "route": [_pt(p) for p in plan.route_points],
         "narrowest": {"at": _pt(plan.narrowest_point), "clearance": _r(plan.narrowest_clearance_m)},
         "segments": [segment_to_dict(g) for g in tr.segments],
-        "samples": [[_r(x) for x in row] for row in samples],
+        "samples": [[round(x, _DIGITS) + 0.0 for x in row] for row in samples.tolist()],  # = _r, 3x faster
         "certificate": _jsonable(plan.certificate.to_dict()),
     }
     if plan.shortest is not None:
@@ -111,9 +112,63 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+class _NotPlain(Exception):
+    """A value _indented_json does not render itself (json.dumps then does the whole document)."""
+
+
+def _indented_json(value: Any, depth: int = 0) -> str:
+    """``json.dumps(value, indent=1, allow_nan=False)``, the same text, for plain JSON data.
+
+    json's indenting encoder is pure Python and walks every number (1 s per 100,000); here lists of
+    floats (the samples, the obstacle rings: most of a plan file) are joined in one go. Raises
+    _NotPlain for anything but str keys, str, bool, None, int, finite float, list, tuple and dict.
+    """
+    inner = "\n" + " " * (depth + 1)
+    if isinstance(value, (list, tuple)):
+        if not value:
+            return "[]"
+        if all(type(x) is float for x in value):
+            if not all(math.isfinite(x) for x in value):
+                raise _NotPlain
+            items: Iterable[str] = map(float.__repr__, value)
+        else:
+            items = (_indented_json(x, depth + 1) for x in value)
+        return "[" + inner + ("," + inner).join(items) + "\n" + " " * depth + "]"
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        if not all(type(k) is str for k in value):
+            raise _NotPlain
+        return ("{" + inner + ("," + inner).join(json.dumps(k) + ": " + _indented_json(v, depth + 1)
+                                                 for k, v in value.items()) + "\n" + " " * depth + "}")
+    if value is None or value is True or value is False or type(value) in (str, int):
+        return json.dumps(value)
+    if type(value) is float and math.isfinite(value):
+        return float.__repr__(value)
+    raise _NotPlain
+
+
+def _plan_json(data: dict[str, object]) -> str:
+    """The plan file's text: ``json.dumps(data, indent=1, allow_nan=False)``, rendered fast when plain."""
+    try:
+        return _indented_json(data)
+    except _NotPlain:
+        return json.dumps(data, indent=1, allow_nan=False)
+
+
 def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
-    """Write the plan file atomically (the JSON is fully built before the file is touched)."""
-    text = json.dumps(plan_to_dict(plan), indent=1, allow_nan=False).encode("utf-8") + b"\n"
+    """Write the plan file atomically (the JSON is fully built before the file is touched).
+
+    The cyclic garbage collector is paused while the text is built: its collections, triggered by the
+    many small lists, rescan the whole plan in memory each time (half the writing time).
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        text = _plan_json(plan_to_dict(plan)).encode("utf-8") + b"\n"
+    finally:
+        if enabled:
+            gc.enable()
     write_atomic(path, lambda stream: stream.write(text), "plan file")
 
 

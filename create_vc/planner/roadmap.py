@@ -36,15 +36,21 @@ narrow for the robot) are kept in the topology with their saddle clearance; the 
 
 from __future__ import annotations
 
+import gc
 import itertools
 import operator
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 import pyvoronoi
 import shapely
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # networkx costs 0.3-0.6 s to import: only where a graph is built
+    import networkx as nx
 
 from create_vc.errors import InputError
 from create_vc.planner.workspace import Workspace
@@ -90,6 +96,8 @@ class Roadmap:
 
     def graph(self) -> nx.MultiGraph:
         """The roadmap as a networkx MultiGraph; edge key and attribute "index" index ``edges``."""
+        import networkx as nx
+
         g = nx.MultiGraph()
         for i, (x, y) in enumerate(self.nodes):
             g.add_node(i, pos=(float(x), float(y)), clearance=float(self.node_clearance[i]))
@@ -99,6 +107,24 @@ class Roadmap:
 
 
 # ---- helpers ---------------------------------------------------------------------------------------
+
+
+@contextmanager
+def paused_gc() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector for an allocation-heavy stage, then restore it.
+
+    The planner's stages allocate hundreds of thousands of small objects (edges, cells, arcs), none of
+    them in reference cycles; each allocation burst triggers full collections that scan every live
+    object, which cost a third of the planning time at 10,000 obstacle vertices. Reference counting
+    still frees everything as usual; a collection runs at the next allocation after the stage.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def choose_scaling_factor(half_extent_m: float) -> int:
@@ -122,8 +148,87 @@ def saddle_index(points: FloatArray, clearance: FloatArray, tolerance_m: float =
     return int(run[np.argmin(np.abs(s[run] - middle))])
 
 
+def _sorted_unique_segments(a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Each segment once, its lexicographically smaller end first; np.unique sorts the rows."""
+    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
+    first = np.where(swap[:, None], b, a)
+    second = np.where(swap[:, None], a, b)
+    rows = np.unique(np.column_stack((first, second)), axis=0)
+    return rows.astype(np.int64).reshape(-1, 2, 2)
+
+
+#: The fast path of ``_input_segments`` needs non-neighbouring wall segments this many grid steps apart.
+_CLEAR_GRID_STEPS = 3.0
+
+
+def _snapped_if_clear(workspace: Workspace, origin: FloatArray, factor: int) -> NDArray[np.int64] | None:
+    """The rings' segments rounded to the grid, when that is provably what snapping and noding give.
+
+    When no two wall segments come within 3 grid steps of each other except neighbours on one ring
+    (whose far ends also stay 3 steps off the other), moving every vertex by at most half a diagonal
+    step can neither make segments cross or touch nor collapse one, so shapely's set_precision and
+    noding union leave exactly the rounded segments; no coordinate may lie within 1e-6 step of a
+    rounding tie (GEOS and numpy could round it apart). Returns None when the test fails.
+    """
+    rings = shapely.get_rings(shapely.get_parts(workspace.free_space))
+    coords, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[:-1] == ring[1:]
+    pos = np.flatnonzero(same)  # segment k runs from coords[pos[k]] to coords[pos[k] + 1]
+    if pos.size == 0:
+        return None
+    scaled = (coords - origin) * factor
+    frac = scaled - np.floor(scaled)
+    if np.any(np.abs(frac - 0.5) < 1e-6):
+        return None
+    a, b = coords[pos], coords[pos + 1]
+    near = _CLEAR_GRID_STEPS / factor
+    tree = shapely.STRtree(shapely.linestrings(np.stack((a, b), axis=1)))
+    lo, hi = np.minimum(a, b) - near, np.maximum(a, b) + near
+    i, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))  # boxes: 4x faster than dwithin
+    seg_ring = ring[pos]
+    # Neighbours on one ring: consecutive segments, and the last and first of a ring.
+    first_of_ring = np.concatenate(([True], seg_ring[1:] != seg_ring[:-1]))
+    ring_first = np.maximum.accumulate(np.where(first_of_ring, np.arange(pos.size), 0))
+    ring_last = np.concatenate((np.flatnonzero(first_of_ring)[1:] - 1, [pos.size - 1]))[
+        np.cumsum(first_of_ring) - 1]
+    nxt = np.where(np.arange(pos.size) == ring_last, ring_first, np.arange(pos.size) + 1)
+    pairs = i != j
+    i, j = i[pairs], j[pairs]
+    neighbours = (nxt[i] == j) | (nxt[j] == i)
+    if np.any(ring_last - ring_first < 2):
+        return None
+    others = ~neighbours
+    if np.any(_segment_distances(a[i[others]], b[i[others]], a[j[others]], b[j[others]]) < near):
+        return None
+    i, j = i[neighbours], j[neighbours]
+    # Neighbours: the far end of each must stay clear of the other segment (no spike to collapse).
+    far_i = np.where((nxt[i] == j)[:, None], a[i], b[i])
+    far_j = np.where((nxt[i] == j)[:, None], b[j], a[j])
+    if (np.any(_point_segment_distances(far_i, a[j], b[j]) < near)
+            or np.any(_point_segment_distances(far_j, a[i], b[i]) < near)):
+        return None
+    ints = np.rint(scaled).astype(np.int64)
+    sa, sb = ints[pos], ints[pos + 1]
+    moved = np.any(sa != sb, axis=1)
+    return _sorted_unique_segments(sa[moved], sb[moved])
+
+
+def _segment_distances(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
+    """Distance between segments a[i]→b[i] and c[i]→d[i]: 0 if they cross, else the least end distance."""
+    def orient(p: FloatArray, q: FloatArray, r: FloatArray) -> FloatArray:
+        return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+
+    cross = (orient(a, b, c) * orient(a, b, d) < 0.0) & (orient(c, d, a) * orient(c, d, b) < 0.0)
+    ends = np.minimum.reduce([_point_segment_distances(a, c, d), _point_segment_distances(b, c, d),
+                              _point_segment_distances(c, a, b), _point_segment_distances(d, a, b)])
+    return np.where(cross, 0.0, ends)
+
+
 def _input_segments(workspace: Workspace, origin: FloatArray, factor: int) -> NDArray[np.int64]:
     """The free space's rings as integer segments (M, 2, 2), snapped and noded: they meet only at ends."""
+    fast = _snapped_if_clear(workspace, origin, factor)
+    if fast is not None:
+        return fast
     grid = 1.0 / factor
     free = shapely.transform(workspace.free_space, lambda c: c - origin)
     free = shapely.set_precision(free, grid)
@@ -133,13 +238,7 @@ def _input_segments(workspace: Workspace, origin: FloatArray, factor: int) -> ND
     a, b = ints[:-1], ints[1:]
     same_part = part[:-1] == part[1:]
     moved = np.any(a != b, axis=1)
-    a, b = a[same_part & moved], b[same_part & moved]
-    # Each segment once, its lexicographically smaller end first; np.unique sorts the rows.
-    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
-    first = np.where(swap[:, None], b, a)
-    second = np.where(swap[:, None], a, b)
-    rows = np.unique(np.column_stack((first, second)), axis=0)
-    return rows.astype(np.int64).reshape(-1, 2, 2)
+    return _sorted_unique_segments(a[same_part & moved], b[same_part & moved])
 
 
 @dataclass
@@ -246,9 +345,23 @@ def _peaks(d: FloatArray, prominence: float) -> list[int]:
     return found
 
 
-def _split_at_maxima(
-    edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], prominence: float
-) -> list[_RawEdge]:
+def _may_peak(edges: list[_RawEdge]) -> NDArray[np.bool_]:
+    """Per edge, whether its distance profile rises and later falls (else ``_peaks`` finds nothing)."""
+    if not edges:
+        return np.zeros(0, dtype=bool)
+    counts = np.array([len(e.points) for e in edges], dtype=np.intp)
+    d = np.concatenate([e.points[:, 2] for e in edges])
+    step = np.diff(d)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    step[starts[1:] - 1] = 0.0  # the step from one edge's last point to the next edge's first
+    at = np.arange(step.size)
+    first_rise = np.minimum.reduceat(np.where(step > 0.0, at, step.size), starts)
+    last_fall = np.maximum.reduceat(np.where(step < 0.0, at, -1), starts)
+    return first_rise < last_fall
+
+
+def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], prominence: float
+                     ) -> list[_RawEdge]:
     """Split edges at interior local maxima of their distance profile, so each edge has one saddle.
 
     A maximum must have a topographic prominence of ``prominence`` (see _peaks; on a plateau, its
@@ -267,12 +380,12 @@ def _split_at_maxima(
 
     def cut(points: FloatArray, a: int, b: int, at: list[int], parabolic: bool) -> None:
         ids = [a, *(new_node(points[k]) for k in at), b]
-        for (k0, k1), (u, v) in zip(
-            itertools.pairwise([0, *at, len(points) - 1]), itertools.pairwise(ids), strict=True
-        ):
+        for (k0, k1), (u, v) in zip(itertools.pairwise([0, *at, len(points) - 1]), itertools.pairwise(ids),
+                                    strict=True):
             out.append(_RawEdge(u, v, points[k0 : k1 + 1], parabolic))
 
-    for e in edges:
+    maybe = _may_peak(edges)
+    for e, may in zip(edges, maybe.tolist(), strict=True):
         d = e.points[:, 2]
         if e.loop and len(e.points) > 3:
             n = len(e.points) - 1  # points[0] and points[n] are the same anchor vertex
@@ -291,7 +404,7 @@ def _split_at_maxima(
                 out.append(_RawEdge(u, v, ring[k0 : k1 + 1], e.parabolic))
             out.append(_RawEdge(ids[-1], ids[0], wrap, e.parabolic))
             continue
-        peaks = _peaks(d, prominence)
+        peaks = _peaks(d, prominence) if may else []
         if e.a == e.b and not peaks:
             peaks = [_halfway(e.points)]
         cut(e.points, e.a, e.b, peaks, e.parabolic)
@@ -320,15 +433,8 @@ def _pieces(p0: FloatArray, p1: FloatArray, step: FloatArray) -> tuple[FloatArra
     return p0[owner] + frac[:, None] * (p1 - p0)[owner], n + 1
 
 
-def _parabola_pieces(
-    focus: FloatArray,
-    sa: FloatArray,
-    sb: FloatArray,
-    p0: FloatArray,
-    p1: FloatArray,
-    max_chord: float,
-    sagitta: float,
-) -> tuple[FloatArray, NDArray[np.intp]]:
+def _parabola_pieces(focus: FloatArray, sa: FloatArray, sb: FloatArray, p0: FloatArray, p1: FloatArray,
+                     max_chord: float, sagitta: float) -> tuple[FloatArray, NDArray[np.intp]]:
     """Polylines of many parabolic GVD arcs at once: (points, number of points per arc).
 
     Arc i runs from p0[i] to p1[i], equidistant from ``focus[i]`` and segment sa[i]→sb[i]. In the
@@ -391,16 +497,8 @@ def _parabola_pieces(
     return pts, counts
 
 
-def _primary_edges(
-    pv: pyvoronoi.Pyvoronoi,
-    vertices: FloatArray,
-    segs: FloatArray,
-    workspace: Workspace,
-    origin: FloatArray,
-    factor: int,
-    max_chord: float,
-    sagitta: float,
-) -> list[_RawEdge]:
+def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArray, workspace: Workspace,
+                   origin: FloatArray, factor: int, max_chord: float, sagitta: float) -> list[_RawEdge]:
     """The finite primary GVD edges in the free space that keep off the walls, discretised, as raw edges.
 
     Everything is decided on arrays before any edge is discretised: the Boost output is read once,
@@ -413,15 +511,20 @@ def _primary_edges(
     edges = pv.GetEdges()
     cells = pv.GetCells()
     n_e = len(edges)
-    e_start = np.fromiter((e.start for e in edges), np.intp, n_e)
-    e_end = np.fromiter((e.end for e in edges), np.intp, n_e)
-    e_twin = np.fromiter((e.twin for e in edges), np.intp, n_e)
-    e_cell = np.fromiter((e.cell for e in edges), np.intp, n_e)
-    e_primary = np.fromiter((e.is_primary for e in edges), bool, n_e)
-    e_linear = np.fromiter((e.is_linear for e in edges), bool, n_e)
-    c_point = np.fromiter((c.contains_point for c in cells), bool, len(cells))
-    c_site = np.fromiter((c.site for c in cells), np.intp, len(cells)) - pv.CountPoints()
-    c_cat = np.fromiter((c.source_category for c in cells), np.intp, len(cells))
+    # One pass over Boost's objects per kind (attrgetter + chain: 3x faster than one generator per field).
+    e_fields = np.fromiter(
+        itertools.chain.from_iterable(
+            map(operator.attrgetter("start", "end", "twin", "cell", "is_primary", "is_linear"), edges)),
+        np.intp, 6 * n_e).reshape(-1, 6)
+    e_start, e_end, e_twin, e_cell = (e_fields[:, i] for i in range(4))
+    e_primary, e_linear = e_fields[:, 4].astype(bool), e_fields[:, 5].astype(bool)
+    c_fields = np.fromiter(
+        itertools.chain.from_iterable(
+            map(operator.attrgetter("contains_point", "site", "source_category"), cells)),
+        np.intp, 3 * len(cells)).reshape(-1, 3)
+    c_point = c_fields[:, 0].astype(bool)
+    c_site = c_fields[:, 1] - pv.CountPoints()
+    c_cat = c_fields[:, 2]
     # Each cell's site as a segment (a, b); a point site is the segment's start (1) or end (2), a = b.
     site_a = segs[c_site, 0].copy()
     site_b = segs[c_site, 1].copy()
@@ -465,7 +568,7 @@ def _primary_edges(
     on_arc = sa + um[:, None] * tan + (((um - uf) ** 2 + height**2) / (2.0 * safe_h))[:, None] * nrm
     arc_probe = curved & (height >= 1e-9)
     probe[arc_probe] = on_arc[arc_probe]
-    keep &= shapely.contains_xy(workspace.free_space, probe[:, 0] + origin[0], probe[:, 1] + origin[1])
+    keep &= workspace.contains_xy(probe[:, 0] + origin[0], probe[:, 1] + origin[1])
 
     # Linear edges in pieces: segment-segment bisectors in one piece of chords ≤ max_chord; point-point
     # bisectors (convex distance profile) in two pieces split at the sites' midpoint, with chords also
@@ -504,9 +607,8 @@ def _primary_edges(
     linear_pts = {int(k): with_d[bounds[j] : bounds[j + 1]] for j, k in enumerate(lin)}
 
     arcs = np.flatnonzero(keep & curved)
-    arc_pts, arc_counts = _parabola_pieces(
-        fa[arcs], sa[arcs], sb[arcs], p0[arcs], p1[arcs], max_chord, sagitta
-    )
+    arc_pts, arc_counts = _parabola_pieces(fa[arcs], sa[arcs], sb[arcs], p0[arcs], p1[arcs], max_chord,
+                                           sagitta)
     arc_owner = np.repeat(np.arange(arcs.size), arc_counts)
     arc_d = _point_segment_distances(arc_pts, site_a[ca[arcs]][arc_owner], site_b[ca[arcs]][arc_owner])
     arc_with_d = np.column_stack((arc_pts, arc_d))
@@ -517,14 +619,17 @@ def _primary_edges(
     root_a = [find(v) for v in e_start[cand[kept]].tolist()]
     root_b = [find(v) for v in e_end[cand[kept]].tolist()]
     lin_set = linear_pts | arc_of
-    return [
-        _RawEdge(a, b, lin_set[k], k not in linear_pts)
-        for a, b, k in zip(root_a, root_b, kept.tolist(), strict=True)
-    ]
+    return [_RawEdge(a, b, lin_set[k], k not in linear_pts)
+            for a, b, k in zip(root_a, root_b, kept.tolist(), strict=True)]
 
 
 def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: float = 0.00025) -> Roadmap:
     """The pruned GVD of ``workspace``'s free space, with polylines and clearance profiles per edge."""
+    with paused_gc():
+        return _build_roadmap(workspace, max_chord_m, sagitta_m)
+
+
+def _build_roadmap(workspace: Workspace, max_chord_m: float, sagitta_m: float) -> Roadmap:
     if max_chord_m <= 0 or sagitta_m <= 0:
         raise ValueError("max_chord_m and sagitta_m must be positive")
     minx, miny, maxx, maxy = workspace.bounds
@@ -533,15 +638,12 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
     factor = choose_scaling_factor(half_extent + 1.0)
     segments = _input_segments(workspace, origin, factor)
     pv = pyvoronoi.Pyvoronoi(factor)
-    for (x1, y1), (x2, y2) in segments:
+    for (x1, y1), (x2, y2) in segments.tolist():  # Python ints: the same doubles, 5x faster than numpy
         pv.AddSegment([[x1 / factor, y1 / factor], [x2 / factor, y2 / factor]])
     pv.Construct()
     boost_vertices = pv.GetVertices()
-    vertices = np.fromiter(
-        itertools.chain.from_iterable(map(operator.attrgetter("X", "Y"), boost_vertices)),
-        float,
-        2 * len(boost_vertices),
-    ).reshape(-1, 2)
+    vertices = np.fromiter(itertools.chain.from_iterable(map(operator.attrgetter("X", "Y"), boost_vertices)),
+                           float, 2 * len(boost_vertices)).reshape(-1, 2)
     raw = _primary_edges(pv, vertices, segments / factor, workspace, origin, factor, max_chord_m, sagitta_m)
     raw = [r for r in raw if r.a != r.b or len(r.points) > 2]
     vertex_xy = {v: vertices[v] for r in raw for v in (r.a, r.b)}
@@ -556,20 +658,30 @@ def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: fl
     index = {v: k for k, v in enumerate(kept)}
     nodes = np.array([vertex_xy[v] for v in kept], dtype=float) + origin
     node_clearance = workspace.clearance(nodes)
+    # All edges at once on their concatenated polylines; each edge keeps views of its rows.
+    counts = np.array([len(m.points) for m in merged], dtype=np.intp)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    ends = starts + counts
+    every = np.concatenate([m.points for m in merged])
+    ua = np.array([index[m.a] for m in merged], dtype=np.intp)
+    vb = np.array([index[m.b] for m in merged], dtype=np.intp)
+    pts_all = every[:, :2] + origin
+    pts_all[starts], pts_all[ends - 1] = nodes[ua], nodes[vb]
+    # On the GVD the nearest wall is the edge's own site, so the site distance is the distance to
+    # the walls (of the snapped input: within half a grid step of Workspace.distance).
+    clear_all = every[:, 2] - workspace.inflation_m
+    steps = np.hypot(*np.diff(pts_all, axis=0).T)
+    lowest = np.minimum.reduceat(clear_all, starts)
+    low = clear_all <= np.repeat(lowest, counts) + 1e-6  # saddle_index's test, all edges at once
+    n_low = np.add.reduceat(low, starts)
+    first_low = np.minimum.reduceat(np.where(low, np.arange(len(low)), len(low)), starts) - starts
     out: list[RoadmapEdge] = []
-    for m in merged:
-        pts = m.points[:, :2] + origin
-        pts[0], pts[-1] = nodes[index[m.a]], nodes[index[m.b]]
-        # On the GVD the nearest wall is the edge's own site, so the site distance is the distance to
-        # the walls (of the snapped input: within half a grid step of Workspace.distance).
-        clearance = m.points[:, 2] - workspace.inflation_m
-        saddle = saddle_index(pts, clearance)
-        length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-        out.append(
-            RoadmapEdge(
-                index[m.a], index[m.b], pts, clearance, length, saddle, float(clearance.min()), m.parabolic
-            )
-        )
+    for k, m in enumerate(merged):
+        s0, s1 = int(starts[k]), int(ends[k])
+        pts, clearance = pts_all[s0:s1], clear_all[s0:s1]
+        saddle = int(first_low[k]) if n_low[k] == 1 else saddle_index(pts, clearance)
+        out.append(RoadmapEdge(int(ua[k]), int(vb[k]), pts, clearance, float(np.sum(steps[s0 : s1 - 1])),
+                               saddle, float(lowest[k]), m.parabolic))
     return Roadmap(nodes, node_clearance, tuple(out), factor)
 
 

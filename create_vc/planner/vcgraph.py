@@ -37,18 +37,22 @@ the roadmap, as in the paper.
 
 from __future__ import annotations
 
+import bisect
 import itertools
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 
+if TYPE_CHECKING:  # networkx costs 0.3-0.6 s to import: only where a graph is built
+    import networkx as nx
+
 from create_vc.errors import PlanningError
 from create_vc.mission import Pose
-from create_vc.planner.roadmap import Roadmap, RoadmapEdge, build_roadmap, saddle_index
+from create_vc.planner.roadmap import Roadmap, RoadmapEdge, build_roadmap, paused_gc, saddle_index
 from create_vc.planner.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
@@ -126,8 +130,7 @@ class VcGraph:
     # G^v as plain lists: vertices ((node, level), attributes) and arcs (a, b, key, attributes).
     cell_vertices: tuple[tuple[tuple[int, int], dict[str, object]], ...] = field(repr=False, compare=False)
     cell_arcs: tuple[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]], ...] = field(
-        repr=False, compare=False
-    )
+        repr=False, compare=False)
 
     @property
     def roadmap(self) -> Roadmap:
@@ -140,6 +143,8 @@ class VcGraph:
         Built on first use: the search itself runs on the arc lists, and building the networkx graph
         took 0.3 s of the 2 s budget at 10,000 obstacle vertices.
         """
+        import networkx as nx
+
         g = nx.MultiDiGraph()
         g.add_nodes_from(self.cell_vertices)
         g.add_edges_from(self.cell_arcs)
@@ -164,14 +169,8 @@ class RouteSet:
 # ---- connecting start and goal ---------------------------------------------------------------------
 
 
-def _make_edge(
-    u: int,
-    v: int,
-    pts: FloatArray,
-    workspace: Workspace,
-    parabolic: bool,
-    clearance: FloatArray | None = None,
-) -> RoadmapEdge:
+def _make_edge(u: int, v: int, pts: FloatArray, workspace: Workspace, parabolic: bool,
+               clearance: FloatArray | None = None) -> RoadmapEdge:
     c = workspace.clearance(pts) if clearance is None else clearance
     saddle = saddle_index(pts, c)
     length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
@@ -204,12 +203,10 @@ class _Builder:
         if point_index == len(e.points) - 1:
             return e.v
         mid = self.add_node(e.points[point_index], float(e.clearance[point_index]))
-        first = _make_edge(
-            e.u, mid, e.points[: point_index + 1], workspace, e.parabolic, e.clearance[: point_index + 1]
-        )
-        second = _make_edge(
-            mid, e.v, e.points[point_index:], workspace, e.parabolic, e.clearance[point_index:]
-        )
+        first = _make_edge(e.u, mid, e.points[: point_index + 1], workspace, e.parabolic,
+                           e.clearance[: point_index + 1])
+        second = _make_edge(mid, e.v, e.points[point_index:], workspace, e.parabolic,
+                            e.clearance[point_index:])
         self.edges[edge_index] = first
         self.edges.append(second)
         return mid
@@ -219,9 +216,8 @@ class _Builder:
         return Roadmap(nodes, np.array(self.node_clearance, dtype=float), tuple(self.edges), factor)
 
 
-def _connect_one(
-    builder: _Builder, workspace: Workspace, pose: Pose, label: str, max_chord: float
-) -> tuple[int, int | None]:
+def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str, max_chord: float
+                 ) -> tuple[int, int | None]:
     """Add ``pose`` as a node joined to the nearest visible roadmap point; return (node, connector edge)."""
     p = np.array([pose.x_m, pose.y_m], dtype=float)
     where = f"{label} ({pose.x_m:g}, {pose.y_m:g})"
@@ -261,9 +257,8 @@ def _connect_one(
     )
 
 
-def connect_endpoints(
-    roadmap: Roadmap, workspace: Workspace, start: Pose, goal: Pose, max_chord_m: float = 0.02
-) -> ConnectedRoadmap:
+def connect_endpoints(roadmap: Roadmap, workspace: Workspace, start: Pose, goal: Pose,
+                      max_chord_m: float = 0.02) -> ConnectedRoadmap:
     """Join start and goal to the roadmap by straight segments the robot's disc can sweep safely."""
     builder = _Builder(roadmap)
     start_node, start_edge = _connect_one(builder, workspace, start, "start", max_chord_m)
@@ -296,67 +291,63 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
             node_speed[n] = 0.0
     saddles = np.array([e.saddle_clearance_m for e in rm.edges], dtype=float)
     edge_speed = workspace.speed_limit_for_clearance(saddles).astype(float).reshape(-1)
+    # Plain Python values throughout: this runs once per node and edge (20,000 at 10,000 vertices).
+    edge_speed_list = edge_speed.tolist()
+    node_speed_list = node_speed.tolist()
+    node_clear_list = rm.node_clearance.tolist()
+    node_pos = [tuple(p) for p in rm.nodes.tolist()]
+    ends = (connected.start_node, connected.goal_node)
     critical: list[CriticalPoint] = []
     for i, e in enumerate(rm.edges):
-        x, y = e.saddle_point
-        critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, float(edge_speed[i]), edge=i))
-    for n, (x, y) in enumerate(rm.nodes):
-        if n in (connected.start_node, connected.goal_node):
+        x, y = e.points[e.saddle_index].tolist()
+        critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, edge_speed_list[i], edge=i))
+    for n, (x, y) in enumerate(node_pos):
+        if n in ends:
             continue
-        critical.append(
-            CriticalPoint("II", float(x), float(y), float(rm.node_clearance[n]), float(node_speed[n]), node=n)
-        )
+        critical.append(CriticalPoint("II", x, y, node_clear_list[n], node_speed_list[n], node=n))
 
-    incident: dict[int, list[int]] = {n: [] for n in range(len(rm.nodes))}
+    incident: list[list[int]] = [[] for _ in range(len(rm.nodes))]
     for i, e in enumerate(rm.edges):
         incident[e.u].append(i)
         if e.v != e.u:
             incident[e.v].append(i)
     cells: dict[int, tuple[Cell, ...]] = {}
+    levels_of: list[list[float]] = []
     vertices: list[tuple[tuple[int, int], dict[str, object]]] = []
     arcs: list[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]]] = []
-    edge_speed_list = edge_speed.tolist()
-    node_pos = [tuple(p) for p in rm.nodes.tolist()]
     for n in range(len(rm.nodes)):
-        vn = float(node_speed[n])
+        vn = node_speed_list[n]
         bounds = sorted({edge_speed_list[i] for i in incident[n] if 0.0 < edge_speed_list[i] < vn})
         levels = [0.0, *bounds, vn]
+        levels_of.append(levels)
         stack = tuple(Cell(n, k, lo, hi) for k, (lo, hi) in enumerate(itertools.pairwise(levels)))
         cells[n] = stack
+        pos = node_pos[n]
         for c in stack:
-            vertices.append(((n, c.level), {"cell": c, "pos": node_pos[n], "speed": c.speed_mid_mps}))
-        for lower, upper in itertools.pairwise(stack):
-            arcs.append(((n, lower.level), (n, upper.level), 0, {"kind": "B", "weight": 0.0, "edge": None}))
-            arcs.append(((n, upper.level), (n, lower.level), 0, {"kind": "B", "weight": 0.0, "edge": None}))
+            vertices.append(((n, c.level), {"cell": c, "pos": pos, "speed": c.speed_mid_mps}))
+        for k in range(len(stack) - 1):
+            arcs.append(((n, k), (n, k + 1), 0, {"kind": "B", "weight": 0.0, "edge": None}))
+            arcs.append(((n, k + 1), (n, k), 0, {"kind": "B", "weight": 0.0, "edge": None}))
 
     def cell_below(n: int, speed: float) -> int:
-        stack = cells[n]
-        return next((c.level for c in stack if c.speed_low_mps < speed <= c.speed_high_mps), 0)
+        """The level of the cell with speed_low < speed ≤ speed_high (levels rise strictly), else 0."""
+        levels = levels_of[n]
+        k = bisect.bisect_left(levels, speed)
+        return k - 1 if 1 <= k < len(levels) and levels[k - 1] < speed else 0
 
+    decel, accel = robot.decel_mps2, robot.accel_mps2
     for i, e in enumerate(rm.edges):
-        ve = float(edge_speed[i])
+        ve = edge_speed_list[i]
         if ve <= 0.0 or e.saddle_clearance_m <= 0.0:
             continue  # too narrow for the robot: no vertical partition above the floor
         for a, b, forward in ((e.u, e.v, True), (e.v, e.u, False)):
-            va, vb = float(node_speed[a]), float(node_speed[b])
-            cost = _type_a_cost(va, vb, ve, robot.decel_mps2, robot.accel_mps2)
-            arcs.append(
-                (
-                    (a, cell_below(a, min(ve, va))),
-                    (b, cell_below(b, min(ve, vb))),
-                    (i, forward),
-                    {
-                        "kind": "A",
-                        "edge": i,
-                        "forward": forward,
-                        "paper_cost": cost,
-                        "weight": cost + _TIE_BREAK_S_PER_M * e.length_m,
-                    },
-                )
-            )
-    return VcGraph(
-        connected, workspace, node_speed, edge_speed, tuple(critical), cells, tuple(vertices), tuple(arcs)
-    )
+            va, vb = node_speed_list[a], node_speed_list[b]
+            cost = _type_a_cost(va, vb, ve, decel, accel)
+            arcs.append(((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))), (i, forward),
+                         {"kind": "A", "edge": i, "forward": forward, "paper_cost": cost,
+                          "weight": cost + _TIE_BREAK_S_PER_M * e.length_m}))
+    return VcGraph(connected, workspace, node_speed, edge_speed, tuple(critical), cells, tuple(vertices),
+                   tuple(arcs))
 
 
 # ---- routes ----------------------------------------------------------------------------------------
@@ -368,17 +359,15 @@ def _edge_time_estimate(e: RoadmapEdge, workspace: Workspace) -> float:
     return float(np.sum(seg * 0.5 * (1.0 / v[:-1] + 1.0 / v[1:])))
 
 
-def _edge_time_estimates(
-    edges: tuple[RoadmapEdge, ...] | list[RoadmapEdge], workspace: Workspace
-) -> FloatArray:
+def _edge_time_estimates(edges: tuple[RoadmapEdge, ...] | list[RoadmapEdge], workspace: Workspace
+                         ) -> FloatArray:
     """``_edge_time_estimate`` of every edge at once (one pass over the concatenated polylines)."""
     if not edges:
         return np.zeros(0)
     counts = np.array([len(e.points) for e in edges])
     pts = np.concatenate([e.points for e in edges])
-    v = np.maximum(
-        workspace.speed_limit_for_clearance(np.concatenate([e.clearance for e in edges])), _SPEED_FLOOR_MPS
-    )
+    v = np.maximum(workspace.speed_limit_for_clearance(np.concatenate([e.clearance for e in edges])),
+                   _SPEED_FLOOR_MPS)
     piece = np.hypot(*np.diff(pts, axis=0).T) * 0.5 * (1.0 / v[:-1] + 1.0 / v[1:])
     starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
     piece = np.append(piece, 0.0)
@@ -401,13 +390,8 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
         skip = 1 if pieces else 0
         pieces.append(pts[skip:])
         clearances.append(c[skip:])
-        paper += _type_a_cost(
-            float(vc.node_speed_mps[a]),
-            float(vc.node_speed_mps[b]),
-            float(vc.edge_speed_mps[i]),
-            robot.decel_mps2,
-            robot.accel_mps2,
-        )
+        paper += _type_a_cost(float(vc.node_speed_mps[a]), float(vc.node_speed_mps[b]),
+                              float(vc.edge_speed_mps[i]), robot.decel_mps2, robot.accel_mps2)
     if pieces:
         polyline = np.concatenate(pieces)
         clearance = np.concatenate(clearances)
@@ -441,6 +425,8 @@ def _passable(e: RoadmapEdge) -> bool:
 
 def _raise_unreachable(vc: VcGraph) -> None:
     """Explain why no passable route exists: separate rooms, or the narrowest gap on the widest route."""
+    import networkx as nx
+
     con = vc.connected
     rm = con.roadmap
     s, t = con.start_node, con.goal_node
@@ -478,9 +464,8 @@ def _require_connected(vc: VcGraph) -> ConnectedRoadmap:
     return con
 
 
-def _sparse_dijkstra_path(
-    n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray, source: int, target: int
-) -> list[int] | None:
+def _sparse_dijkstra_path(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray,
+                          source: int, target: int) -> list[int] | None:
     """Least-weight directed path source → target (node indices), scipy's Dijkstra; None if none.
 
     Parallel arcs keep their cheapest weight (a sparse matrix would add them up); zero weights become
@@ -503,9 +488,8 @@ def _sparse_dijkstra_path(
     return path[::-1]
 
 
-def _dijkstra_cells(
-    vc: VcGraph, source: tuple[int, int], target: tuple[int, int]
-) -> list[tuple[int, int]] | None:
+def _dijkstra_cells(vc: VcGraph, source: tuple[int, int], target: tuple[int, int]
+                    ) -> list[tuple[int, int]] | None:
     """nx.dijkstra_path(vc.graph, source, target, weight="weight"), on the arc lists through scipy."""
     nodes = [c for c, _ in vc.cell_vertices]
     index = {c: i for i, c in enumerate(nodes)}
@@ -558,14 +542,8 @@ def shortest_route(vc: VcGraph) -> Route:
     if con.start_node == con.goal_node:
         nodes = [con.start_node]
     elif idx.size:
-        nodes = _sparse_dijkstra_path(
-            len(rm.nodes),
-            np.concatenate((u, v)),
-            np.concatenate((v, u)),
-            np.concatenate((length, length)),
-            con.start_node,
-            con.goal_node,
-        )
+        nodes = _sparse_dijkstra_path(len(rm.nodes), np.concatenate((u, v)), np.concatenate((v, u)),
+                                      np.concatenate((length, length)), con.start_node, con.goal_node)
     if nodes is None:
         _raise_unreachable(vc)
         raise AssertionError  # unreachable: _raise_unreachable always raises
@@ -612,13 +590,9 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     first[1:] = (lo[order][1:] != lo[order][:-1]) | (hi[order][1:] != hi[order][:-1])
     tree = order[first & (lo[order] != hi[order])]
     n = len(rm.nodes)
-    mat = csr_matrix(
-        (
-            np.concatenate((w[tree], w[tree])),
-            (np.concatenate((lo[tree], hi[tree])), np.concatenate((hi[tree], lo[tree]))),
-        ),
-        shape=(n, n),
-    )
+    mat = csr_matrix((np.concatenate((w[tree], w[tree])),
+                      (np.concatenate((lo[tree], hi[tree])), np.concatenate((hi[tree], lo[tree])))),
+                     shape=(n, n))
     dist, pred = dijkstra(mat, directed=True, indices=[s, t], return_predecessors=True)
     ds, dt = dist[0], dist[1]
     pair_edge = {(int(lo[j]), int(hi[j])): int(idx[j]) for j in tree}
@@ -628,44 +602,76 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     a_end = np.where(forward <= backward, u, v)
     b_end = np.where(forward <= backward, v, u)
 
-    def tree_path(p: NDArray[np.int32], node: int, root: int) -> list[int] | None:
+    pred_s, pred_t = pred[0].tolist(), pred[1].tolist()  # Python lists: pointer chasing in C-speed steps
+
+    def tree_path(p: list[int], node: int, root: int) -> list[int] | None:
         out = [node]
         while node != root:
-            node = int(p[node])
+            node = p[node]
             if node < 0:
                 return None
             out.append(node)
         return out
 
     routes: list[Route] = []
-    seen: set[tuple[int, ...]] = set()
-    for j in np.argsort(cost, kind="stable")[: _VIA_EXAMINED_PER_ROUTE * max(k, 1)]:
-        if not np.isfinite(cost[j]) or len(routes) >= k:
+    # A route is known by its node sequence and, when its via edge is not the cheapest of its parallel
+    # edges (the one every other step uses), that edge and its position: the edge list follows from it.
+    seen: set[tuple[object, ...]] = set()
+    idx_list, a_list, b_list = idx.tolist(), a_end.tolist(), b_end.tolist()
+    # For each route found: its node tuple, each node's position on it, and whether the start tree's
+    # path to the node (goal tree's path from it) is the route's own prefix (suffix). A via edge (a, b)
+    # that is a step of such a route with both flags set gives that route's node sequence again, so it
+    # is known without walking the trees (most examined via edges are steps of the fastest route).
+    found: list[tuple[tuple[int, ...], dict[int, int], list[bool], list[bool]]] = []
+
+    def same_as_found(a: int, b: int) -> tuple[tuple[int, ...], int] | None:
+        for nodes_t, pos, pre, suf in found:
+            i = pos.get(a)
+            if i is not None and pos.get(b) == i + 1 and pre[i] and suf[i + 1]:
+                return nodes_t, i
+        return None
+
+    for j in np.argsort(cost, kind="stable")[: _VIA_EXAMINED_PER_ROUTE * max(k, 1)].tolist():
+        if not math.isfinite(cost[j]) or len(routes) >= k:
             break
-        a, b = int(a_end[j]), int(b_end[j])
-        to_a = tree_path(pred[0], a, s)
-        from_b = tree_path(pred[1], b, t)
+        a, b = a_list[j], b_list[j]
+        known = same_as_found(a, b)
+        if known is not None:
+            nodes_t, via = known
+            via_edge = idx_list[j]
+            tree_edge = pair_edge[(a, b) if a < b else (b, a)]
+            if ((nodes_t,) if via_edge == tree_edge else (nodes_t, via, via_edge)) in seen:
+                continue
+        to_a = tree_path(pred_s, a, s)
+        from_b = tree_path(pred_t, b, t)
         if to_a is None or from_b is None:
             continue
-        nodes = to_a[::-1] + from_b
+        to_a.reverse()
+        nodes = to_a + from_b
         if len(set(nodes)) != len(nodes):
             continue  # the two tree paths meet: not a simple route
         via = len(to_a) - 1  # the position of the via edge (a, b) in the node list
-        edge_ids = [
-            int(idx[j]) if m == via else pair_edge[(min(x, y), max(x, y))]
-            for m, (x, y) in enumerate(zip(nodes[:-1], nodes[1:], strict=True))
-        ]
-        key = tuple(edge_ids)
+        via_edge = idx_list[j]
+        tree_edge = pair_edge[(a, b) if a < b else (b, a)]
+        key = (tuple(nodes),) if via_edge == tree_edge else (tuple(nodes), via, via_edge)
         if key in seen:
             continue
         seen.add(key)
+        edge_ids = [via_edge if m == via else pair_edge[(x, y) if x < y else (y, x)]
+                    for m, (x, y) in enumerate(itertools.pairwise(nodes))]
         routes.append(_route_from_edges(vc, nodes, edge_ids))
+        pre = [True] * len(nodes)
+        for m in range(1, len(nodes)):
+            pre[m] = pre[m - 1] and pred_s[nodes[m]] == nodes[m - 1]
+        suf = [True] * len(nodes)
+        for m in range(len(nodes) - 2, -1, -1):
+            suf[m] = suf[m + 1] and pred_t[nodes[m]] == nodes[m + 1]
+        found.append((key[0], {x: m for m, x in enumerate(nodes)}, pre, suf))  # type: ignore[misc]
     return routes
 
 
-def candidate_routes(
-    vc: VcGraph, k: int = 20, paper: Route | None = None, shortest: Route | None = None
-) -> list[Route]:
+def candidate_routes(vc: VcGraph, k: int = 20, paper: Route | None = None,
+                     shortest: Route | None = None) -> list[Route]:
     """Up to k distinct simple routes by increasing travel-time estimate, always incl. paper and shortest.
 
     Routes come from Yen's k-shortest simple paths (networkx.shortest_simple_paths) weighted by the
@@ -683,6 +689,8 @@ def candidate_routes(
         chosen.setdefault(paper.edges, paper)
         chosen.setdefault(shortest.edges, shortest)
         return sorted(chosen.values(), key=lambda r: r.time_estimate_s)
+    import networkx as nx
+
     g = nx.Graph()
     rm = vc.roadmap
     for i, e in enumerate(rm.edges):
@@ -719,15 +727,15 @@ def candidate_routes(
     return sorted(chosen.values(), key=lambda r: r.time_estimate_s)
 
 
-def plan_routes(
-    workspace: Workspace,
-    start: Pose,
-    goal: Pose,
-    k: int = 20,
-    max_chord_m: float = 0.02,
-    roadmap: Roadmap | None = None,
-) -> RouteSet:
+def plan_routes(workspace: Workspace, start: Pose, goal: Pose, k: int = 20, max_chord_m: float = 0.02,
+                roadmap: Roadmap | None = None) -> RouteSet:
     """One call for the planner: roadmap, connection, G^v, and the paper, shortest and candidate routes."""
+    with paused_gc():
+        return _plan_routes(workspace, start, goal, k, max_chord_m, roadmap)
+
+
+def _plan_routes(workspace: Workspace, start: Pose, goal: Pose, k: int, max_chord_m: float,
+                 roadmap: Roadmap | None) -> RouteSet:
     base = roadmap if roadmap is not None else build_roadmap(workspace, max_chord_m)
     connected = connect_endpoints(base, workspace, start, goal, max_chord_m)
     vc = build_vcgraph(connected, workspace)
