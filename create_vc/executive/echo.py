@@ -82,8 +82,10 @@ class EchoCheck:
             if self.previous is None:
                 same = True  # the first command still on its way; the robot's state before it is unknown
             else:
+                # While in flight the frame may still show the previous command; a frame without that
+                # command's packets (a small stream set at a slow baud) cannot tell, so it is no mismatch.
                 before = obeyed(self.previous, values)
-                same = before is not None and before[0]
+                same = before is None or before[0]
         if same:
             self.mismatches = 0
             return None

@@ -25,6 +25,21 @@ def _dd(left: int, right: int) -> dict[int, int]:
     return {39: 0, 40: 0, 41: right, 42: left}
 
 
+def test_echo_in_flight_frame_without_the_previous_commands_packets_is_no_mismatch() -> None:
+    """A Drive then a Drive Direct stop, on a stream without 39/40 (19200 baud's small set): while the stop
+    is in flight the frame still shows the Drive's wheels in 41/42 and cannot be judged; past the flight
+    time the same frames are a fault."""
+    echo = EchoCheck(in_flight_s=0.05, persist_frames=2)
+    echo.sent(drive_command(0.028, math.inf), 0.0)
+    echo.sent(drive_direct_command(0.0, 0.0), 0.100)
+    wheels_only = {41: 28, 42: 28}
+    assert echo.check(wheels_only, 0.115) is None
+    assert echo.check(wheels_only, 0.130) is None
+    assert echo.check(wheels_only, 0.160) is None  # past the flight time: the first mismatch
+    fault = echo.check(wheels_only, 0.175)
+    assert fault is not None and "not obeying" in fault.detail
+
+
 def test_echo_accepts_the_command_in_flight_then_faults_on_a_persistent_mismatch() -> None:
     echo = EchoCheck(in_flight_s=0.05, persist_frames=2)
     first = drive_direct_command(0.1, 0.1)
