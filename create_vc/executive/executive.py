@@ -294,6 +294,7 @@ def execute(
     tracker = _Tracker(ref, mission, limits)
     result: RunResult
     in_loop = False
+    started = False  # the loop began, so a motion command may have been sent
     refused: BaseException | None = None
     check: StopCheck | None = None
     stops: list[dict[str, Any]] = []  # the stop commands after the loop and the verified stop's steps
@@ -320,7 +321,7 @@ def execute(
             mode=expected_mode.name.lower(),
             start_pose=list(create.pose),
         )
-        in_loop = True
+        in_loop = started = True
         outcome = _loop(create, ctx, expected_mode, sender, tracker, log, progress, interrupted)
         in_loop = False
         if outcome is None:  # goal reached
@@ -364,8 +365,10 @@ def execute(
         _safe_stop(create, stops)
         raise
     finally:
-        if check is None and create.last_command is not None and not create.detached:
-            check = _verified_stop(create, stops)  # every exit path that sent motion, exceptions included
+        # Every exit path that may have sent motion, exceptions included; a refusal before the loop sent
+        # only the stop above (no motion), so there is nothing to confirm.
+        if check is None and started and create.last_command is not None and not create.detached:
+            check = _verified_stop(create, stops)
         create.close()
     if check is not None and not check.confirmed and result.stop_code != "connection":
         result = dataclasses.replace(

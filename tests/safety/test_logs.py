@@ -47,7 +47,8 @@ def test_battery_refusal_has_a_summary(monkeypatch, capsys, tmp_path: Path) -> N
 
 
 def test_no_answer_at_connect_has_a_summary(monkeypatch, capsys, tmp_path: Path) -> None:
-    code, err, lines = run_logged(monkeypatch, capsys, tmp_path, "--sim-opts", "baud=19200")
+    # The robot listens at 115200; asked at 57600 explicitly, the driver searches no other rate.
+    code, err, lines = run_logged(monkeypatch, capsys, tmp_path, "--baud", "57600")
     assert code == 3 and err.count("\n") == 1, err
     summary = lines[-1]
     assert summary["kind"] == "summary" and summary["exit_code"] == 3 and summary["stop_code"] == "refused"

@@ -47,8 +47,8 @@ def _raised_speeds(plan: dict, factor: float) -> dict:
 
 
 def test_an_unedited_plan_loads(tmp_path: Path, plan_data: dict) -> None:
-    mission, plan, how = load_run_input(_write(tmp_path, "plan.json", plan_data))
-    assert how == "plan file" and len(plan["samples"]) == len(plan_data["samples"])
+    run_input = load_run_input(_write(tmp_path, "plan.json", plan_data))
+    assert run_input.how == "plan file" and len(run_input.plan.samples) == len(plan_data["samples"])
 
 
 def test_raised_speeds_are_refused(monkeypatch, capsys, tmp_path: Path, plan_data: dict) -> None:
