@@ -21,6 +21,7 @@ import yaml
 
 from create_vc.errors import InputError
 from create_vc.files import MAX_MISSION_BYTES, check_structure, read_text
+from firmware_protocol.robot_spec import MAX_WHEEL_SPEED_MPS
 
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
@@ -75,7 +76,7 @@ class Mission:
 # Loader: YAML -> validated Mission. Every error is one line "<file>: <field.path>: <problem>".
 # ---------------------------------------------------------------------------------------------------
 
-MAX_FIRMWARE_SPEED_MPS = 0.5  # OI Drive limit (±500 mm/s) on both models, see docs/oi_notes.md
+MAX_FIRMWARE_SPEED_MPS = MAX_WHEEL_SPEED_MPS  # OI Drive limit (±500 mm/s) on both models (robot_spec)
 
 # Mission-file key -> (dataclass field, required). Order is the order mission_to_dict writes.
 _ROBOT_KEYS: dict[str, tuple[str, bool]] = {

@@ -109,6 +109,28 @@ _SPECS: dict[Model, RobotSpec] = {
     ),
 }
 
+#: Every rate a Create is found at, most likely first: the two power-on rates (C2, C1), then the 19200
+#: that BRC pulses or a button reset leave either model at.
+FOUND_BAUDS: tuple[int, ...] = tuple(
+    dict.fromkeys(
+        [
+            _SPECS[Model.CREATE2].default_baud,
+            _SPECS[Model.CREATE1].default_baud,
+            _SPECS[Model.CREATE2].fallback_baud,
+        ]
+    )
+)
+
+
+def model_at_baud(baud: int) -> Model:
+    """The model whose power-on rate ``baud`` is (the handshake is the same on both; the rate tells them
+    apart); Create 2 for any other rate."""
+    for model, spec in _SPECS.items():
+        if spec.default_baud == baud:
+            return model
+    return Model.CREATE2
+
+
 #: Facts shared by both models, for code that has no model at hand (a planner with no robot yet).
 MAX_WHEEL_SPEED_MPS = 0.5
 STREAM_PERIOD_S = 0.015

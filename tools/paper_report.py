@@ -6,6 +6,8 @@
 `tools/reproduce_paper.py` computes (minutes); this module only formats (seconds), so a change of
 wording or of a figure never needs a rerun. One function per section or table, each taking the data
 dict of the ``create-vc/paper-data@1`` schema (tools/paper_data.py) that `reproduce_paper.py` writes.
+
+Length: a little over 500 lines, one short function per table of the report.
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import typer
 
 from create_vc.cli.app import app
+from firmware_protocol.robot_spec import FOUND_BAUDS, model_at_baud
 
 #: USB vendor:product ids of the serial adapters people use with a Create (the iRobot cable is FTDI).
 KNOWN_ADAPTERS: dict[tuple[int, int], str] = {
@@ -26,7 +27,7 @@ KNOWN_ADAPTERS: dict[tuple[int, int], str] = {
 #: Vendors whose adapters are USB serial bridges, for products not listed above.
 KNOWN_VENDORS: dict[int, str] = {0x0403: "FTDI", 0x067B: "Prolific", 0x10C4: "Silicon Labs", 0x1A86: "WCH"}
 #: Rates probed, most likely first (Create 2 default, Create 1 default, the 19200 of BRC/button resets).
-PROBE_BAUDS = (115200, 57600, 19200)
+PROBE_BAUDS = FOUND_BAUDS
 
 
 @dataclass(frozen=True)
@@ -69,8 +70,7 @@ def probe(device: str, timeout_s: float = 0.05) -> str:
 
     last = "no answer"
     for baud in PROBE_BAUDS:
-        # The handshake is the same on both models; the rate tells them apart (57600: a Create 1).
-        model = "create1" if baud == 57600 else "create2"
+        model = model_at_baud(baud).value
         try:
             with Create(
                 device, model=model, baud=baud, timeout_s=timeout_s, connect_timeout_s=0.3, open_settle_s=0.0

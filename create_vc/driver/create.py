@@ -10,6 +10,9 @@ its timeouts and the errors that name it), stream_reader.py (the stream, its sta
 reads that pause and resume it), create1_counters.py (Create 1's sparse reads of 19/20, see there) and
 odometry_feed.py (the interval each reading is integrated over). This module keeps the handshake, the
 modes, motion, LEDs and songs, and the context manager.
+
+Length: about 700 lines, because it is the facade: every public method a user or the executive calls is
+here, each a few lines that delegate to the parts above.
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ from typing import Any
 from create_vc.driver.clock import Clock
 from create_vc.driver.stream_reader import stream_budget_bytes
 from firmware_protocol.models import Model
-from firmware_protocol.robot_spec import robot_spec
+from firmware_protocol.robot_spec import FOUND_BAUDS, robot_spec
 from firmware_protocol.stream import frame_size
 
 log = logging.getLogger("create_vc.driver")
@@ -46,7 +46,7 @@ KEEP_AWAKE_S = 30.0
 #: Baud command: wait this long before using the new rate (both specs).
 BAUD_SWITCH_WAIT_S = 0.1
 #: Every rate the OI's Baud command knows is a candidate, but a robot is found at these (docs/oi_notes.md §1).
-SEARCH_BAUDS = (115200, 57600, 19200)
+SEARCH_BAUDS = FOUND_BAUDS
 #: Round-trip samples measured at connect (Query List [35], one reply byte each).
 RTT_SAMPLES = 3
 

@@ -15,6 +15,10 @@ curvature is continuous across the ±2000 mm limit. On Create 2 the wheel speeds
 28.5 mm/s speed steps (dither.py). The forward speed sent is the governor's divided by the measured speed
 gain (speed_gain.py; controller.sent_speed), so a motor that runs fast does not make the robot faster than
 the braking monitor allowed.
+
+Length: about 650 lines, kept as one module because the run's phases (connect, align, track, stop,
+verified stop, summary) share one try/finally that owns the safety guarantee; splitting it would spread
+the every-exit-path stop over several files. The pure parts already live beside it.
 """
 
 from __future__ import annotations

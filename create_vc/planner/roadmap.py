@@ -32,6 +32,10 @@ Clearance is the robot clearance (distance − radius − margin). At polyline p
 the edge's own Voronoi site, which on the GVD is the distance to the nearest wall (within half a grid
 step, 5 µm for rooms up to 20 km, of Workspace.clearance). Edges whose clearance is ≤ 0 somewhere (too
 narrow for the robot) are kept in the topology with their saddle clearance; the search excludes them.
+
+Length: about 700 lines, one stage of the pipeline (pyvoronoi's diagram → pruned, merged roadmap edges)
+whose steps are vectorized over all edges at once and share the per-roadmap arrays; they are kept together
+so the array layout the speed-ups rely on (issue 17) stays in one place.
 """
 
 from __future__ import annotations

@@ -33,6 +33,9 @@ Start and goal join the roadmap at the nearest polyline point (a node, or a poin
 that the robot's disc can reach along a straight segment; ConnectedRoadmap is that roadmap with the two
 extra nodes, the connector edges and the split edges. No direct start-goal edge is added: routes follow
 the roadmap, as in the paper.
+
+Length: about 750 lines: the paper's §4-5 construction (critical points, cells, G^v, both route costs
+and the candidate searches) reads as one argument, and the searches share G^v's private tables.
 """
 
 from __future__ import annotations

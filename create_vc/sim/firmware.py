@@ -73,6 +73,10 @@ Choices where the specs are silent (docs/oi_notes.md §9), as real drivers rely 
   45-51), IR (17, 52, 53), virtual wall, overcurrents, dirt, charging and the dock, LEDs, brushes,
   cargo-bay I/O, the Create 1 demos and Create 2 cleaning (their commands only change the mode to
   Passive).
+
+Length: about 800 lines: the OI firmware is one state machine (modes, scripts, waits, stream, reflexes,
+baud and sleep) whose handlers share its state; the physics, wire, USB, BRC and fault models are already
+separate modules.
 """
 
 from __future__ import annotations

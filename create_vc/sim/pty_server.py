@@ -21,6 +21,7 @@ import tty
 from collections.abc import Callable
 
 from create_vc.sim.simulator import Simulator
+from firmware_protocol.models import BAUD_CODES
 
 #: Longest time the loop sleeps, so a stop request is seen promptly.
 _MAX_WAIT_S = 0.05
@@ -29,7 +30,7 @@ _MIN_WAIT_S = 0.001
 #: termios speed constant -> bits per second, for the rates the OI knows.
 _SPEEDS = {
     getattr(termios, f"B{rate}"): rate
-    for rate in (300, 600, 1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200)
+    for rate in BAUD_CODES.values()
     if hasattr(termios, f"B{rate}")
 }
 
