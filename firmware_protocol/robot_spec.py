@@ -122,13 +122,13 @@ FOUND_BAUDS: tuple[int, ...] = tuple(
 )
 
 
-def model_at_baud(baud: int) -> Model:
-    """The model whose power-on rate ``baud`` is (the handshake is the same on both; the rate tells them
-    apart); Create 2 for any other rate."""
+def model_at_baud(baud: int) -> Model | None:
+    """The model whose power-on rate ``baud`` is (the handshake is the same on both models; the rate
+    tells them apart), or None for a rate that is neither's (19200, for one)."""
     for model, spec in _SPECS.items():
         if spec.default_baud == baud:
             return model
-    return Model.CREATE2
+    return None
 
 
 #: Facts shared by both models, for code that has no model at hand (a planner with no robot yet).

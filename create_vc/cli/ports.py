@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import typer
 
 from create_vc.cli.app import app
+from firmware_protocol.models import Model
 from firmware_protocol.robot_spec import FOUND_BAUDS, model_at_baud
 
 #: USB vendor:product ids of the serial adapters people use with a Create (the iRobot cable is FTDI).
@@ -70,7 +71,7 @@ def probe(device: str, timeout_s: float = 0.05) -> str:
 
     last = "no answer"
     for baud in PROBE_BAUDS:
-        model = model_at_baud(baud).value
+        model = (model_at_baud(baud) or Model.CREATE2).value  # 19200: either; the handshake is the same
         try:
             with Create(
                 device, model=model, baud=baud, timeout_s=timeout_s, connect_timeout_s=0.3, open_settle_s=0.0

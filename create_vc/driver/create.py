@@ -43,7 +43,7 @@ from create_vc.errors import DeviceError, InputError
 from firmware_protocol import commands, kinematics
 from firmware_protocol.models import Mode, Model, as_model, baud_code
 from firmware_protocol.packets import is_valid_id, reply_size
-from firmware_protocol.robot_spec import STREAM_PERIOD_S, robot_spec
+from firmware_protocol.robot_spec import STREAM_PERIOD_S, model_at_baud, robot_spec
 from firmware_protocol.sensors import decode_query, decode_reply
 from firmware_protocol.stream import ParserStats, frame_size
 
@@ -251,6 +251,16 @@ class Create:
         if raw is None:
             raise NoAnswer(
                 no_answer_message(self.port_name, self.model.value, wanted, tried, woke, self.wake)
+            )
+        found_model = model_at_baud(found)
+        if found != wanted and found_model is not None and found_model is not self.model:
+            # Another model's power-on rate: most likely the wrong --model, not a robot left at another
+            # rate; switching it would leave that robot at a rate its own users do not expect.
+            other_model = found_model.value
+            raise NoAnswer(
+                f"no answer from the robot on {self.port_name} at {wanted} baud ({self.model.value}); it "
+                f"answers at {found} baud, the {other_model}'s power-on rate: pass --model {other_model} "
+                "(its rate was left unchanged)"
             )
         if found != wanted:
             raw = self._switch_baud(found, wanted)

@@ -7,6 +7,7 @@ import pytest
 from create_vc.driver import Create, NoAnswer
 from create_vc.driver.stream_reader import stream_budget_bytes
 from create_vc.errors import InputError
+from firmware_protocol.robot_spec import robot_spec
 from firmware_protocol.stream import frame_size
 from tests.support.sim import open_sim
 
@@ -52,3 +53,15 @@ def test_no_answer_at_any_rate_lists_the_rates_tried() -> None:
     with pytest.raises(NoAnswer, match="at 115200 baud, nor at 19200, 57600 baud"):
         with Create(port, connect_timeout_s=0.3):
             pass
+
+
+@pytest.mark.parametrize(("robot_model", "asked"), [("create1", "create2"), ("create2", "create1")])
+def test_a_robot_at_the_other_models_rate_is_named_and_left_at_its_rate(robot_model: str, asked: str) -> None:
+    """The search finds a Create 1 at 57600 when a create2 was asked for (or the reverse): that is the
+    wrong --model, so the error names the right one and the robot's rate is not switched."""
+    port = open_sim(robot_model, baudrate=robot_spec(asked).default_baud)
+    home = port.sim.firmware.baud
+    with pytest.raises(NoAnswer, match=f"power-on rate: pass --model {robot_model}"):
+        with Create(port, model=asked, connect_timeout_s=0.3):
+            pass
+    assert port.sim.firmware.baud == home
