@@ -93,7 +93,7 @@ def probe(device: str, timeout_s: float = 0.05) -> str:
 def ports(
     probe_ports: bool = typer.Option(False, "--probe", help="Open each port and ask for an OI robot."),
     extra: list[str] = typer.Option(  # noqa: B008
-        [], "--port", help="Also show (and probe) this device or pyserial URL; repeatable."
+        [], "--port", metavar="DEVICE", help="Also show (and probe) this device or pyserial URL; repeatable."
     ),
 ) -> None:
     """List serial ports and what they probably are; --probe: which answer as a Create, at what baud."""

@@ -189,13 +189,16 @@ def run(
         None, "--baud", help="Serial rate (default: the model's, searching the others if it gets no answer)."
     ),
     no_wake: bool = typer.Option(False, "--no-wake", help="Send no BRC wake pulse (RTS/DTR) on connect."),
-    remainder: str = typer.Option(
+    remainder: Literal["drop", "keep"] = typer.Option(
         "drop",
         "--remainder",
         help="Create 1: whether its firmware keeps (keep) or drops (drop) the fraction of packets 19/20.",
     ),
     check_mission: str | None = typer.Option(
-        None, "--mission", help="Check a plan file against this mission (the map you have now); drive on it."
+        None,
+        "--mission",
+        metavar="MISSION",
+        help="Check a plan file against this mission (the map you have now); drive on it.",
     ),
 ) -> None:
     """Drive a plan on the robot: Safe mode, align, track with the braking monitor, stop at the goal."""
