@@ -26,6 +26,7 @@ from create_vc.errors import InputError
 from create_vc.files import read_text, write_atomic
 from create_vc.geometry import ArcSegment, LineSegment, Segment, TurnInPlace
 from create_vc.mission import Mission, mission_from_dict, mission_to_dict
+from create_vc.safety import SafetyModel
 
 if TYPE_CHECKING:
     from create_vc.planner import Plan
@@ -67,6 +68,11 @@ def segment_to_dict(seg: Segment) -> dict[str, object]:
     }
 
 
+def plan_safety(plan: Plan) -> SafetyModel:
+    """The model the plan was certified under (a hand-built Plan without one: the paper's model)."""
+    return plan.safety if plan.safety is not None else SafetyModel.paper(plan.mission.robot)
+
+
 def plan_to_dict(plan: Plan) -> dict[str, object]:
     """The plan as the JSON data of the "create-vc/plan@1" contract (docs/design.md §5.2)."""
     tr = plan.trajectory
@@ -84,6 +90,7 @@ def plan_to_dict(plan: Plan) -> dict[str, object]:
         "segments": [segment_to_dict(g) for g in tr.segments],
         "samples": [[_r(x) for x in row] for row in samples],
         "certificate": _jsonable(plan.certificate.to_dict()),
+        "safety": _jsonable(plan_safety(plan).to_dict()),
     }
     if plan.shortest is not None:
         sh = plan.shortest
@@ -127,7 +134,9 @@ class PlanFile:
     ``segments`` are the geometry types (create_vc.geometry: LineSegment, ArcSegment, TurnInPlace) in
     driving order; ``samples`` rows are [t, x, y, heading, v]; ``certificate`` is the planner's
     Certificate.to_dict() (``ok`` is always true here: an uncertified file does not load); ``raw`` is
-    the validated JSON data, for fields no consumer needs typed (``cost``, ``shortest``).
+    the validated JSON data, for fields no consumer needs typed (``cost``, ``shortest``); ``safety`` is
+    the SafetyModel the plan was certified under (a file from before the model was recorded: the
+    paper's model, the only one such files were certified under).
     """
 
     mission: Mission
@@ -141,6 +150,7 @@ class PlanFile:
     certificate: dict[str, Any]
     raw: dict[str, Any]
     source: str
+    safety: SafetyModel | None = None
 
 
 class _Reader:
@@ -301,6 +311,12 @@ def plan_from_dict(data: Any, source: str) -> PlanFile:
     certificate = rd.mapping(rd.key(top, "certificate", ""), "certificate")
     if certificate.get("ok") is not True:
         raise rd.fail("certificate.ok", "the plan is not certified: it must not be executed; plan again")
+    if "safety" in top:
+        safety = SafetyModel.from_dict(top["safety"], f"{source}: safety")
+        if abs(safety.decel_mps2 - mission.robot.decel_mps2) > 1e-6:
+            raise rd.fail("safety.decel_mps2", "differs from the mission robot's decel")
+    else:
+        safety = SafetyModel.paper(mission.robot)
     route_raw = rd.sequence(rd.key(top, "route", ""), "route")
     route = tuple(rd.point(p, f"route[{i}]") for i, p in enumerate(route_raw))
     travel_time = rd.number(rd.key(top, "travel_time", ""), "travel_time")
@@ -320,6 +336,7 @@ def plan_from_dict(data: Any, source: str) -> PlanFile:
         certificate=certificate,
         raw=top,
         source=source,
+        safety=safety,
     )
 
 

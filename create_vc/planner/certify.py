@@ -3,9 +3,11 @@
 One small function per check, each returning what it measured and what it found wrong; ``certify`` runs
 them all and gathers the results in a ``Certificate``. The checks:
 
-- braking: clearance c(q) ≥ d(v) = v²/(2·decel) + reaction·v at every profile grid point (≤ 1 cm apart)
-  and at the timed samples, and the interval bound (c_i + c_{i+1} − Δs)/2 ≥ max d(v) between grid points,
-  so the constraint holds at every point of the path (clearance is 1-Lipschitz);
+- braking, under the plan's SafetyModel (create_vc.safety): c(q) − m(s) ≥ d(v), d including reaction
+  time, command latency and speed reserve and m(s) the localization margin after s driven, at every
+  profile grid point (≤ 1 cm apart) and at the timed samples, and the interval bound
+  (c_i + c_{i+1} − Δs)/2 − m(s_{i+1}) ≥ max d(v) between grid points, so the constraint holds at every
+  point of the path (clearance is 1-Lipschitz, m grows with s);
 - acceleration and deceleration on every driving interval within accel / decel;
 - curvature within 1/r_min(v) on arcs; every wheel within the firmware's limit (outer wheel on arcs,
   both wheels in spins); speed within max_speed;
@@ -23,12 +25,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from create_vc.braking import braking_distance
 from create_vc.errors import PlanningError
 from create_vc.geometry import ArcSegment, Segment, Vec, end_heading, start_heading, wrap_angle
 from create_vc.mission import Robot
 from create_vc.planner.field import ClearanceField, fast_field
 from create_vc.planner.limits import max_wheel_speed_mps, outer_wheel_factor, r_min, spin_peak_wheel_speed_mps
+from create_vc.safety import SafetyModel, resolve_safety
 
 if TYPE_CHECKING:  # the trajectory module re-exports this one, so no run-time import back
     from create_vc.planner.trajectory import Trajectory
@@ -102,13 +104,33 @@ def braking_points(tr: Trajectory, dt_s: float) -> tuple[FloatArray, FloatArray]
 
     Points at rest during turns sit at the turn's s, so pose_at_s gives the same place.
     """
-    timed = tr.state_at_t(np.arange(0.0, tr.travel_time_s + dt_s, dt_s))
+    pts, speeds, _ = braking_states(tr, dt_s)
+    return pts, speeds
+
+
+def driven_at_t(tr: Trajectory, times: FloatArray) -> FloatArray:
+    """Distance driven s at ``times``: s(t) interpolated on the profile grid (v is monotone between grid
+    points, so the linear interpolation lies within the interval and m(s) is bounded by its end)."""
+    return np.interp(times, tr.t, tr.s)
+
+
+def braking_states(tr: Trajectory, dt_s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(points (N, 2), speeds (N,), distance driven (N,)) braking is checked at, as ``braking_points``."""
+    times = np.arange(0.0, tr.travel_time_s + dt_s, dt_s)
+    timed = tr.state_at_t(times)
     pts = np.vstack((tr.pose_at_s(tr.s)[:, :2], timed[:, 1:3]))
-    return pts, np.concatenate((tr.v, timed[:, 4]))
+    driven = np.concatenate((tr.s, driven_at_t(tr, np.minimum(times, tr.travel_time_s))))
+    return pts, np.concatenate((tr.v, timed[:, 4])), driven
 
 
 def measured_clearance(
-    pts: FloatArray, speeds: FloatArray, workspace: ClearanceField, fast: ClearanceField | None, robot: Robot
+    pts: FloatArray,
+    speeds: FloatArray,
+    workspace: ClearanceField,
+    fast: ClearanceField | None,
+    robot: Robot,
+    safety: SafetyModel | None = None,
+    driven: FloatArray | None = None,
 ) -> tuple[FloatArray, Check]:
     """Clearance at ``pts`` from the fast field, the worst and a spread of points re-measured exactly.
 
@@ -119,8 +141,9 @@ def measured_clearance(
     clearance = np.asarray(engine.clearance(pts), dtype=float)
     if engine is workspace:
         return clearance, Check(0.0)
-    d_all = braking_distance(speeds, robot.decel_mps2, robot.reaction_time_s)
-    worst_few = np.argsort(clearance - d_all)[: REFERENCE_CHECKS // 2]
+    model = resolve_safety(robot, safety)
+    margin = model.braking_margin(clearance, np.zeros_like(speeds) if driven is None else driven, speeds)
+    worst_few = np.argsort(margin)[: REFERENCE_CHECKS // 2]
     spread = np.linspace(0, len(pts) - 1, REFERENCE_CHECKS // 2).astype(int)
     check = np.unique(np.concatenate((worst_few, spread)))
     reference = np.asarray(workspace.clearance(pts[check]), dtype=float)
@@ -131,10 +154,16 @@ def measured_clearance(
 
 
 def check_braking(
-    pts: FloatArray, speeds: FloatArray, clearance: FloatArray, robot: Robot
+    pts: FloatArray,
+    speeds: FloatArray,
+    clearance: FloatArray,
+    robot: Robot,
+    safety: SafetyModel | None = None,
+    driven: FloatArray | None = None,
 ) -> tuple[Check, Vec]:
-    """Clearance minus braking distance at every checked point; (its minimum, where it is)."""
-    margin = clearance - braking_distance(speeds, robot.decel_mps2, robot.reaction_time_s)
+    """c − m(s) − d(v) at every checked point; (its minimum, where it is). s = 0 where ``driven`` is None."""
+    model = resolve_safety(robot, safety)
+    margin = model.braking_margin(clearance, np.zeros_like(speeds) if driven is None else driven, speeds)
     worst = int(np.argmin(margin))
     min_margin = float(margin[worst])
     at = (float(pts[worst, 0]), float(pts[worst, 1]))
@@ -142,17 +171,23 @@ def check_braking(
     if min_margin < -MARGIN_TOL_M:
         message = (
             f"braking margin {min_margin:.4f} m at ({at[0]:.3f}, {at[1]:.3f}): clearance "
-            f"{clearance[worst]:.4f} m < braking distance from {speeds[worst]:.3f} m/s"
+            f"{clearance[worst]:.4f} m less the localization margin < braking distance from "
+            f"{speeds[worst]:.3f} m/s"
         )
     return Check(min_margin, violations=_found(message)), at
 
 
-def check_braking_between_samples(tr: Trajectory, grid_clearance: FloatArray, robot: Robot) -> Check:
-    """Interval bound (c_i + c_{i+1} − Δs)/2 − max d over each driving interval (covers every point)."""
+def check_braking_between_samples(
+    tr: Trajectory, grid_clearance: FloatArray, robot: Robot, safety: SafetyModel | None = None
+) -> Check:
+    """Interval bound (c_i + c_{i+1} − Δs)/2 − m(s_{i+1}) − max d over each driving interval (covers every
+    point: clearance is 1-Lipschitz, m grows with s, v is monotone between grid points)."""
+    model = resolve_safety(robot, safety)
     ds = np.diff(tr.s)
     drive = ds > 0.0
-    d_grid = braking_distance(tr.v, robot.decel_mps2, robot.reaction_time_s)
-    bound = 0.5 * (grid_clearance[:-1] + grid_clearance[1:] - ds) - np.maximum(d_grid[:-1], d_grid[1:])
+    d_grid = model.braking_distance(tr.v)
+    c_low = 0.5 * (grid_clearance[:-1] + grid_clearance[1:] - ds) - model.localization_margin(tr.s[1:])
+    bound = c_low - np.maximum(d_grid[:-1], d_grid[1:])
     if not np.any(drive):
         return Check(math.inf)
     k = int(np.argmin(np.where(drive, bound, np.inf)))
@@ -314,8 +349,12 @@ def certify(
     robot: Robot,
     dt_s: float = 0.05,
     fast: ClearanceField | None = None,
+    safety: SafetyModel | None = None,
 ) -> Certificate:
-    """Check c(q) ≥ d(v), |a| within limits, curvature ≤ 1/r_min(v) and every wheel within the limit.
+    """Check c(q) − m(s) ≥ d(v), |a| within limits, curvature ≤ 1/r_min(v) and every wheel within the limit.
+
+    Braking is judged under ``safety`` (default: the paper's model of ``robot``: c(q) ≥ v²/(2·decel) +
+    reaction·v); the plan records the model it was certified under.
 
     Braking is checked at every profile grid point and at the timed samples every ``dt_s`` (by default
     the plan file's 0.05 s samples, what the executive follows). The bulk of the clearances comes from
@@ -323,10 +362,10 @@ def certify(
     of others are re-measured with ``workspace.clearance`` itself, and any disagreement fails.
     """
     tr = trajectory
-    pts, speeds = braking_points(tr, dt_s)
-    clearance, agreement = measured_clearance(pts, speeds, workspace, fast, robot)
-    braking, worst_at = check_braking(pts, speeds, clearance, robot)
-    bound = check_braking_between_samples(tr, clearance[: tr.s.size], robot)
+    pts, speeds, driven = braking_states(tr, dt_s)
+    clearance, agreement = measured_clearance(pts, speeds, workspace, fast, robot, safety, driven)
+    braking, worst_at = check_braking(pts, speeds, clearance, robot, safety, driven)
+    bound = check_braking_between_samples(tr, clearance[: tr.s.size], robot, safety)
     accel, decel = check_accel(tr, robot), check_decel(tr, robot)
     curvature, wheel = check_curvature(tr, robot), check_wheel_speed(tr, robot)
     speed, rest, joins = check_speed_cap(tr, robot), check_rest(tr), check_continuity(tr)

@@ -4,9 +4,10 @@ Every number comes from the mission's Robot or from ``firmware_protocol.robot_sp
 firmware's 0.5 m/s per wheel); the outer-wheel rule is ``firmware_protocol.kinematics.outer_wheel_factor``.
 
 The limit curve of a driving leg (``leg_grid``) is min(v_lim, max_speed, √(a_lat·R) on arcs,
-0.5/(1 + b/(2R)) on arcs): v_lim is the speed that can still stop within a lower bound of the clearance
-over each grid interval, (c_i + c_{i+1} − Δs)/2 (clearance is 1-Lipschitz), so the braking constraint
-holds between samples too. The last term keeps the outer wheel, which runs at v·(1 + b/(2R)), within the
+0.5/(1 + b/(2R)) on arcs): v_lim = d⁻¹(c − m(s)) of the SafetyModel (create_vc.safety) is the speed that
+can still stop within a lower bound of the clearance over each grid interval, (c_i + c_{i+1} − Δs)/2
+(clearance is 1-Lipschitz), less the localization margin m(s), so the braking constraint holds between
+samples too. The last term keeps the outer wheel, which runs at v·(1 + b/(2R)), within the
 firmware's limit, so the executive never has to cap a planned arc speed.
 
 Turns in place follow a trapezoidal angular-rate profile: each wheel accelerates at min(accel, decel)
@@ -20,10 +21,10 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from create_vc.braking import stoppable_speed
 from create_vc.geometry import ArcSegment, DriveSegment
 from create_vc.mission import Robot
 from create_vc.planner.field import ClearanceField
+from create_vc.safety import SafetyModel, resolve_safety
 from firmware_protocol import kinematics
 from firmware_protocol.robot_spec import RobotSpec, robot_spec
 
@@ -138,10 +139,42 @@ def turn_angle_at(elapsed_s: FloatArray, sweep_rad: float, robot: Robot) -> Floa
 # ------------------------------------------------------------------------------------ limit curve
 
 
+def node_margin_s(s: FloatArray) -> FloatArray:
+    """Where each grid node's margin is taken: s_{i+1}, the far end of the later interval next to node i.
+
+    m(s) grows with s, so m(s_{i+1}) is its largest value on both intervals next to node i, and it is the
+    value the certificate's interval bound uses (m at the interval's end).
+    """
+    return np.concatenate((s[1:], s[-1:]))
+
+
+def braking_limit(
+    s: FloatArray, clearance: FloatArray, robot: Robot, safety: SafetyModel | None = None
+) -> FloatArray:
+    """min(max_speed, d⁻¹(c_node − m(s))) at grid samples ``s`` with clearance ``clearance``.
+
+    c_node is the lower bound (c_i + c_{i+1} − Δs)/2 of the clearance over the intervals next to node i
+    (clearance is 1-Lipschitz) less ``CLEARANCE_SLACK_M``; m is taken at the end of node i's later interval.
+    """
+    model = resolve_safety(robot, safety)
+    c_int = 0.5 * (clearance[:-1] + clearance[1:] - np.diff(s)) - CLEARANCE_SLACK_M
+    c_node = np.minimum(np.concatenate((c_int[:1], c_int)), np.concatenate((c_int, c_int[-1:])))
+    return np.minimum(model.speed_limit(c_node, node_margin_s(s)), robot.max_speed_mps)
+
+
 def leg_grid(
-    leg: list[DriveSegment], s0: float, robot: Robot, field_: ClearanceField, grid_step_m: float
+    leg: list[DriveSegment],
+    s0: float,
+    robot: Robot,
+    field_: ClearanceField,
+    grid_step_m: float,
+    safety: SafetyModel | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Grid one driving leg every ≤ ``grid_step_m``: (s, limit curve, clearance) at the samples."""
+    """Grid one driving leg every ≤ ``grid_step_m``: (s, limit curve, clearance) at the samples.
+
+    ``s`` counts from the trajectory's start (``s0`` at the leg's start), which is the distance driven the
+    localization margin m(s) of ``safety`` (default: the paper's model of ``robot``) grows with.
+    """
     s_list: list[FloatArray] = []
     p_list: list[FloatArray] = []
     c_list: list[FloatArray] = []
@@ -160,8 +193,5 @@ def leg_grid(
         offset += g.length_m
     s = np.concatenate(s_list)
     clearance = np.asarray(field_.clearance(np.concatenate(p_list)), dtype=float)
-    # Lower bound of the clearance over each interval (clearance is 1-Lipschitz): (c_i + c_{i+1} − Δs)/2.
-    c_int = 0.5 * (clearance[:-1] + clearance[1:] - np.diff(s)) - CLEARANCE_SLACK_M
-    c_node = np.minimum(np.concatenate((c_int[:1], c_int)), np.concatenate((c_int, c_int[-1:])))
-    v_lim = np.minimum(stoppable_speed(c_node, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
+    v_lim = braking_limit(s, clearance, robot, safety)
     return s, np.minimum(v_lim, np.concatenate(c_list)), clearance

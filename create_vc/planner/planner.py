@@ -12,6 +12,7 @@ keeps the paper's trajectory rules exactly (GVD edges, corners at nodes), for re
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -24,11 +25,13 @@ from create_vc.mission import Mission
 from create_vc.planner.certify import Certificate, certify
 from create_vc.planner.clearance import PathClearance
 from create_vc.planner.field import ClearanceField
+from create_vc.planner.limits import CLEARANCE_SLACK_M
 from create_vc.planner.roadmap import Roadmap, build_roadmap
 from create_vc.planner.shortcut import shorten_polyline
 from create_vc.planner.trajectory import Trajectory, build_trajectory, estimate_travel_time
 from create_vc.planner.vcgraph import Route, RouteSet, plan_routes
 from create_vc.planner.workspace import Workspace
+from create_vc.safety import SafetyModel
 
 CostName = Literal["exact", "paper"]
 COSTS: tuple[str, ...] = ("exact", "paper")
@@ -68,6 +71,8 @@ class Plan:
     shortest_route: Route | None = None
     routes_realized: int = 1
     routes_considered: int = 1
+    #: The model the plan was certified under (None only for Plans built by hand: the paper's model).
+    safety: SafetyModel | None = None
     timings_s: dict[str, float] = field(default_factory=dict, compare=False)  # s; roadmap is part of routes
 
     @property
@@ -102,21 +107,89 @@ def narrowest(trajectory: Trajectory) -> tuple[tuple[float, float], float]:
     return (float(x), float(y)), float(c[k])
 
 
-def _realize(route: Route, mission: Mission, ws: ClearanceField) -> Trajectory:
-    return build_trajectory(
-        route.polyline, ws, mission.robot, mission.start.heading_rad, mission.goal.heading_rad
+def _realize(
+    route: Route, mission: Mission, ws: ClearanceField, safety: SafetyModel | None = None
+) -> Trajectory:
+    start, goal = mission.start.heading_rad, mission.goal.heading_rad
+    return build_trajectory(route.polyline, ws, mission.robot, start, goal, safety=safety)
+
+
+@dataclass(frozen=True)
+class MarginShortfall:
+    """Where a route has the least room for the localization margin, and what accuracy it would need."""
+
+    factor: float  # largest f with f·m(s) ≤ room(s) everywhere (< 1: the model's margin does not fit)
+    at: tuple[float, float]
+    driven_m: float
+    needed_m: float  # the localization error the robot must stay within there (room to move at all)
+    model_m: float  # the model's m(s) there
+
+
+def margin_shortfall(tr: Trajectory, model: SafetyModel) -> MarginShortfall:
+    """The tightest point of a margin-free trajectory ``tr`` for ``model``'s localization margin.
+
+    The robot can only move where c − m(s) > d(0⁺) (the braking distance of the speed reserve), with c the
+    interval lower bound of the clearance the limit curve uses; the room there is c − d(0⁺).
+    """
+    s, c = tr.s, tr.clearance
+    c_int = 0.5 * (c[:-1] + c[1:] - np.diff(s)) - CLEARANCE_SLACK_M
+    room = c_int - float(model.braking_distance(1e-12))
+    m = model.localization_margin(s[1:])
+    ratio = np.where(m > 0.0, room / np.maximum(m, 1e-300), np.inf)
+    k = int(np.argmin(ratio))
+    x, y, _ = tr.pose_at_s([s[k + 1]])[0]
+    return MarginShortfall(
+        float(ratio[k]), (float(x), float(y)), float(s[k + 1]), float(room[k]), float(m[k])
     )
 
 
+def no_room_error(
+    mission: Mission, routes: list[Route], ws: ClearanceField, model: SafetyModel
+) -> PlanningError | None:
+    """The one-line PlanningError for routes that fail only because the localization margin leaves no
+    room (None if the margin is not the reason: no route is realizable even without it)."""
+    free = dataclasses.replace(model, margin_base_m=0.0, margin_per_m=0.0)
+    best: MarginShortfall | None = None
+    for route in routes:
+        try:
+            tr = _realize(route, mission, ws, free)
+        except PlanningError:
+            continue
+        short = margin_shortfall(tr, model)
+        if best is None or short.factor > best.factor:
+            best = short
+    if best is None or best.factor >= 1.0:
+        return None
+    return PlanningError(
+        f"{mission.source}: no route leaves room for the localization margin: at "
+        f"({best.at[0]:.3f}, {best.at[1]:.3f}), {best.driven_m:.2f} m along the route, the robot would need "
+        f"localization within {best.needed_m * 1000:.0f} mm, the safety model allows for "
+        f"{best.model_m * 1000:.0f} mm (m(s) = {model.margin_base_m:g} m + {model.margin_per_m:g}·s)"
+    )
+
+
+def default_safety(mission: Mission, cost: str = "exact") -> SafetyModel:
+    """The model a plan is certified under when none is given: the paper's for ``cost="paper"`` (it
+    reproduces the paper, which assumes perfect localization), else the robot's (SafetyModel.for_robot)."""
+    if cost == "paper":
+        return SafetyModel.paper(mission.robot)
+    return SafetyModel.for_robot(mission.robot)
+
+
 def shortcut_trajectory(
-    route: Route, current: Trajectory, mission: Mission, fast: ClearanceField, ws: Workspace
+    route: Route,
+    current: Trajectory,
+    mission: Mission,
+    fast: ClearanceField,
+    ws: Workspace,
+    safety: SafetyModel | None = None,
 ) -> Trajectory:
     """The chosen route with time-saving chords and start run (planner.shortcut), if realized faster."""
     best = current
     for poly in shorten_polyline(route.polyline, fast, ws, mission.robot, mission.start.heading_rad):
         try:
             tr = build_trajectory(
-                poly, fast, mission.robot, mission.start.heading_rad, mission.goal.heading_rad
+                poly, fast, mission.robot, mission.start.heading_rad, mission.goal.heading_rad, safety=safety
             )
         except PlanningError:
             continue
@@ -125,13 +198,19 @@ def shortcut_trajectory(
     return best
 
 
-def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) -> Plan:
+def plan_mission(
+    mission: Mission, cost: str = "exact", k: int | None = None, safety: SafetyModel | None = None
+) -> Plan:
     """Plan the mission; raises PlanningError when no route is realizable or certification fails.
 
     ``k`` is the number of candidate routes asked of the vc-graph (default: ``candidate_count``).
+    ``safety`` is the model the limit curve, route choice and certificate use (default:
+    ``default_safety(mission, cost)``). Where no route leaves room for its localization margin, the
+    PlanningError says where and what localization accuracy the tightest route would need.
     """
     if cost not in COSTS:
         raise InputError(f"unknown cost {cost!r}: use one of {', '.join(COSTS)}")
+    model = default_safety(mission, cost) if safety is None else safety
     t0 = time.perf_counter()
     ws = Workspace.from_mission(mission)
     roadmap = build_roadmap(ws)
@@ -147,7 +226,7 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
     def realize(route: Route) -> Trajectory | None:
         if route.edges not in realized:
             try:
-                realized[route.edges] = _realize(route, mission, fast)
+                realized[route.edges] = _realize(route, mission, fast, model)
             except PlanningError as error:
                 failures.append(str(error))
                 return None
@@ -157,11 +236,13 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
         chosen = routes.paper
         tr = realize(chosen)
         if tr is None:
-            raise PlanningError(f"{mission.source}: the paper route cannot be realized: {failures[-1]}")
+            raise no_room_error(mission, [chosen], fast, model) or PlanningError(
+                f"{mission.source}: the paper route cannot be realized: {failures[-1]}"
+            )
     else:
         estimates = sorted(
             (
-                (estimate_travel_time(r.polyline, ws, mission.robot, r.clearance), i)
+                (estimate_travel_time(r.polyline, ws, mission.robot, r.clearance, safety=model), i)
                 for i, r in enumerate(routes.candidates)
             ),
         )
@@ -181,7 +262,9 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
                     best = (t.travel_time_s, routes.candidates[i], t)
                     break
         if best is None:
-            raise PlanningError(f"{mission.source}: no route can be realized: {failures[-1]}")
+            raise no_room_error(mission, list(routes.candidates), fast, model) or PlanningError(
+                f"{mission.source}: no route can be realized: {failures[-1]}"
+            )
         _, chosen, tr = best
     assert tr is not None
     shortest = realize(routes.shortest)
@@ -192,19 +275,19 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
         # stays no slower than it, unless it is so much slower that no shortcut could make it win
         # (shortcuts have saved at most ~12% on the missions): then it keeps the plain rules.
         plain = tr.travel_time_s
-        tr = shortcut_trajectory(chosen, tr, mission, fast, ws)
+        tr = shortcut_trajectory(chosen, tr, mission, fast, ws, model)
         if shortest is not None:
             if routes.shortest.edges == chosen.edges:
                 shortest = tr
             elif shortest.travel_time_s < SHORTEST_SHORTCUT_RATIO * plain:
-                shortest = shortcut_trajectory(routes.shortest, shortest, mission, fast, ws)
+                shortest = shortcut_trajectory(routes.shortest, shortest, mission, fast, ws, model)
                 if shortest.travel_time_s < tr.travel_time_s:
                     chosen, tr, unshortened = routes.shortest, shortest, realized[routes.shortest.edges]
     t3 = time.perf_counter()
-    certificate = certify(tr, ws, mission.robot, fast=fast)
+    certificate = certify(tr, ws, mission.robot, fast=fast, safety=model)
     if not certificate.ok and tr is not unshortened:  # never expected; the plain route is the fallback
         tr = unshortened
-        certificate = certify(tr, ws, mission.robot, fast=fast)
+        certificate = certify(tr, ws, mission.robot, fast=fast, safety=model)
     if not certificate.ok:
         raise PlanningError(
             f"{mission.source}: the planned trajectory fails certification: {certificate.violations[0]}"
@@ -221,6 +304,7 @@ def plan_mission(mission: Mission, cost: str = "exact", k: int | None = None) ->
         shortest_route=routes.shortest,
         routes_realized=len(realized),
         routes_considered=len(routes.candidates),
+        safety=model,
         timings_s={"roadmap": t_roadmap - t0, "routes": t1 - t0, "trajectory": t2 - t1,
                    "shortcut": t3 - t2, "certify": time.perf_counter() - t3},
     )

@@ -24,7 +24,6 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from create_vc.braking import stoppable_speed
 from create_vc.errors import PlanningError
 from create_vc.geometry import (
     ArcSegment,
@@ -46,6 +45,7 @@ from create_vc.planner.limits import (
     arc_speed_limit,
     fillet_min_radius,
     leg_grid,
+    node_margin_s,
     outer_wheel_factor,
     r_min,
     spin_limits,
@@ -61,6 +61,7 @@ from create_vc.planner.smoothing import (
     fillet_route,
     simplify_polyline,
 )
+from create_vc.safety import SafetyModel, resolve_safety
 from firmware_protocol.robot_spec import MAX_WHEEL_SPEED_MPS
 
 FloatArray = NDArray[np.float64]
@@ -195,7 +196,11 @@ class Trajectory:
 
 
 def _make_trajectory(
-    segments: list[Segment], robot: Robot, field_: ClearanceField, grid_step_m: float = GRID_STEP_M
+    segments: list[Segment],
+    robot: Robot,
+    field_: ClearanceField,
+    grid_step_m: float = GRID_STEP_M,
+    safety: SafetyModel | None = None,
 ) -> Trajectory:
     """Profile every driving leg (rest to rest) and put legs and turns in place on one time line."""
     drive = [g for g in segments if not isinstance(g, TurnInPlace)]
@@ -226,7 +231,7 @@ def _make_trajectory(
             lim_parts.append(np.zeros(1))
             c_parts.append(np.asarray(field_.clearance(np.array([item.at])), dtype=float))
             continue
-        s_leg, lim_leg, c_leg = leg_grid(item, s_now, robot, field_, grid_step_m)
+        s_leg, lim_leg, c_leg = leg_grid(item, s_now, robot, field_, grid_step_m, safety)
         v_leg = max_velocity_profile(s_leg, lim_leg, robot.accel_mps2, robot.decel_mps2)
         t_leg = t_now + profile_times(s_leg, v_leg)
         if first_lim is None:
@@ -260,21 +265,27 @@ def build_trajectory(
     start_heading_rad: float | None = None,
     goal_heading_rad: float | None = None,
     grid_step_m: float = GRID_STEP_M,
+    safety: SafetyModel | None = None,
 ) -> Trajectory:
     """The route ``polyline`` (start … goal) as lines + arcs + turns with its maximal profile.
 
     A Workspace is wrapped in a PathClearance (same values, chunked queries) unless already wrapped.
+    The limit curve is d⁻¹(c − m(s)) of ``safety`` (default: the paper's model of ``robot``).
     """
     field_ = fast_field(workspace)
     segs = build_geometry(polyline, field_, robot, start_heading_rad, goal_heading_rad)
-    return _make_trajectory(segs, robot, field_, grid_step_m)
+    return _make_trajectory(segs, robot, field_, grid_step_m, safety)
 
 
 def trajectory_from_segments(
-    segments: list[Segment], workspace: ClearanceField, robot: Robot, grid_step_m: float = GRID_STEP_M
+    segments: list[Segment],
+    workspace: ClearanceField,
+    robot: Robot,
+    grid_step_m: float = GRID_STEP_M,
+    safety: SafetyModel | None = None,
 ) -> Trajectory:
     """Profile a given geometry (e.g. loaded from a plan file) with the same rules as the planner."""
-    return _make_trajectory(list(segments), robot, fast_field(workspace), grid_step_m)
+    return _make_trajectory(list(segments), robot, fast_field(workspace), grid_step_m, safety)
 
 
 def estimate_travel_time(
@@ -283,6 +294,7 @@ def estimate_travel_time(
     robot: Robot,
     clearance: ArrayLike | None = None,
     max_step_m: float = 0.1,
+    safety: SafetyModel | None = None,
 ) -> float:
     """A cheap travel-time estimate: the maximal profile on the raw polyline (no arcs, no turns).
 
@@ -310,7 +322,8 @@ def estimate_travel_time(
         s = s_v
     c_int = 0.5 * (c[:-1] + c[1:] - np.diff(s))
     c_node = np.minimum(np.concatenate((c_int[:1], c_int)), np.concatenate((c_int, c_int[-1:])))
-    lim = np.minimum(stoppable_speed(c_node, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
+    model = resolve_safety(robot, safety)
+    lim = np.minimum(model.speed_limit(c_node, node_margin_s(s)), robot.max_speed_mps)
     if s.size > 2 and float(np.min(lim[1:-1])) <= 0.0:
         return math.inf
     v = max_velocity_profile(s, lim, robot.accel_mps2, robot.decel_mps2)
