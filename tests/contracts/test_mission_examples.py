@@ -10,6 +10,7 @@ import pytest
 from create_vc.mission import load_mission, mission_from_dict
 from create_vc.planner.vcgraph import plan_routes
 from create_vc.planner.workspace import Workspace
+from create_vc.safety import SafetyModel
 from create_vc.scenarios import all_missions, office_mission, write_missions
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
@@ -71,7 +72,8 @@ def test_office_route_switches_to_the_upper_passage_as_it_widens(delta: float, u
 
     data = office_mission(delta)
     mission = mission_from_dict(data, f"office({delta})")
-    plan = plan_mission(mission, "exact")
+    # The paper's Fig. 13 sweep, under the paper's model (perfect localization).
+    plan = plan_mission(mission, "exact", safety=SafetyModel.paper(mission.robot))
     table_top = 0.51 + 3.5
     assert (plan.route.polyline[:, 1].max() > table_top) == upper
     assert plan.shortest is not None

@@ -212,11 +212,12 @@ def test_loaded_segments_reprofile_to_the_same_plan(plan, tmp_path: Path) -> Non
     write_plan(plan, path)
     loaded = load_plan(path)
     ws = Workspace.from_mission(loaded.mission)
-    tr = trajectory_from_segments(list(loaded.segments), ws, loaded.mission.robot)
+    assert loaded.safety == plan.safety  # the model the plan was certified under, read back
+    tr = trajectory_from_segments(list(loaded.segments), ws, loaded.mission.robot, safety=loaded.safety)
     assert tr.travel_time_s == pytest.approx(loaded.travel_time_s, abs=1e-3)
     # certify is not enforced on a re-profiled geometry, so it can fail here; the independent check too.
-    assert certify(tr, ws, loaded.mission.robot).ok
-    check = check_trajectory(loaded.mission, tr)
+    assert certify(tr, ws, loaded.mission.robot, safety=loaded.safety).ok
+    check = check_trajectory(loaded.mission, tr, loaded.safety)
     assert check.ok, check.violations
 
 
@@ -226,6 +227,6 @@ def test_the_file_samples_pass_the_independent_check(plan, tmp_path: Path) -> No
     write_plan(plan, path)
     loaded = load_plan(path)
     gap, found = check_samples(loaded.mission, loaded.samples)
-    found += check_states(loaded.mission, loaded.samples, rounding=1e-6)[4]
+    found += check_states(loaded.mission, loaded.samples, rounding=1e-6, safety=loaded.safety)[4]
     assert gap <= 0.05 + 1e-9
     assert not found, found

@@ -58,7 +58,7 @@ def _check_plan(plan) -> None:
     np.testing.assert_allclose(samples[-1, 1:3], [plan.mission.goal.x_m, plan.mission.goal.y_m], atol=1e-9)
     # An independent check (exact shapely clearance at 5 ms steps, finite-difference accelerations), not
     # the planner's own certify, which plan_mission already enforces.
-    check = check_trajectory(plan.mission, tr)
+    check = check_trajectory(plan.mission, tr, plan.safety)
     assert check.ok, check.violations
 
 
@@ -74,7 +74,7 @@ def test_plans_certify(cost: str) -> None:
 def test_exact_is_never_slower_than_paper_with_headings() -> None:
     m = _mission(start={"x": 0.5, "y": 0.5, "heading": 180}, goal={"x": 5.5, "y": 3.5, "heading": -90})
     exact = plan_mission(m, "exact")
-    paper = plan_mission(m, "paper")
+    paper = plan_mission(m, "paper", safety=exact.safety)  # the same model: exact ≤ paper
     _check_plan(exact)
     _check_plan(paper)
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
@@ -111,7 +111,7 @@ def test_random_worlds_plan_and_certify(mission: Mission) -> None:
         assert is_no_route(error), str(error)
         return
     _check_plan(exact)
-    paper = plan_mission(mission, "paper")
+    paper = plan_mission(mission, "paper", safety=exact.safety)  # the same model: exact ≤ paper
     _check_plan(paper)
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
 
@@ -135,7 +135,7 @@ def test_random_start_and_goal_plan_and_pass_the_independent_check(mission: Miss
         event("no route")
         return
     _check_plan(exact)
-    paper = plan_mission(mission, "paper")
+    paper = plan_mission(mission, "paper", safety=exact.safety)  # the same model: exact ≤ paper
     _check_plan(paper)
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
 

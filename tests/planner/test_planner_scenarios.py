@@ -14,6 +14,7 @@ from create_vc.planner.clearance import PathClearance
 from create_vc.planner.trajectory import build_trajectory
 from create_vc.planner.vcgraph import plan_routes
 from create_vc.planner.workspace import Workspace
+from create_vc.safety import SafetyModel
 from tests.support.plan_check import check_trajectory
 
 MISSION_DIR = Path(__file__).resolve().parents[2] / "missions"
@@ -27,7 +28,8 @@ def test_the_paper_missions_are_all_there() -> None:
 @pytest.fixture(scope="module", params=MISSION_FILES)
 def planned(request):
     mission = load_mission(MISSION_DIR / f"{request.param}.yaml")
-    return plan_mission(mission, "exact"), plan_mission(mission, "paper")
+    exact = plan_mission(mission, "exact")
+    return exact, plan_mission(mission, "paper", safety=exact.safety)  # the same model: exact ≤ paper
 
 
 def test_scenario_plans_certify_and_exact_is_not_slower(planned) -> None:
@@ -40,7 +42,7 @@ def test_scenario_plans_certify_and_exact_is_not_slower(planned) -> None:
         samples = plan.trajectory.sample()
         assert samples[0, 4] == 0.0 and samples[-1, 4] == 0.0
         assert np.max(np.diff(samples[:, 0])) <= 0.05 + 1e-12
-        check = check_trajectory(plan.mission, plan.trajectory)  # independent of the planner's certify
+        check = check_trajectory(plan.mission, plan.trajectory, plan.safety)  # independent of the planner's certify
         assert check.ok, check.violations
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
     assert exact.shortest is not None
@@ -48,8 +50,10 @@ def test_scenario_plans_certify_and_exact_is_not_slower(planned) -> None:
 
 
 def test_paper_experiment_is_close_to_the_paper() -> None:
-    # Table 2: the vc path took 26 s at 0.26 m/s, the shortest path 45 s at 0.08 m/s.
-    plan = plan_mission(load_mission(MISSION_DIR / "paper_experiment.yaml"))
+    # Table 2: the vc path took 26 s at 0.26 m/s, the shortest path 45 s at 0.08 m/s. The paper assumes
+    # perfect localization, so its figures are reproduced under its own safety model.
+    mission = load_mission(MISSION_DIR / "paper_experiment.yaml")
+    plan = plan_mission(mission, safety=SafetyModel.paper(mission.robot))
     assert plan.trajectory.travel_time_s == pytest.approx(26.0, rel=0.15)
     assert plan.shortest is not None
     assert plan.shortest.travel_time_s == pytest.approx(45.0, rel=0.15)
@@ -90,7 +94,8 @@ def test_office_sweep_switches_to_the_upper_passage_once_it_is_faster() -> None:
     deltas = (1.0, 2.0, 2.5, 3.0, 3.4, 4.0, 5.0)
     for delta in deltas:
         data = scenarios.office_mission(delta)
-        plan = plan_mission(mission_from_dict(data, "office.yaml"))
+        mission = mission_from_dict(data, "office.yaml")
+        plan = plan_mission(mission, safety=SafetyModel.paper(mission.robot))  # Fig. 13: the paper's model
         assert plan.certificate.ok
         assert plan.shortest is not None and not _uses_upper(plan.shortest.pose_at_s(plan.shortest.s), data)
         t_up, t_low = _best_time_by_passage(data)

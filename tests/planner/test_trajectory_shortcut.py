@@ -38,14 +38,15 @@ def _unshortened(plan) -> float:
     """Travel time of the plan's route realized by the plain builder (the paper's trajectory rules)."""
     m = plan.mission
     tr = build_trajectory(
-        plan.route.polyline, plan.workspace, m.robot, m.start.heading_rad, m.goal.heading_rad
+        plan.route.polyline, plan.workspace, m.robot, m.start.heading_rad, m.goal.heading_rad,
+        safety=plan.safety,
     )
     return tr.travel_time_s
 
 
 def test_l_corridor_shortcut_is_faster_than_following_the_gvd() -> None:
     exact = plan_mission(L_MISSION, "exact")
-    paper = plan_mission(L_MISSION, "paper")
+    paper = plan_mission(L_MISSION, "paper", safety=exact.safety)  # the same model
     assert exact.certificate.ok and paper.certificate.ok
     gvd = _unshortened(exact)
     assert exact.trajectory.travel_time_s < gvd - 0.1
@@ -102,7 +103,7 @@ def test_shortcut_plans_certify_and_are_never_slower(mission: Mission) -> None:
         return
     assert plan.certificate.ok, plan.certificate.violations
     # Shortcuts leave the route's GVD edges for open floor: check them independently of certify.
-    check = check_trajectory(mission, plan.trajectory)
+    check = check_trajectory(mission, plan.trajectory, plan.safety)
     assert check.ok, check.violations
     assert plan.trajectory.travel_time_s <= _unshortened(plan) + 1e-9
 
@@ -132,5 +133,5 @@ def test_a_candidate_route_that_cannot_be_driven_gets_no_estimate_not_an_error()
     estimates = [estimate_travel_time(r.polyline, ws, ROBOT, r.clearance) for r in routes.candidates]
     assert math.inf in estimates and min(estimates) < math.inf
     plan = plan_mission(mission, "exact")
-    check = check_trajectory(mission, plan.trajectory)
+    check = check_trajectory(mission, plan.trajectory, plan.safety)
     assert check.ok, check.violations

@@ -103,7 +103,8 @@ def test_large_roadmap_uses_via_edges_and_exact_is_not_slower_than_paper() -> No
     assert len(set(keys)) == len(keys) >= 4
     assert search_paper(vc).edges in keys and shortest_route(vc).edges in keys
     mission = Mission(robot=ROBOT, world=ws.world, start=start, goal=goal, name="grid", source="<grid>")
-    exact, paper = plan_mission(mission, "exact"), plan_mission(mission, "paper")
+    exact = plan_mission(mission, "exact")
+    paper = plan_mission(mission, "paper", safety=exact.safety)  # the same model: exact ≤ paper
     assert exact.certificate.ok and paper.certificate.ok
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
     assert exact.shortest is not None

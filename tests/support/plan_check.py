@@ -5,7 +5,10 @@ the same promises from first principles instead, on the timed states the planner
 
 - clearance: exact, from shapely on the mission's own polygons (distance to the nearest obstacle or
   boundary edge minus radius and safety margin; points outside the free space fail), at every dense
-  state (≤ 2.5 mm apart at 0.5 m/s), against the braking distance v²/(2·decel) + reaction_time·v;
+  state (≤ 2.5 mm apart at 0.5 m/s), less the localization margin m0 + k·s (s: the ground covered so
+  far, summed from the states' own positions), against the braking distance v'²/(2·decel) +
+  (reaction_time + latency)·v' with v' = v + speed reserve (v > 0), the parameters read from the plan's
+  SafetyModel (its fields only; none of its methods) or, without one, reaction time only (the paper's);
 - accelerations: finite differences Δv/Δt of consecutive states, within accel and decel;
 - distance: the robot cannot cover more ground between two states than its speeds allow;
 - wheels: |v| + |Δheading/Δt|·b/2 within the firmware's 0.5 m/s per wheel (outer wheel on arcs, spins);
@@ -23,6 +26,7 @@ import shapely
 from numpy.typing import NDArray
 
 from create_vc.mission import Mission
+from create_vc.safety import SafetyModel
 from firmware_protocol.robot_spec import robot_spec
 
 FloatArray = NDArray[np.float64]
@@ -69,21 +73,39 @@ def exact_clearance(mission: Mission, points: FloatArray) -> FloatArray:
     return np.where(inside, clearance, -math.inf)
 
 
+def braking_and_margin(
+    mission: Mission, states: FloatArray, safety: SafetyModel | None
+) -> tuple[FloatArray, FloatArray, float]:
+    """(braking distance, localization margin, d(braking)/dv bound) at each state, worked out here."""
+    robot = mission.robot
+    v = states[:, 4]
+    if safety is None:
+        delay, reserve, m0, k = robot.reaction_time_s, 0.0, 0.0, 0.0
+    else:
+        delay = safety.reaction_time_s + safety.latency_s
+        reserve, m0, k = safety.speed_reserve_mps, safety.margin_base_m, safety.margin_per_m
+    moving = v + reserve
+    braking = np.where(v > 0.0, moving * moving / (2.0 * robot.decel_mps2) + delay * moving, 0.0)
+    driven = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(states[:, 1:3], axis=0).T))))
+    d_brake_dv = (float(np.max(v)) + reserve) / robot.decel_mps2 + delay
+    return braking, m0 + k * driven, d_brake_dv
+
+
 def check_states(
-    mission: Mission, states: FloatArray, rounding: float = 0.0
+    mission: Mission, states: FloatArray, rounding: float = 0.0, safety: SafetyModel | None = None
 ) -> tuple[float, float, float, float, list[str]]:
     """Braking margin, accelerations, distance and wheel speeds on timed states [t, x, y, heading, v].
 
     ``rounding`` is how far each number may be off (a plan file rounds to 1e-6); the tolerances grow
     by what that can change: a position or speed error in the margin, a speed or time error in Δv/Δt.
+    The braking margin is c − m(s) − d(v) under ``safety`` (None: c − v²/(2·decel) − reaction·v).
     """
     robot = mission.robot
     found: list[str] = []
     t, xy, heading, v = states[:, 0], states[:, 1:3], states[:, 3], states[:, 4]
-    braking = v * v / (2.0 * robot.decel_mps2) + robot.reaction_time_s * v
-    margin = exact_clearance(mission, xy) - braking
+    braking, loc_margin, d_brake_dv = braking_and_margin(mission, states, safety)
+    margin = exact_clearance(mission, xy) - loc_margin - braking
     k = int(np.argmin(margin))
-    d_brake_dv = float(np.max(v)) / robot.decel_mps2 + robot.reaction_time_s
     if margin[k] < -CLEARANCE_TOL_M - rounding * (2.0 + d_brake_dv):
         found.append(f"braking margin {margin[k]:.6f} m at t = {t[k]:.3f} s ({xy[k, 0]:.3f}, {xy[k, 1]:.3f})")
     dt = np.diff(t)
@@ -132,13 +154,14 @@ def check_samples(mission: Mission, samples: FloatArray) -> tuple[float, list[st
     return gap, found
 
 
-def check_trajectory(mission: Mission, trajectory: object) -> PlanCheck:
-    """Check a planned trajectory (anything with ``sample(dt)`` giving [t, x, y, heading, v] rows)."""
+def check_trajectory(mission: Mission, trajectory: object, safety: SafetyModel | None = None) -> PlanCheck:
+    """Check a planned trajectory (anything with ``sample(dt)`` giving [t, x, y, heading, v] rows) under
+    the safety model it was planned with (None: the paper's, reaction time only)."""
     dense = np.asarray(trajectory.sample(DENSE_DT_S), dtype=float)  # type: ignore[attr-defined]
     samples = np.asarray(trajectory.sample(SAMPLE_DT_S), dtype=float)  # type: ignore[attr-defined]
-    margin, acc, dec, wheel, found = check_states(mission, dense)
+    margin, acc, dec, wheel, found = check_states(mission, dense, safety=safety)
     gap, more = check_samples(mission, samples)
-    more_states = check_states(mission, samples)[4]  # the hand-off itself, at its own spacing
+    more_states = check_states(mission, samples, safety=safety)[4]  # the hand-off itself, at its own spacing
     return PlanCheck(
         min_braking_margin_m=margin,
         max_accel_mps2=acc,
