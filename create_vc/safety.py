@@ -146,7 +146,10 @@ class SafetyModel:
                 raise InputError(f"{source}.{key}: must be a number")
             else:
                 values[key] = float(value)
-        return cls(**values)
+        try:
+            return cls(**values)
+        except InputError as error:
+            raise InputError(f"{source}: {error}") from None
 
 
 def resolve_safety(robot: Robot, safety: SafetyModel | None) -> SafetyModel:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from create_vc import scenarios
+from create_vc.errors import PlanningError
 from create_vc.mission import load_mission, mission_from_dict
 from create_vc.planner import plan_mission, shortcut_trajectory
 from create_vc.planner.clearance import PathClearance
@@ -45,8 +46,21 @@ def test_scenario_plans_certify_and_exact_is_not_slower(planned) -> None:
         check = check_trajectory(plan.mission, plan.trajectory, plan.safety)  # independent of the planner's certify
         assert check.ok, check.violations
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
-    assert exact.shortest is not None
-    assert exact.trajectory.travel_time_s <= exact.shortest.travel_time_s + 1e-9
+    if exact.shortest is None:
+        assert_shortest_has_no_room(exact)
+    else:
+        assert exact.trajectory.travel_time_s <= exact.shortest.travel_time_s + 1e-9
+
+
+def assert_shortest_has_no_room(plan) -> None:
+    """A plan without a realized shortest route: that route is drivable with perfect localization (the
+    paper's model) but not under the plan's model, whose margin m(s) outgrows its narrow passage."""
+    m, route = plan.mission, plan.shortest_route
+    assert route is not None and plan.safety is not None and plan.safety.margin_per_m > 0.0
+    args = (route.polyline, plan.workspace, m.robot, m.start.heading_rad, m.goal.heading_rad)
+    build_trajectory(*args, safety=SafetyModel.paper(m.robot))
+    with pytest.raises(PlanningError):
+        build_trajectory(*args, safety=plan.safety)
 
 
 def test_paper_experiment_is_close_to_the_paper() -> None:

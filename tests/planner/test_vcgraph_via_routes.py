@@ -18,6 +18,7 @@ from create_vc.planner.vcgraph import (
     via_edge_routes,
 )
 from create_vc.planner.workspace import Workspace
+from create_vc.safety import SafetyModel
 from tests.support.worlds import ROBOT, box
 
 
@@ -103,8 +104,11 @@ def test_large_roadmap_uses_via_edges_and_exact_is_not_slower_than_paper() -> No
     assert len(set(keys)) == len(keys) >= 4
     assert search_paper(vc).edges in keys and shortest_route(vc).edges in keys
     mission = Mission(robot=ROBOT, world=ws.world, start=start, goal=goal, name="grid", source="<grid>")
-    exact = plan_mission(mission, "exact")
-    paper = plan_mission(mission, "paper", safety=exact.safety)  # the same model: exact ≤ paper
+    # The 25 m grid routes need 0.13 m localization accuracy at their end; the robot's default m(s) of 1 %
+    # leaves no room, so this search test plans both costs under the paper's model (perfect localization).
+    paper_model = SafetyModel.paper(ROBOT)
+    exact = plan_mission(mission, "exact", safety=paper_model)
+    paper = plan_mission(mission, "paper", safety=paper_model)
     assert exact.certificate.ok and paper.certificate.ok
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
     assert exact.shortest is not None

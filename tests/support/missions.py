@@ -153,6 +153,9 @@ NO_ROUTE_MESSAGES = (
     "cannot be reached from start",
     "no roadmap point can be reached",
     "has no roadmap",
+    # Under the robot's safety model: every route passes (or ends) closer to a wall than the localization
+    # margin m(s) allows, e.g. a random goal 2 cm from a wall. Never raised under the paper's model (m = 0).
+    "no route leaves room for the localization margin",
 )
 
 
