@@ -43,7 +43,8 @@ def test_scenario_plans_certify_and_exact_is_not_slower(planned) -> None:
         samples = plan.trajectory.sample()
         assert samples[0, 4] == 0.0 and samples[-1, 4] == 0.0
         assert np.max(np.diff(samples[:, 0])) <= 0.05 + 1e-12
-        check = check_trajectory(plan.mission, plan.trajectory, plan.safety)  # independent of the planner's certify
+        # independent of the planner's certify, under the model the plan was certified with
+        check = check_trajectory(plan.mission, plan.trajectory, plan.safety)
         assert check.ok, check.violations
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
     if exact.shortest is None:
