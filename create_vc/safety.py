@@ -120,6 +120,14 @@ class SafetyModel:
         c = np.asarray(clearance_m, dtype=float)
         return c - self.localization_margin(driven_m) - self.braking_distance(speed_mps)
 
+    def describe(self) -> str:
+        """One line naming every parameter, for summaries and reports."""
+        return (
+            f"{self.name}: reaction {self.reaction_time_s:.3f} s + latency {self.latency_s:.3f} s, "
+            f"speed reserve {self.speed_reserve_mps * 1000:.1f} mm/s, "
+            f"m(s) = {self.margin_base_m * 1000:.0f} mm + {self.margin_per_m * 100:.1f} % of s"
+        )
+
     # --------------------------------------------------------------------------------- plan file
 
     def to_dict(self) -> dict[str, Any]:

@@ -98,14 +98,18 @@ class VcResult:
 
 def plan_vc(m: Mission, repeats: int = 3) -> VcResult:
     from create_vc.planner import plan_mission
+    from create_vc.safety import SafetyModel
 
+    # The paper (and the baselines here, which brake with reaction time only) assume perfect
+    # localization: its figures are reproduced under its own safety model, for both costs.
+    model = SafetyModel.paper(m.robot)
     times = []
     exact = None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        exact = plan_mission(m, "exact")
+        exact = plan_mission(m, "exact", safety=model)
         times.append(time.perf_counter() - t0)
-    paper = plan_mission(m, "paper")
+    paper = plan_mission(m, "paper", safety=model)
     return VcResult(exact, paper, statistics.median(times))
 
 
@@ -120,13 +124,15 @@ def reference_job(name: str, resolution_name: str) -> Any:
 def office_sweep(deltas: list[float]) -> list[dict[str, Any]]:
     """Fig. 13 data: t(vc)/t(l_min) for both costs over δ, and whether the route left the shortest one."""
     from create_vc.planner import plan_mission
+    from create_vc.safety import SafetyModel
     from create_vc.scenarios import office_mission
 
     rows = []
     for d in deltas:
         m = mission_from_dict(office_mission(d), f"office_mission({d:g})")
-        exact = plan_mission(m, "exact")
-        paper = plan_mission(m, "paper")
+        model = SafetyModel.paper(m.robot)  # Fig. 13 assumes perfect localization, as the paper does
+        exact = plan_mission(m, "exact", safety=model)
+        paper = plan_mission(m, "paper", safety=model)
         assert exact.shortest is not None and exact.shortest_route is not None
         t_lmin = exact.shortest.travel_time_s
         rows.append(

@@ -32,6 +32,8 @@ def summary_lines(plan) -> list[str]:  # type: ignore[no-untyped-def]
         )
         (sx, sy), sc = narrowest(sh)
         lines.append(f"  its narrowest : clearance {sc:.3f} m at ({sx:.2f}, {sy:.2f})")
+    if getattr(plan, "safety", None) is not None:
+        lines.append(f"  safety model  : {plan.safety.describe()}")
     lines.append(
         f"  certificate   : {'ok' if cert.ok else 'FAILED'}, "
         f"min braking margin {cert.min_braking_margin:.4f} m, "
