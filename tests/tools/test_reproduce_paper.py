@@ -12,6 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # repo root, for `
 
 from create_vc.mission import load_mission, mission_from_dict  # noqa: E402
 from create_vc.planner import plan_mission  # noqa: E402
+from create_vc.safety import SafetyModel  # noqa: E402
 from create_vc.scenarios import office_mission  # noqa: E402
 from tools import paper_report, reproduce_paper  # noqa: E402
 
@@ -51,11 +52,13 @@ def test_compute_writes_the_numbers_and_the_note_shows_them(computed: tuple[Path
         assert (out / figure).stat().st_size > 1000
 
     # The data holds what the planner itself gives for the mission and for the office sweep.
-    plan = plan_mission(load_mission(mission_file), "exact")
+    mission = load_mission(mission_file)  # the reproduction plans under the paper's model
+    plan = plan_mission(mission, "exact", safety=SafetyModel.paper(mission.robot))
     vc = data["vc"]["tiny"]["exact"]
     assert vc["travel_time_s"] == pytest.approx(plan.trajectory.travel_time_s, rel=1e-9)
     assert vc["length_m"] == pytest.approx(plan.trajectory.length_m, rel=1e-9)
-    office = plan_mission(mission_from_dict(office_mission(4.0), "office"), "exact")
+    office_m = mission_from_dict(office_mission(4.0), "office")
+    office = plan_mission(office_m, "exact", safety=SafetyModel.paper(office_m.robot))
     assert [r["delta"] for r in data["office_sweep"]] == [1.0, 4.0]
     assert data["office_sweep"][1]["t_exact"] == pytest.approx(office.trajectory.travel_time_s, rel=1e-9)
     assert len(vc["path"]) >= 2 and vc["path"][0] == pytest.approx([0.4, 1.0], abs=1e-3)
