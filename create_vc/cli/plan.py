@@ -32,6 +32,8 @@ def summary_lines(plan) -> list[str]:  # type: ignore[no-untyped-def]
         )
         (sx, sy), sc = narrowest(sh)
         lines.append(f"  its narrowest : clearance {sc:.3f} m at ({sx:.2f}, {sy:.2f})")
+    if plan.shortest is None and plan.shortest_route is not None:
+        lines.append("  shortest route: cannot be driven under the safety model below")
     if getattr(plan, "safety", None) is not None:
         lines.append(f"  safety model  : {plan.safety.describe()}")
     lines.append(
