@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from create_vc.braking import braking_distance
 from create_vc.errors import InputError
 from create_vc.mission import Mission
+from create_vc.safety import SafetyModel, resolve_safety
 
 #: Samples must match the re-profiled plan this closely (files round to 1e-6; re-profiling agrees to
 #: ~1e-6 on every example mission).
@@ -48,6 +48,7 @@ def recertify(
     *,
     embedded: bool = True,
     travel_time_s: float | None = None,
+    safety: SafetyModel | None = None,
 ) -> None:
     """Refuse (InputError) a plan whose segments or samples fail certification under ``mission``.
 
@@ -58,6 +59,7 @@ def recertify(
     from create_vc.planner.workspace import Workspace
 
     robot = mission.robot
+    model = resolve_safety(robot, safety)  # the model the plan was certified under (create_vc.safety)
     where = "its embedded mission" if embedded else f"the mission {mission.source or 'given'}"
     samples = np.asarray(samples, dtype=float)
     if not embedded:
@@ -70,10 +72,10 @@ def recertify(
                 )
     workspace = Workspace.from_mission(mission)
     try:
-        trajectory = trajectory_from_segments(list(segments), workspace, robot)
+        trajectory = trajectory_from_segments(list(segments), workspace, robot, safety=model)
     except InputError as error:
         raise InputError(f"{source}: the plan's segments cannot be profiled under {where}: {error}") from None
-    certificate = certify(trajectory, workspace, robot)
+    certificate = certify(trajectory, workspace, robot, safety=model)
     if not certificate.ok:
         raise InputError(f"{source}: fails re-certification under {where}: {certificate.violations[0]}")
     reference = trajectory.state_at_t(samples[:, 0])
@@ -103,7 +105,9 @@ def recertify(
                 f"{samples[i, 2]:.3f}) is above the {reference[i, 4]:.4f} m/s safe under {where}"
             )
     clearance = np.asarray(workspace.clearance(samples[:, 1:3]), dtype=float)
-    margin = clearance - braking_distance(samples[:, 4], robot.decel_mps2, robot.reaction_time_s)
+    # Distance driven at each sample (for the localization margin m(s)), summed from the samples.
+    driven = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(samples[:, 1:3], axis=0).T))))
+    margin = model.braking_margin(clearance, driven, samples[:, 4])
     if np.any(margin < -MARGIN_TOL_M):
         i = int(np.argmax(margin < -MARGIN_TOL_M))
         raise InputError(
@@ -131,4 +135,5 @@ def recertify_plan_file(plan_file: Any, mission: Mission | None = None) -> None:
         plan_file.source,
         embedded=mission is None,
         travel_time_s=plan_file.travel_time_s if mission is None else None,
+        safety=getattr(plan_file, "safety", None),
     )

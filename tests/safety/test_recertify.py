@@ -65,7 +65,14 @@ def test_a_raised_embedded_decel_is_refused(monkeypatch, capsys, tmp_path: Path,
     data = json.loads(json.dumps(plan_data))
     assert data["mission"]["robot"]["decel"] == 0.1
     data["mission"]["robot"]["decel"] = 1.0
+    # The mission alone edited: the recorded safety model no longer agrees with it.
     path = _write(tmp_path, "decel.json", data)
+    code, err = cli(monkeypatch, capsys, "run", str(path), "--sim", "--quiet")
+    assert code == 2, err
+    assert err.count("\n") == 1 and "decel" in err
+    # Edited consistently (the recorded model too): re-certification finds the samples are not its profile.
+    data["safety"]["decel_mps2"] = 1.0
+    path = _write(tmp_path, "decel_both.json", data)
     code, err = cli(monkeypatch, capsys, "run", str(path), "--sim", "--quiet")
     assert code == 2, err
     assert err.count("\n") == 1 and "not the certified profile" in err
@@ -75,6 +82,7 @@ def test_a_raised_decel_with_matching_fast_samples_is_refused(tmp_path: Path, pl
     """Raise decel and speeds together: the samples still fail the braking margin or the profile."""
     data = _raised_speeds(plan_data, 1.5)
     data["mission"]["robot"]["decel"] = 1.0
+    data["safety"]["decel_mps2"] = 1.0  # a consistent edit, or the model's disagreement refuses it first
     with pytest.raises(InputError, match="samples\\["):
         load_run_input(_write(tmp_path, "both.json", data))
 
