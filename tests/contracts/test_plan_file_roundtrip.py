@@ -17,18 +17,12 @@ from create_vc.geometry import ArcSegment, LineSegment, TurnInPlace
 from create_vc.mission import mission_from_dict
 from create_vc.plan_file import PLAN_FORMAT, load_plan, plan_from_dict, plan_to_dict, write_atomic, write_plan
 from create_vc.planner import plan_mission
+from tests.support.missions import robot_dict
 from tests.support.plan_check import check_samples, check_states, check_trajectory
 
 MISSION = {
     "name": "box-room",
-    "robot": {
-        "model": "create2",
-        "radius": 0.17,
-        "max_speed": 0.5,
-        "accel": 0.1,
-        "decel": 0.1,
-        "min_turn_radius": 0.3,
-    },
+    "robot": robot_dict("create2"),
     "world": {
         "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
         "obstacles": [[[1, 1], [1.6, 1], [1.6, 2], [1, 2]]],

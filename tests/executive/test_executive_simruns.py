@@ -25,19 +25,13 @@ from create_vc.executive.executive import start_pose
 from create_vc.executive.telemetry import RunLog
 from create_vc.mission import Mission, load_mission
 from create_vc.planner.workspace import Workspace
+from tests.support.missions import robot_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 
 EMBEDDED = {
     "exec-two-boxes": {
-        "robot": {
-            "model": "create2",
-            "radius": 0.17,
-            "max_speed": 0.5,
-            "accel": 0.1,
-            "decel": 0.1,
-            "min_turn_radius": 0.3,
-        },
+        "robot": robot_dict("create2"),
         "world": {
             "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
             "obstacles": [

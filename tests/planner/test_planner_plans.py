@@ -11,19 +11,12 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from create_vc.errors import InputError, PlanningError
 from create_vc.mission import Mission, Pose, Robot, World, mission_from_dict
 from create_vc.planner import plan_mission
-from tests.support.missions import is_no_route, random_rooms, random_rooms_anywhere, rects_apart
+from tests.support.missions import is_no_route, random_rooms, random_rooms_anywhere, rects_apart, robot_dict
 from tests.support.plan_check import check_trajectory
 
 ROOM = {
     "name": "three-boxes",
-    "robot": {
-        "model": "create1",
-        "radius": 0.17,
-        "max_speed": 0.5,
-        "accel": 0.1,
-        "decel": 0.1,
-        "min_turn_radius": 0.3,
-    },
+    "robot": robot_dict("create1"),
     "world": {
         "boundary": [[0, 0], [6, 0], [6, 4], [0, 4]],
         "obstacles": [

@@ -33,6 +33,7 @@ from create_vc.planner import plan_mission
 from create_vc.script.compiler import FirmwareModel, ScriptOptions, compile_plan
 from create_vc.script.upload import show_script, simulated_outcome, upload_script
 from tests.script.truth import exact_clearance
+from tests.support.missions import robot_dict
 
 GOAL_TOLERANCE_M = 0.05
 SIM_FIRMWARE = FirmwareModel(accel_mps2=1.5, decel_bound_mps2=0.5)
@@ -40,14 +41,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 _BOX = {
     "name": "box-detour",
-    "robot": {
-        "model": "create1",
-        "radius": 0.17,
-        "max_speed": 0.5,
-        "accel": 0.1,
-        "decel": 0.1,
-        "min_turn_radius": 0.3,
-    },
+    "robot": robot_dict("create1"),
     "world": {
         "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
         "obstacles": [[[1.5, 1], [2.5, 1], [2.5, 2], [1.5, 2]]],
