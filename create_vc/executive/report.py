@@ -112,17 +112,8 @@ def _is_plan_text(text: str) -> bool:
 
 
 def polyline_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
-    """Distance of each point to a polyline (vectorised over segments, chunked over points)."""
-    a, b = path[:-1], path[1:]
-    d = b - a
-    len2 = np.maximum((d * d).sum(axis=1), 1e-18)
-    out = np.empty(len(points))
-    for i in range(0, len(points), 256):
-        p = points[i : i + 256, None, :]
-        t = np.clip(((p - a) * d).sum(axis=2) / len2, 0.0, 1.0)
-        foot = a + t[..., None] * d
-        out[i : i + 256] = np.sqrt(((p - foot) ** 2).sum(axis=2)).min(axis=1)
-    return out
+    """Distance of each point to a polyline: the size of ``signed_polyline_distance``."""
+    return np.abs(signed_polyline_distance(points, path))
 
 
 def figures(run: RunData) -> dict[str, Any]:
