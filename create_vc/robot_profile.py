@@ -16,7 +16,7 @@ The file (YAML, a flat mapping; every length in m, time in s, acceleration in m/
     wheel_scale_right: 0.9987          # required
     wheel_base: 0.2371                 # required: effective axle, within 20 % of the model's
     motor_accel: 1.5                   # optional: measured wheel acceleration
-    link_latency: 0.016                # optional: measured one-way link latency
+    link_latency: 0.016                # optional: the link's round trip measured at connect
     create1_remainder: drop            # optional, Create 1 only: drop | keep
     margin_base: 0.01                  # required: localization margin m(s) = margin_base + margin_per_m·s
     margin_per_m: 0.004                # required

@@ -22,6 +22,9 @@ always have stopped before an obstacle). Goals (issue 15): after calibration ≤
 The script part: the paper experiment compiled as a Create 1 OI script and played on simulated Create 1
 motors of 0.5 to 3 m/s², compiled for the default 1.0 m/s² and for the motor acceleration that
 calibrate's motor test measured on those motors (with a 2 % motor gain, slip and latency). Goal ≤ 3 cm.
+Then, for each calibrated Create 1 robot (its unknown wheel scales, base, gains and noise), the same
+script compiled for nominal wheels and with the robot's profile (`upload --robot`: its wheel scales and
+axle, script.firmware.WheelMap, and its measured motor acceleration), played on that robot.
 
     .venv/bin/python tools/bench_calibration.py [--robots N] [--runs N] [--models create2,create1]
         [--side-create2 M] [--side-create1 M] [--seed N] [--no-script]
@@ -183,6 +186,41 @@ def script_rows(accels: list[float], seed: int) -> list[tuple[float, float, floa
     return rows
 
 
+def profile_script_rows(
+    robots: list[tuple[TrueRobot, RobotProfile]], seed: int
+) -> list[tuple[float, float]]:
+    """(goal error compiled for nominal wheels, with the profile) of the paper experiment's script on each
+    calibrated Create 1 robot (true wheels, gains and noise), both compiled for the measured accel."""
+    from create_vc.cli.run import load_run_input
+    from create_vc.cli.upload import _sim_port
+    from create_vc.script import FirmwareModel, ScriptOptions, compile_plan, simulated_outcome, upload_script
+
+    path = ROOT / "missions" / "paper_experiment.yaml"
+    rows = []
+    for robot, profile in robots:
+        plan = load_run_input(path, profile=profile).plan
+        accel = profile.motor_accel_mps2 or robot_spec("create1").wheel_accel_mps2
+        wheels = {
+            "scale_left": profile.wheel_scale_left,
+            "scale_right": profile.wheel_scale_right,
+            "wheel_base_m": profile.wheel_base_m,
+        }
+        errors = []
+        for firmware in (
+            FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel)),
+            FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel), **wheels),
+        ):
+            compiled = compile_plan(plan, ScriptOptions(firmware=firmware))
+            port = _sim_port(compiled.mission, compiled.start_pose, False, f"{robot.sim_opts()}&seed={seed}")
+            upload_script(port, compiled.body, play=True, wake=True)
+            outcome = simulated_outcome(port, compiled)
+            gx, gy = compiled.goal
+            errors.append(math.hypot(outcome.x_m - gx, outcome.y_m - gy))
+            port.close()
+        rows.append((errors[0], errors[1]))
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--robots", type=int, default=3)
@@ -204,6 +242,7 @@ def main() -> None:
         f"{'model':<8}{'robot':<6}{'mission':<18}{'before':>16}{'after':>16}{'perfect':>16}"
         "    (true goal error / true braking margin)"
     )
+    create1_robots: list[tuple[TrueRobot, RobotProfile]] = []
     for model in [m.strip() for m in args.models.split(",") if m.strip()]:
         print()
         print(head)
@@ -213,6 +252,8 @@ def main() -> None:
             robot = draw(rng)
             seed = args.seed * 100 + index
             profile = calibrated(model, robot, seed, sides[model], args.runs)
+            if model == "create1":
+                create1_robots.append((robot, profile))
             nominal = robot_spec(model).wheel_base_m
             print(
                 f"{model:<8}{index:<6}true  L {robot.scale_left:.4f} R {robot.scale_right:.4f} base "
@@ -266,6 +307,18 @@ def main() -> None:
             print(f"{accel:>10.2f}  {measured:>8.2f}  {default * 100:>10.1f}cm{profiled * 100:>12.1f}cm")
         print(
             f"with the measured motor acceleration: worst {worst * 100:.1f} cm "
+            f"(goal ≤ {SCRIPT_GOAL_M * 100:.0f} cm: {'met' if worst <= SCRIPT_GOAL_M else 'NOT met'})"
+        )
+    if not args.no_script and create1_robots:
+        print()
+        print("Create 1 OI script, paper experiment, on each calibrated Create 1 (true wheels, gains, noise)")
+        print(f"{'robot':>6}{'nominal wheels':>16}{'with profile':>14}")
+        worst = 0.0
+        for index, (nominal_err, profiled) in enumerate(profile_script_rows(create1_robots, args.seed)):
+            worst = max(worst, profiled)
+            print(f"{index:>6}{nominal_err * 100:>14.1f}cm{profiled * 100:>12.1f}cm")
+        print(
+            f"with the profile's wheels: worst {worst * 100:.1f} cm "
             f"(goal ≤ {SCRIPT_GOAL_M * 100:.0f} cm: {'met' if worst <= SCRIPT_GOAL_M else 'NOT met'})"
         )
 

@@ -108,6 +108,12 @@ def drive_and_measure(
     return RunRecord(path, run, odometry_offset)
 
 
+def _latency(create: object) -> float | None:
+    """The link's round trip measured at connect (s, to 0.1 ms), or None if it was not measured."""
+    rtt = getattr(create, "link_latency_s", None)
+    return round(float(rtt), 4) if isinstance(rtt, (int, float)) and math.isfinite(rtt) else None
+
+
 def _flush_counters(create: object) -> None:
     """Create 1: read distance and angle (19, 20) now, so that the odometry gets every count of this run
     and the firmware's counters start the next run at zero (they count until read; OI spec, packets 19
@@ -200,6 +206,8 @@ def calibrate(
         margin_base_m=DEFAULT_MARGIN_BASE_M,
         margin_per_m=round(per_m, 6),
         baud=create.baud,  # type: ignore[attr-defined]
+        # The round trip measured at connect: it bounds frame-to-command delay (SafetyModel.link_shortfall_s).
+        link_latency_s=_latency(create),
         create1_remainder=remainder if model == "create1" else None,  # type: ignore[arg-type]
         wheel_scale_left_sigma=round(final.sigma.scale_left, 6),
         wheel_scale_right_sigma=round(final.sigma.scale_right, 6),

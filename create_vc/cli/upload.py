@@ -240,16 +240,6 @@ def upload(
 
         profile = load_robot(robot, model or "create1")
     plan = load_run_input(mission_or_plan, cost=cost, profile=profile).plan
-    if profile is not None:
-        nominal = robot_spec(Model.CREATE1).wheel_base_m
-        off = max(abs(profile.wheel_scale_left - 1), abs(profile.wheel_scale_right - 1))
-        if off > 0.002 or abs(profile.wheel_base_m / nominal - 1) > 0.002:
-            _warn(
-                "a script's Wait Distance and Wait Angle count the firmware's nominal wheels: it does not "
-                f"apply the profile's wheel scales and base ({robot} differs from nominal by up to "
-                f"{max(off, abs(profile.wheel_base_m / nominal - 1)) * 100:.1f} %), so this robot ends off "
-                "the plan; `upload --sim --robot` shows how far"
-            )
     robot_model = model or plan.mission.robot.model
     if robot_model != "create1":
         raise InputError(
@@ -264,8 +254,19 @@ def upload(
         )
     measured = profile.motor_accel_mps2 if profile is not None else None
     accel = firmware_accel if firmware_accel is not None else (measured or SIM_MOTOR_ACCEL_MPS2)
+    # A profile's wheels: the script drives each wheel's encoder speed and waits for the encoder counts
+    # that mean the planned ground travel (script.firmware.WheelMap), as the firmware counts nominal wheels.
+    wheels = (
+        {
+            "scale_left": profile.wheel_scale_left,
+            "scale_right": profile.wheel_scale_right,
+            "wheel_base_m": profile.wheel_base_m,
+        }
+        if profile is not None
+        else {}
+    )
     try:
-        firmware = FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel))
+        firmware = FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel), **wheels)
     except ValueError as error:
         raise InputError(f"--firmware-accel: {error}") from None
     options = ScriptOptions(firmware=firmware, start_delay_s=delay, wait_for_play_button=on_button)

@@ -303,6 +303,23 @@ def start_pose(mission: Mission, ref: ReferencePath) -> Pose2D:
     return Pose2D(mission.start.x_m, mission.start.y_m, heading)
 
 
+def _check_link(create: Create, safety: SafetyModel | None) -> list[str]:
+    """A warning when the link's round trip, measured at connect, is longer than the plan allows for."""
+    rtt = create.link_latency_s
+    if safety is None:
+        return []
+    over = safety.link_shortfall_s(create.spec.stream_period_s, rtt)
+    # 2 ms of slack: the round trip is a median of a few pings and jitters by about a byte time.
+    if rtt is None or over <= 0.002:
+        return []
+    allowed = safety.latency_s - create.spec.stream_period_s
+    return [
+        f"the link's round trip is {rtt * 1000:.0f} ms, {over * 1000:.0f} ms more than the "
+        f"{allowed * 1000:.0f} ms the plan was certified for: braking starts that much later than planned; "
+        "record it in the robot profile (create-vc calibrate) and plan with --robot"
+    ]
+
+
 def _check_battery(create: Create, log: RunLog) -> list[str]:
     values = create.query([22, 25, 26])
     charge, capacity = values.get(25, 0), values.get(26, 0)
@@ -382,6 +399,9 @@ def execute(
     try:
         create.connect()
         ctx.loop_delay_s = create.link_latency_s or 0.0  # measured at connect (spin_pulse.py waits this)
+        for w in _check_link(create, limits.safety):
+            warnings.append(w)
+            warn(w)
         for w in _check_battery(create, log):
             warnings.append(w)
             warn(w)

@@ -6,14 +6,21 @@ their targets at ``FirmwareModel.accel_mps2``, the body moves on the exact arc o
 travel, and a wait is checked after the motion, so it ends on the first tick at or past its target.
 The small firmware facts the compiler derives from this (spin overshoot, settle time, the lead of a
 change of radius) live here too.
+
+A calibrated robot (robot profile: wheel scales, effective axle) is modelled as the simulator models it
+(create_vc.sim.physics): the firmware servos and counts its *encoder* travel with its nominal axle, and
+the ground moves ``scale`` times each wheel's travel about the true axle. So a script for such a robot
+drives by Drive Direct (145) with each wheel's encoder speed (ground speed / scale, the Drive radius rule
+cannot name unequal wheels on a straight) and waits for the encoder distance and angle that mean the
+planned ground travel (``WheelMap``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from firmware_protocol import kinematics
+from firmware_protocol import commands, kinematics
 from firmware_protocol.command_parser import CommandParser, UnknownOpcode
 from firmware_protocol.commands import RADIUS_STRAIGHT
 from firmware_protocol.models import Model
@@ -38,16 +45,92 @@ class FirmwareModel:
     accel_mps2: float = robot_spec(Model.CREATE1).wheel_accel_mps2
     decel_bound_mps2: float = 0.5
     tick_s: float = CREATE1.stream_period_s
+    #: The robot's calibrated wheels (robot profile): ground travel per encoder travel of each wheel.
+    scale_left: float = 1.0
+    scale_right: float = 1.0
+    #: The robot's effective axle (m); the firmware itself counts angles with CREATE1.wheel_base_m.
+    wheel_base_m: float = CREATE1.wheel_base_m
 
     def __post_init__(self) -> None:
         if not (
             self.accel_mps2 > 0.0 and 0.0 < self.decel_bound_mps2 <= self.accel_mps2 and self.tick_s > 0.0
         ):
             raise ValueError("firmware model needs 0 < decel_bound <= accel and a positive tick")
+        if not (self.scale_left > 0.0 and self.scale_right > 0.0 and self.wheel_base_m > 0.0):
+            raise ValueError("firmware model needs positive wheel scales and wheel base")
 
     def slowest(self) -> FirmwareModel:
         """The same firmware with its wheels at the slowest assumed rate (accel = decel_bound)."""
-        return FirmwareModel(self.decel_bound_mps2, self.decel_bound_mps2, self.tick_s)
+        return replace(self, accel_mps2=self.decel_bound_mps2)
+
+    @property
+    def wheels(self) -> WheelMap:
+        """How this robot's ground motion maps to the firmware's encoder commands and counts."""
+        return WheelMap(self.scale_left, self.scale_right, self.wheel_base_m)
+
+
+@dataclass(frozen=True)
+class WheelMap:
+    """Ground motion ↔ the firmware's encoder view for a robot with calibrated wheels.
+
+    ``scale_*`` is ground travel per encoder travel, ``wheel_base_m`` the true axle. Nominal wheels
+    (scales 1, the spec's axle) map one to one, and then every command is the Drive (137) it was
+    before calibration existed, byte for byte.
+    """
+
+    scale_left: float = 1.0
+    scale_right: float = 1.0
+    wheel_base_m: float = CREATE1.wheel_base_m
+
+    @property
+    def nominal(self) -> bool:
+        return (
+            self.scale_left == 1.0 and self.scale_right == 1.0 and self.wheel_base_m == CREATE1.wheel_base_m
+        )
+
+    def ground_wheels(self, velocity_mps: float, radius_mm: int | None) -> tuple[float, float]:
+        """(left, right) ground wheel speeds (m/s) of mean ``velocity_mps`` on a Drive ``radius_mm``
+        (None straight; ±1 spin), about the true axle, before any wheel limit."""
+        radius = commands.RADIUS_STRAIGHT if radius_mm is None else radius_mm
+        return kinematics.requested_wheel_speeds(velocity_mps, radius, self.wheel_base_m * 1000.0)
+
+    def encoder_wheels(self, velocity_mps: float, radius_mm: int | None) -> tuple[float, float]:
+        """(left, right) encoder speeds (m/s) the firmware must servo for that ground motion."""
+        left, right = self.ground_wheels(velocity_mps, radius_mm)
+        return left / self.scale_left, right / self.scale_right
+
+    def max_velocity_mps(self, velocity_mps: float, radius_mm: int | None) -> float:
+        """``velocity_mps`` lowered until both encoder speeds are within the firmware's wheel limit."""
+        left, right = self.encoder_wheels(1.0, radius_mm)
+        top = max(abs(left), abs(right))
+        return min(velocity_mps, CREATE1.max_wheel_speed_mps / top) if top > 0.0 else velocity_mps
+
+    def drive(self, velocity_mm_s: int, radius_mm: int | None) -> bytes:
+        """The Drive for ``velocity_mm_s`` on ``radius_mm`` (None straight): Drive (137) on nominal
+        wheels, else Drive Direct (145) with each wheel's encoder speed rounded to whole mm/s."""
+        if self.nominal:
+            return commands.drive(velocity_mm_s, commands.RADIUS_STRAIGHT if radius_mm is None else radius_mm)
+        if velocity_mm_s == 0:
+            return commands.drive_direct(0, 0)
+        left, right = self.encoder_wheels(velocity_mm_s / 1000.0, radius_mm)
+        lim = CREATE1.max_wheel_speed_mps
+        top = max(abs(left), abs(right))
+        if top > lim:  # keep the ratio, as the firmware's own Drive rule does (kinematics.saturate)
+            left, right = left * lim / top, right * lim / top
+        return commands.drive_direct(round(right * 1000.0), round(left * 1000.0))
+
+    def distance_factor(self, radius_mm: int | None) -> float:
+        """Encoder distance the firmware's Wait Distance counts per metre of ground travel on this radius."""
+        ground_l, ground_r = self.ground_wheels(1.0, radius_mm)
+        enc_l, enc_r = ground_l / self.scale_left, ground_r / self.scale_right
+        if ground_l + ground_r == 0.0:  # a spin: no mean travel to count
+            return 1.0
+        return (enc_l + enc_r) / (ground_l + ground_r)
+
+    def angle_factor(self) -> float:
+        """Firmware angle (its nominal axle) Wait Angle counts per radian the body turns in place."""
+        half = 0.5 * self.wheel_base_m  # each wheel's ground travel per radian of a spin
+        return (half / self.scale_right + half / self.scale_left) / CREATE1.wheel_base_m
 
 
 def drive_targets(velocity_mm_s: int, radius_mm: int) -> tuple[float, float]:
@@ -102,6 +185,8 @@ class Engine:
     ) -> None:
         self.dt = firmware.tick_s
         self.dv = firmware.accel_mps2 * firmware.tick_s
+        self.scale_left, self.scale_right = firmware.scale_left, firmware.scale_right
+        self.base_m = firmware.wheel_base_m
         self.x, self.y, self.th = start
         self.left = self.right = self.target_left = self.target_right = 0.0
         self.t = 0.0
@@ -117,7 +202,11 @@ class Engine:
         return other
 
     def tick(self) -> tuple[float, float]:
-        """Advance one tick; (distance, heading change) moved."""
+        """Advance one tick; the (distance, heading change) the firmware counts (its encoders, its axle).
+
+        Wheel speeds are encoder speeds; the body moves ``scale`` times each wheel's travel about the
+        true axle (identical on nominal wheels).
+        """
         old_l, old_r = self.left, self.right
         dv = self.dv
         tl, tr = self.target_left, self.target_right
@@ -125,12 +214,15 @@ class Engine:
         self.right = tr if abs(tr - old_r) <= dv else old_r + math.copysign(dv, tr - old_r)
         dl, dr = 0.5 * (old_l + self.left) * self.dt, 0.5 * (old_r + self.right) * self.dt
         d, dth = 0.5 * (dl + dr), (dr - dl) / CREATE1.wheel_base_m
-        self.x += d * math.cos(self.th + 0.5 * dth)
-        self.y += d * math.sin(self.th + 0.5 * dth)
-        self.th += dth
+        gl, gr = dl * self.scale_left, dr * self.scale_right
+        gd, gth = 0.5 * (gl + gr), (gr - gl) / self.base_m
+        self.x += gd * math.cos(self.th + 0.5 * gth)
+        self.y += gd * math.sin(self.th + 0.5 * gth)
+        self.th += gth
         self.t += self.dt
         if self.rows is not None:
-            self.rows.append((self.t, self.x, self.y, self.th, 0.5 * (self.left + self.right)))
+            v = 0.5 * (self.left * self.scale_left + self.right * self.scale_right)
+            self.rows.append((self.t, self.x, self.y, self.th, v))
         return d, dth
 
     def command(self, opcode: int, data: bytes, max_time_s: float = 600.0) -> float:

@@ -83,8 +83,12 @@ def fixed_bytes(items: Sequence[Item], head: bytes) -> tuple[int, int]:
     return fixed, drive_count
 
 
-def max_drive_mm_s(velocity_mm_s: int, radius_mm: int | None) -> int:
-    """``velocity_mm_s`` lowered (whole mm/s) until the Drive's outer wheel is within the firmware limit."""
+def max_drive_mm_s(velocity_mm_s: int, radius_mm: int | None, fw: FirmwareModel | None = None) -> int:
+    """``velocity_mm_s`` lowered (whole mm/s) until the Drive's outer wheel is within the firmware limit
+    (on a calibrated robot ``fw``: until each wheel's encoder speed is)."""
+    if fw is not None and not fw.wheels.nominal:
+        cap_mps = fw.wheels.max_velocity_mps(velocity_mm_s / 1000.0, radius_mm)
+        return min(velocity_mm_s, math.floor(cap_mps * 1000.0 + 1e-9))
     if radius_mm is None:
         return velocity_mm_s
     cap = kinematics.limit_drive(
@@ -103,13 +107,14 @@ def spin_steps(turn: TurnInPlace, options: ScriptOptions) -> list[Step]:
     fw = options.firmware
     v_mm = round(options.spin_wheel_speed_mps * 1000.0)
     target = abs(turn.sweep_rad) - spin_overshoot_rad(v_mm / 1000.0, fw)
-    deg = max(0, round(math.degrees(target)))
+    # Wait Angle counts the firmware's angle (its encoders and axle), not the body's (WheelMap).
+    deg = max(0, round(math.degrees(target) * fw.wheels.angle_factor()))
     ccw = turn.sweep_rad > 0.0
     signed_deg = deg if ccw else -deg
-    spin_raw = commands.spin(v_mm, clockwise=not ccw) + commands.wait_angle(signed_deg)
+    radius = commands.RADIUS_SPIN_CCW if ccw else commands.RADIUS_SPIN_CW
+    spin_raw = _spin_drive(v_mm, radius, fw) + commands.wait_angle(signed_deg)
     tenths = settle_tenths(v_mm / 1000.0, fw)
     stop_raw = commands.drive_straight(0) + commands.wait_time(tenths)
-    radius = commands.RADIUS_SPIN_CCW if ccw else commands.RADIUS_SPIN_CW
     return [
         Step("spin", v_mm / 1000.0, radius, "angle", signed_deg, math.nan, math.nan, spin_raw),
         Step("stop", 0.0, None, "time", tenths, math.nan, math.nan, stop_raw),
@@ -137,16 +142,18 @@ def leg_steps(
     lead = [0.0] + [transition_lead_m(pieces[k - 1], pieces[k], fw) for k in range(1, len(pieces))] + [0.0]
     for idx, (u, radius, s0, s1) in enumerate(pieces):
         # Never a Drive whose outer wheel is over the limit (the envelope's cap already keeps it there).
-        u_mm = max_drive_mm_s(int(round(u * 1000.0)), radius)
+        u_mm = max_drive_mm_s(int(round(u * 1000.0)), radius, fw)
+        # Wait Distance counts encoder travel: k of it per metre of ground on this radius (WheelMap).
+        k = fw.wheels.distance_factor(radius)
         # A wait notices its target at the next firmware tick: about half a tick of travel late.
         late = 0.5 * u * fw.tick_s
         # The last step commands the stop early enough that coasting at the nominal rate ends at the rest.
         coast = u * u / (2.0 * fw.accel_mps2) if idx == len(pieces) - 1 else 0.0
         # Each change of curvature is commanded early by its lead, so the ramping wheels centre on it.
         goal_m = (s1 - s0) - overshoot - coast + lead[idx] - lead[idx + 1]  # travel wanted during this wait
-        wait_mm = max(0, round((goal_m - late) * 1000.0))
-        overshoot = wait_mm / 1000.0 + late - goal_m
-        drive_raw = commands.drive(u_mm, radius if radius is not None else commands.RADIUS_STRAIGHT)
+        wait_mm = max(0, round((goal_m - late) * k * 1000.0))
+        overshoot = wait_mm / (1000.0 * k) + late - goal_m
+        drive_raw = fw.wheels.drive(u_mm, radius)
         out.append(
             Step(
                 "drive",
@@ -172,15 +179,21 @@ def settled_stop(stop: Step, top_speed_mps: float, fw: FirmwareModel) -> Step:
     )
 
 
-def step_bytes(step: Step) -> bytes:
-    """The command bytes of a step from its fields (its Drive, then its wait)."""
+def _spin_drive(v_mm: int, radius_mm: int | None, fw: FirmwareModel) -> bytes:
+    """A turn in place at ``v_mm`` per wheel: the spin Drive, or each wheel's encoder speed (WheelMap)."""
+    if fw.wheels.nominal:
+        return commands.spin(v_mm, clockwise=radius_mm == commands.RADIUS_SPIN_CW)
+    return fw.wheels.drive(v_mm, radius_mm)
+
+
+def step_bytes(step: Step, fw: FirmwareModel) -> bytes:
+    """The command bytes of a step from its fields (its Drive for the robot ``fw``, then its wait)."""
     if step.kind == "spin":
-        drive = commands.spin(
-            round(step.speed_mps * 1000.0), clockwise=step.radius_mm == commands.RADIUS_SPIN_CW
-        )
+        drive = _spin_drive(round(step.speed_mps * 1000.0), step.radius_mm, fw)
+    elif step.kind == "stop":
+        drive = commands.drive_straight(0)
     else:
-        radius = step.radius_mm if step.radius_mm is not None else commands.RADIUS_STRAIGHT
-        drive = commands.drive(round(step.speed_mps * 1000.0), radius)
+        drive = fw.wheels.drive(round(step.speed_mps * 1000.0), step.radius_mm)
     if step.wait == "distance":
         return drive + commands.wait_distance(step.wait_value)
     if step.wait == "angle":
@@ -190,7 +203,7 @@ def step_bytes(step: Step) -> bytes:
     return drive
 
 
-def with_wait(step: Step, value: int) -> Step:
-    """The step with another wait argument (and its bytes rebuilt)."""
+def with_wait(step: Step, value: int, fw: FirmwareModel) -> Step:
+    """The step with another wait argument (and its bytes rebuilt for the robot ``fw``)."""
     changed = replace(step, wait_value=value)
-    return replace(changed, raw=step_bytes(changed))
+    return replace(changed, raw=step_bytes(changed, fw))

@@ -102,7 +102,7 @@ def refine_turns(steps: list[Step], header: bytes, plan: PlanFile, fw: FirmwareM
 
             sign = 1 if step.wait_value >= 0 else -1
             candidates = [step] + [
-                with_wait(replace(step, speed_mps=v_mm / 1000.0), sign * deg)
+                with_wait(replace(step, speed_mps=v_mm / 1000.0), sign * deg, fw)
                 for v_mm in range(30, 71, 2)
                 for deg in range(max(0, abs(step.wait_value) - 3), abs(step.wait_value) + 4)
             ]
@@ -118,14 +118,14 @@ def refine_turns(steps: list[Step], header: bytes, plan: PlanFile, fw: FirmwareM
                     target: LineSegment | ArcSegment = target,
                 ) -> float:
                     trial = engine.copy()
-                    trial.run(with_wait(step, value).raw)
+                    trial.run(with_wait(step, value, fw).raw)
                     _settled_after(trial, later)
                     return _exit_error(trial, target)
 
                 lo, hi = max(0, step.wait_value - REFINE_SPAN), step.wait_value + REFINE_SPAN
                 best = min(range(lo, hi + 1), key=arc_error)
                 if arc_error(best) < arc_error(step.wait_value):
-                    step = with_wait(step, best)
+                    step = with_wait(step, best, fw)
         elif step.kind == "drive" and later and later[0].kind == "stop":
             end = point_at_plan_s(plan, step.s_end_m)
 
@@ -133,7 +133,7 @@ def refine_turns(steps: list[Step], header: bytes, plan: PlanFile, fw: FirmwareM
                 value: int, step: Step = step, stop: Step = later[0], end: FloatArray = end
             ) -> float:
                 trial = engine.copy()
-                trial.run(with_wait(step, value).raw)
+                trial.run(with_wait(step, value, fw).raw)
                 trial.run(stop.raw)
                 trial.settle()
                 return math.hypot(trial.x - end[0], trial.y - end[1])
@@ -141,7 +141,7 @@ def refine_turns(steps: list[Step], header: bytes, plan: PlanFile, fw: FirmwareM
             lo, hi = max(0, step.wait_value - REFINE_SPAN), step.wait_value + REFINE_SPAN
             best = min(range(lo, hi + 1), key=rest_error)
             if rest_error(best) < rest_error(step.wait_value):
-                step = with_wait(step, best)
+                step = with_wait(step, best, fw)
         engine.run(step.raw)
         out.append(step)
     return out

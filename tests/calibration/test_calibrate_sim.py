@@ -52,4 +52,7 @@ def test_recovers_injected_errors(model: str, errors: dict[str, float], toleranc
     assert before > 0.05  # a 3 % error is tens of cm after a 1 m square
     assert after < (0.01 if model == "create2" else 0.03)
     assert profile.margin_per_m >= 0.002
+    # The link's round trip is recorded: at least the simulated link's command delay, and not absurd.
+    assert profile.link_latency_s is not None
+    assert errors.get("latency", 0.0) <= profile.link_latency_s < errors.get("latency", 0.0) + 0.01
     assert not port.sim.physics.left_mps and not port.sim.physics.right_mps  # left at rest

@@ -164,6 +164,10 @@ def test_runs_over_a_real_link_reach_the_goal(link: str, path: object, model: st
     run = run_on_sim(path, link, model=model)  # type: ignore[arg-type]
     assert run.result.exit_code == 0, run.result.message()
     assert run.truth_goal_error() < bound_m
+    # The plan (default safety model: 16 ms of link latency) was certified for a shorter round trip than
+    # 60 ms: the run says so once; 16 ms batching alone is within it.
+    said = [w for w in run.result.warnings if "round trip" in w]
+    assert len(said) == (1 if SLOW in link else 0), run.result.warnings
 
 
 def _wrap(phase_s: float) -> float:

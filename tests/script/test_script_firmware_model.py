@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from create_vc.script.firmware import CREATE1, Engine, FirmwareModel, drive_targets
 from firmware_protocol import commands
@@ -101,3 +103,37 @@ def test_the_model_replays_a_script_where_the_simulator_ends() -> None:
 def test_the_model_uses_the_robot_facts() -> None:
     assert CREATE1.wheel_base_m == pytest.approx(2 * HALF_TRACK_MM / 1000.0)
     assert FirmwareModel().tick_s == CREATE1.stream_period_s == pytest.approx(0.015)
+
+
+@given(
+    st.integers(min_value=-500, max_value=500),
+    st.sampled_from([None, 1, -1, 300, -300, 1000, -2000, 2000]),
+)
+def test_nominal_wheels_send_the_plain_drive(velocity_mm_s: int, radius_mm: int | None) -> None:
+    """Without a profile a script's Drive is byte for byte the Drive (137) it always was."""
+    expected = commands.drive(velocity_mm_s, commands.RADIUS_STRAIGHT if radius_mm is None else radius_mm)
+    assert FirmwareModel().wheels.drive(velocity_mm_s, radius_mm) == expected
+
+
+def test_calibrated_wheels_drive_straight_on_the_simulated_robot() -> None:
+    """Drive Direct at each wheel's encoder speed keeps a robot with unequal wheels straight, and the
+    Wait Distance of ``distance_factor`` ends at the planned ground length (the simulator's truth)."""
+    from create_vc.script.upload import upload_script
+
+    fw = FirmwareModel(scale_left=1.03, scale_right=0.98, wheel_base_m=0.265)
+    wait_mm = round(1500 * fw.wheels.distance_factor(None))
+    wheels = {"scale_left": 1.03, "scale_right": 0.98, "base_scale": 0.265 / CREATE1.wheel_base_m}
+    port = open_sim("create1", start="2.0,2.0,0.0", accel=1.0, **wheels)
+    try:
+        body = (
+            commands.safe() + fw.wheels.drive(250, None) + commands.wait_distance(wait_mm) + commands.drive_straight(0)
+        )
+        upload_script(port, body, play=True)
+        port.clock.sleep(10.0)
+        truth = port.sim.truth
+    finally:
+        port.close()
+    x0, y0, h0 = 2.0, 2.0, 0.0
+    coast = 0.25**2 / (2 * 1.0)  # the wheels stop at the motors' 1 m/s² after the wait ends
+    assert math.hypot(truth.x_m - x0, truth.y_m - y0) == pytest.approx(1.5 + coast, abs=0.008)
+    assert abs(truth.heading_rad - h0) < 0.01  # nominal Drive straight would turn 1.5·0.05/0.265 = 0.28 rad

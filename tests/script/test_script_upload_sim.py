@@ -247,3 +247,34 @@ def test_a_cliff_stops_the_script_for_good(tmp_path: Path) -> None:
         assert moving and cliff_s <= moving[-1] <= cliff_s + 0.5 / 1.5 + 0.03
     finally:
         port.close()
+
+
+#: A robot whose wheels are off nominal (ground/encoder travel, true axle / nominal), as a profile holds.
+_WHEELS = {"scale_left": 1.025, "scale_right": 0.98, "base_scale": 1.03}
+
+
+@pytest.mark.parametrize("calibrated", [False, True], ids=["nominal-script", "profile-script"])
+def test_a_profile_script_drives_the_calibrated_wheels_to_the_goal(calibrated: bool, tmp_path: Path) -> None:
+    """With the profile's wheel scales and axle the script ends within the tolerance on the robot that has
+    them (ground truth); compiled for nominal wheels the same robot ends well off the goal."""
+    path = _write(tmp_path, _BOX)
+    mission = load_mission(path)
+    plan = plan_from_dict(plan_to_dict(plan_mission(mission)), str(path))
+    base = _WHEELS["base_scale"] * FirmwareModel().wheel_base_m
+    wheels = {"scale_left": _WHEELS["scale_left"], "scale_right": _WHEELS["scale_right"]}
+    wheels["wheel_base_m"] = base
+    firmware = replace(SIM_FIRMWARE, **wheels) if calibrated else SIM_FIRMWARE
+    script = compile_plan(plan, ScriptOptions(firmware=firmware))
+    extra = "".join(f"&{key}={value}" for key, value in _WHEELS.items())
+    port = _sim(path, script.start_pose, extra)
+    try:
+        upload_script(port, script.body, play=True)
+        outcome = simulated_outcome(port, script)
+    finally:
+        port.close()
+    error = math.hypot(outcome.x_m - script.goal[0], outcome.y_m - script.goal[1])
+    if calibrated:
+        assert error < 0.03, error  # issue 15: ≤ 3 cm with a profile
+        assert not outcome.touched
+    else:
+        assert error > 0.10, error
