@@ -22,9 +22,11 @@ always have stopped before an obstacle). Goals (issue 15): after calibration ≤
 The script part: the paper experiment compiled as a Create 1 OI script and played on simulated Create 1
 motors of 0.5 to 3 m/s², compiled for the default 1.0 m/s² and for the motor acceleration that
 calibrate's motor test measured on those motors (with a 2 % motor gain, slip and latency). Goal ≤ 3 cm.
-Then, for each calibrated Create 1 robot (its unknown wheel scales, base, gains and noise), the same
-script compiled for nominal wheels and with the robot's profile (`upload --robot`: its wheel scales and
-axle, script.firmware.WheelMap, and its measured motor acceleration), played on that robot.
+Then, for each calibrated Create 1 robot (its unknown wheel scales and base, slip), the same script
+compiled for nominal wheels and with the robot's profile (`upload --robot`: its wheel scales and axle,
+script.firmware.WheelMap, and its measured motor acceleration), played on that robot. Its motor gains are
+left out there: a script is open loop, a steady servo error bends its path (3 % between the wheels is
+0.12 rad per metre), and calibrate does not measure gains; the closed-loop runs above correct them.
 
     .venv/bin/python tools/bench_calibration.py [--robots N] [--runs N] [--models create2,create1]
         [--side-create2 M] [--side-create1 M] [--seed N] [--no-script]
@@ -190,7 +192,7 @@ def profile_script_rows(
     robots: list[tuple[TrueRobot, RobotProfile]], seed: int
 ) -> list[tuple[float, float]]:
     """(goal error compiled for nominal wheels, with the profile) of the paper experiment's script on each
-    calibrated Create 1 robot (true wheels, gains and noise), both compiled for the measured accel."""
+    calibrated Create 1 robot (its true wheels and noise, exact motor gains), both for the measured accel."""
     from create_vc.cli.run import load_run_input
     from create_vc.cli.upload import _sim_port
     from create_vc.script import FirmwareModel, ScriptOptions, compile_plan, simulated_outcome, upload_script
@@ -211,7 +213,8 @@ def profile_script_rows(
             FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel), **wheels),
         ):
             compiled = compile_plan(plan, ScriptOptions(firmware=firmware))
-            port = _sim_port(compiled.mission, compiled.start_pose, False, f"{robot.sim_opts()}&seed={seed}")
+            opts = f"{replace(robot, gain_left=1.0, gain_right=1.0).sim_opts()}&seed={seed}"
+            port = _sim_port(compiled.mission, compiled.start_pose, False, opts)
             upload_script(port, compiled.body, play=True, wake=True)
             outcome = simulated_outcome(port, compiled)
             gx, gy = compiled.goal
@@ -311,7 +314,7 @@ def main() -> None:
         )
     if not args.no_script and create1_robots:
         print()
-        print("Create 1 OI script, paper experiment, on each calibrated Create 1 (true wheels, gains, noise)")
+        print("Create 1 OI script, paper experiment, each calibrated Create 1 (true wheels, slip, no gains)")
         print(f"{'robot':>6}{'nominal wheels':>16}{'with profile':>14}")
         worst = 0.0
         for index, (nominal_err, profiled) in enumerate(profile_script_rows(create1_robots, args.seed)):
