@@ -96,7 +96,12 @@ def test_a_stop_signal_during_a_realtime_run_stops_the_wheels(plan_file: Path, t
 def test_an_early_signal_in_sensors_watch_ends_cleanly(delay_s: float) -> None:
     """The early-signal race: a signal while the program starts (imports, connect, first frame) ends the
     watch like Ctrl-C does later: exit 0, no traceback, no hang. (Fixed delays are the point here: they
-    land in the different start-up phases; the output goes to a pipe, so there is nothing to wait for.)"""
+    land in the different start-up phases; the output goes to a pipe, so there is nothing to wait for.)
+
+    A signal that lands before the interpreter reaches the program's first line (create_vc/__init__
+    installs the handlers first thing) ends it by the signal's default action, before anything was
+    opened or printed: that is allowed only for the earliest delay, on a loaded machine, and only silent.
+    """
     env = {**os.environ, "COLUMNS": "160"}
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         proc = subprocess.Popen(
@@ -109,10 +114,13 @@ def test_an_early_signal_in_sensors_watch_ends_cleanly(delay_s: float) -> None:
         time.sleep(delay_s)
         proc.send_signal(sig)
         try:
-            _, err = proc.communicate(timeout=20)
+            out, err = proc.communicate(timeout=20)
         finally:
             if proc.poll() is None:
                 proc.kill()
+        if proc.returncode == -sig and delay_s < 0.3:  # before the interpreter ran a line of ours
+            assert out == "" and err == "", (sig, out, err)
+            continue
         assert proc.returncode == 0, (sig, delay_s, err)
         assert "Traceback" not in err and err.count("\n") <= 1, err
 
