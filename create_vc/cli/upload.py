@@ -46,6 +46,12 @@ def script_remarks(compiled: Any, input_plan: Any) -> dict[int, str]:
             if speed == 0 and velocity != 0 and radius not in (1, -1):
                 remarks[offset] = "from rest: the wheels ramp to it at the firmware's own rate"
             speed = velocity
+        elif raw[0] == 145 and len(raw) == 5:  # Drive Direct (a calibrated robot): right, left mm/s
+            right, left = struct.unpack(">hh", bytes(raw[1:5]))
+            velocity = (right + left) // 2
+            if speed == 0 and velocity != 0 and right * left > 0:
+                remarks[offset] = "from rest: the wheels ramp to it at the firmware's own rate"
+            speed = velocity
         elif raw[0] == 157 and len(raw) == 3 and turn < len(compiled_turns):  # Wait Angle ends a turn
             (wait,) = struct.unpack(">h", bytes(raw[1:3]))
             sweep = compiled_turns[turn]
