@@ -2,10 +2,10 @@
 
 What: after route choice, the chosen trajectory's control polygon (its start, the corner of every
 fillet's two tangents, its goal) and its fillet radii are moved within the route's corridor by a
-bounded quasi-Newton search (scipy's L-BFGS-B) to minimize the travel time of the maximal profile under
-the same limits as the trajectory builder; the result is rebuilt as lines and arcs, profiled with the
-builder's own rules (trajectory.trajectory_from_segments), certified, and kept only when it stays in
-the route's homotopy class, certifies and is faster.
+bounded sequential quadratic programming search (scipy's SLSQP) to minimize the travel time of the
+maximal profile under the same limits as the trajectory builder; the result is rebuilt as lines and
+arcs, profiled with the builder's own rules (trajectory.trajectory_from_segments), certified, and kept
+only when it stays in the route's homotopy class, certifies and is faster.
 
 Why: the vc-method's routes follow Voronoi edges, the places of locally maximal clearance, and the
 planner's chords and start runs only shorten them. Manor and Rimon's follow-up ("The speed graph
@@ -43,11 +43,14 @@ profile on the arcs and lines sampled every ``STEP_M`` (fixed sample counts per 
 continuous in the variables), the limit curve from ``limits.braking_limit`` under the SafetyModel,
 arc samples capped by ``limits.arc_speed_limit(R)``, plus the turns in place at start and goal, plus
 penalties where tangents overlap or clearance vanishes. Gradients: forward differences, all of them
-in one batched evaluation. Two starts: the trajectory's own polygon, and the same with every run of
-corners turning the same way merged into one corner with a wide arc (``merge_corner_runs``): the
-Voronoi route's wiggles give many tight arcs, each capped by the outer wheel, that a local search
-from the first start cannot merge on its own. The clearance the objective reads is interpolated on a
-4 cm grid over the corridor (``_Clearance``).
+in one batched evaluation; the solver's line-search points get the value alone. Solver: SLSQP with
+box bounds (on the paper missions it went 0.3-1.3 % further than L-BFGS-B, which stopped early on
+this piecewise-smooth objective, in fewer evaluations), ``MAX_ITERATIONS`` per start. Two starts:
+the trajectory's own polygon, and the same with every run of corners turning the same way merged
+into one corner with a wide arc (``merge_corner_runs``): the Voronoi route's wiggles give many tight
+arcs, each capped by the outer wheel, that a local search from the first start cannot merge on its
+own; the second is skipped when it starts more than ``MERGED_START_RATIO`` behind. The clearance the
+objective reads is interpolated on a 4 cm grid over the corridor (``_Clearance``).
 
 Work cap: the objective costs about (route length / STEP_M) samples and each gradient one objective per
 variable, so a route with more than ``MAX_CORNERS`` corners or longer than ``MAX_ROUTE_M`` keeps its
@@ -57,10 +60,13 @@ trajectory unchanged (the large benchmark worlds), and the evaluations are cappe
 
 from __future__ import annotations
 
+import ctypes
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TypeVar
 
 import numpy as np
@@ -110,6 +116,11 @@ MAX_CORNER_RAD = 2.0
 MAX_CORNERS = 24
 MAX_ROUTE_M = 60.0
 MAX_SAMPLE_EVALS = 1_500_000
+#: Iterations of the solver per start (each one gradient, a few values).
+MAX_ITERATIONS = 15
+#: The merged start (``merge_corner_runs``) is optimized only if its time is within this ratio of the
+#: polygon's own: far behind, it never won (paper missions, issue 19) and cost a third of the stage.
+MERGED_START_RATIO = 1.05
 #: Spacing of the clearance grid the objective interpolates (m).
 CLEARANCE_GRID_M = 0.04
 #: Nodes per side of a clearance-grid tile (one wall query per tile), used beyond this many walls.
@@ -351,7 +362,10 @@ class _Objective:
 
     def _shapes(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         n = len(self.base.points)
-        pts = self.base.points[None, :, :] + (x[:, : self.n_shift] @ self.shift).reshape(-1, n, 2)
+        # einsum's own loop, not a BLAS product: a BLAS call wakes OpenBLAS's thread pool, whose spinning
+        # threads tripled the stage's CPU time (and slowed scipy's setulb beside it) on a shared machine.
+        shift = np.einsum("br,rk->bk", x[:, : self.n_shift], self.shift)
+        pts = self.base.points[None, :, :] + shift.reshape(-1, n, 2)
         radii = np.maximum(self.base.radii_m[None, 1:-1] + x[:, self.n_shift :], self.min_r)
         return pts, radii
 
@@ -418,6 +432,14 @@ class _Objective:
         total += self._end_turns(u)
         return total + PENALTY_S_PER_M * (overlap + missing)
 
+    def value(self, x: FloatArray) -> float:
+        """The objective at ``x`` alone (the solver's line search needs no gradient)."""
+        return float(self.times(np.asarray(x, dtype=float)[None, :])[0])
+
+    def gradient(self, x: FloatArray) -> FloatArray:
+        """The forward-difference gradient at ``x``, from one batched evaluation."""
+        return self.value_and_grad(np.asarray(x, dtype=float))[1]
+
     def value_and_grad(self, x: FloatArray) -> tuple[float, FloatArray]:
         """The objective at ``x`` and its forward-difference gradient, from one batched evaluation."""
         xs = np.vstack((x, x + FD_STEP_M * np.eye(x.size)))
@@ -440,6 +462,54 @@ class _Objective:
             sweep = _wrap(self.goal_heading - np.arctan2(u[:, -1, 1], u[:, -1, 0]))
             extra += self._spin_time(sweep)
         return extra
+
+
+@contextmanager
+def _single_threaded_blas() -> Iterator[None]:
+    """scipy's own OpenBLAS limited to one thread meanwhile, then restored.
+
+    Why: scipy's SLSQP and L-BFGS-B call small BLAS/LAPACK kernels that OpenBLAS runs on its thread
+    pool; on a 2-core machine that took 2 ms a solver step, 120-140 ms of CPU per plan on
+    paper_experiment (cProfile, issue 19), more than the whole ``exact`` plan. With one thread it is a
+    few µs. The library is the one
+    scipy's wheels bundle (scipy.libs/ or scipy/.dylibs/); where it is not found (another BLAS) nothing
+    changes but the speed. No dependency: threadpoolctl does the same, more generally.
+    """
+    lib = _scipy_openblas()
+    if lib is None:
+        yield
+        return
+    before = int(lib.scipy_openblas_get_num_threads())
+    lib.scipy_openblas_set_num_threads(1)
+    try:
+        yield
+    finally:
+        lib.scipy_openblas_set_num_threads(before)
+
+
+_OPENBLAS: list[ctypes.CDLL | None] = []
+
+
+def _scipy_openblas() -> ctypes.CDLL | None:
+    """scipy's bundled OpenBLAS (already loaded by scipy.optimize), or None; looked up once."""
+    if not _OPENBLAS:
+        import scipy
+
+        root = Path(scipy.__file__).resolve().parent
+        found: ctypes.CDLL | None = None
+        for path in sorted(
+            [*root.parent.glob("scipy.libs/*scipy_openblas*"), *root.glob(".dylibs/*scipy_openblas*")]
+        ):
+            try:
+                lib = ctypes.CDLL(str(path))
+                lib.scipy_openblas_get_num_threads.restype = ctypes.c_int
+                lib.scipy_openblas_set_num_threads.argtypes = [ctypes.c_int]
+            except (OSError, AttributeError):
+                continue
+            found = lib
+            break
+        _OPENBLAS.append(found)
+    return _OPENBLAS[0]
 
 
 def _resample(path: FloatArray, step_m: float) -> FloatArray:
@@ -559,17 +629,20 @@ def optimize_trajectory(
         f0 = float(obj.times(x0[None, :])[0])
         if k == 0:
             base_time = f0
-        per_call = max(1, obj.samples) * (len(x0) + 1)  # samples of one value-and-gradient call
-        max_calls = max(3, max_sample_evals // (len(starts) * per_call))
+        elif f0 > MERGED_START_RATIO * base_time:
+            continue  # the merged shape starts far behind: it has not won from there on any mission
+        per_call = max(1, obj.samples) * (len(x0) + 1)  # samples of one gradient call
+        max_iter = max(3, min(MAX_ITERATIONS, max_sample_evals // (len(starts) * per_call)))
         try:
-            res = minimize(
-                obj.value_and_grad,
-                x0,
-                jac=True,
-                method="L-BFGS-B",
-                bounds=obj.bounds(),
-                options={"maxfun": max_calls, "maxiter": max_calls, "ftol": 1e-5},
-            )
+            with _single_threaded_blas():
+                res = minimize(
+                    obj.value,
+                    x0,
+                    jac=obj.gradient,
+                    method="SLSQP",
+                    bounds=obj.bounds(),
+                    options={"maxiter": max_iter, "ftol": 1e-5},
+                )
         except PlanningError:
             continue
         finally:
