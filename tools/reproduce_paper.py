@@ -3,6 +3,8 @@
     .venv/bin/python tools/reproduce_paper.py                 # full run (reference at two resolutions)
     .venv/bin/python tools/reproduce_paper.py --quick         # coarse reference only, fewer δ values
     .venv/bin/python tools/reproduce_paper.py --render-only   # re-render paper.md and figures from paper.json
+    nice -n 10 .venv/bin/python tools/reproduce_paper.py --vc-only   # only the vc costs against the stored
+        # reference figures of OUT/paper.json (or --reference-times name=s,...): a table on stdout, minutes
 
 What it computes (each table and figure in the note names its mission, parameters and this command):
 Fig. 12/13 on the office scenario over δ; Table 1 (vc-method against DWA on the cluster and city
@@ -121,6 +123,59 @@ def _timed_plans(m: Mission, cost: str, repeats: int) -> tuple[Any, float]:
         plan = plan_mission(m, cost, safety=safety_model(m))
         times.append(time.perf_counter() - t0)
     return plan, statistics.median(times)
+
+
+def _cpu_timed(m: Mission, cost: str, repeats: int) -> tuple[Any, float]:
+    """The plan and the least CPU time (s) of ``repeats`` plannings: the least is the one least
+    disturbed by other processes on a shared machine (issue 19's timing rule)."""
+    from create_vc.planner import plan_mission
+
+    times, plan = [], None
+    for _ in range(repeats):
+        t0 = time.process_time()
+        plan = plan_mission(m, cost, safety=safety_model(m))
+        times.append(time.process_time() - t0)
+    return plan, min(times)
+
+
+def stored_reference_times(path: Path) -> dict[str, float]:
+    """Each mission's reference travel time (s) in the paper.json at ``path``, at the finest resolution
+    it holds (fine, else coarse); missions without a found reference are left out."""
+    data = json.loads(path.read_text(encoding="utf-8"))
+    out: dict[str, float] = {}
+    for name, by_res in data.get("reference", {}).items():
+        for res in ("fine", "coarse"):
+            rec = by_res.get(res)
+            if rec and rec.get("found"):
+                out[name] = float(rec["travel_time_s"])
+                break
+    return out
+
+
+def vc_costs_table(names: tuple[str, ...], reference: dict[str, float], repeats: int) -> str:
+    """A Markdown table: each mission's travel time under the three vc costs, each cost's ratio to the
+    reference time, and the planning CPU time of exact and speedgraph (least of ``repeats``)."""
+    rows = [
+        "| mission | exact (s) | paper (s) | speedgraph (s) | reference (s) | exact / ref | speedgraph / ref "
+        "| exact CPU (ms) | speedgraph CPU (ms) | speedgraph / exact CPU | certified |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for spec in names:
+        name = mission_name(spec)
+        m = load_mission(mission_path(spec))
+        exact, t_exact = _cpu_timed(m, "exact", repeats)
+        fast, t_fast = _cpu_timed(m, "speedgraph", repeats)
+        paper, _ = _cpu_timed(m, "paper", 1)
+        ref = reference.get(name, math.nan)
+        te, tf = exact.trajectory.travel_time_s, fast.trajectory.travel_time_s
+        ok = exact.certificate.ok and fast.certificate.ok and paper.certificate.ok
+        rows.append(
+            f"| {name} | {te:.2f} | {paper.trajectory.travel_time_s:.2f} | {tf:.2f} | {ref:.2f} "
+            f"| {te / ref:.3f} | {tf / ref:.3f} | {t_exact * 1e3:.0f} | {t_fast * 1e3:.0f} "
+            f"| {t_fast / t_exact:.2f} | {'yes' if ok else 'NO'} |"
+        )
+        log(rows[-1])
+    return "\n".join(rows)
 
 
 def plan_vc(m: Mission, repeats: int = 3) -> VcResult:
@@ -435,10 +490,35 @@ def main(argv: list[str] | None = None) -> int:
         "--deltas", default=None, help="office sweep δ values, comma-separated ('' skips the sweep)"
     )
     parser.add_argument("--dwa-timeout", type=float, default=None, help="simulated s before DWA gives up")
+    parser.add_argument(
+        "--vc-only",
+        action="store_true",
+        help="only plan the vc costs and print them against the stored reference (no reference search)",
+    )
+    parser.add_argument(
+        "--reference-times",
+        default=None,
+        help="with --vc-only: reference travel times name=seconds,... (default: those in OUT/paper.json)",
+    )
+    parser.add_argument("--repeat", type=int, default=3, help="with --vc-only: plannings timed per cost")
     args = parser.parse_args(argv)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     data_path = out / "paper.json"
+    if args.vc_only:
+        reference = stored_reference_times(data_path) if data_path.is_file() else {}
+        try:
+            for item in _names(args.reference_times or ""):
+                name, _, value = item.partition("=")
+                reference[name.strip()] = float(value)
+        except ValueError:
+            parser.error(
+                f"--reference-times: {args.reference_times!r} is not name=seconds,...: e.g. cluster_ii=31.03"
+            )
+        if args.repeat < 1:
+            parser.error(f"--repeat: {args.repeat} is not a count: give 1 or more")
+        print(vc_costs_table(args.missions or MISSIONS, reference, args.repeat))
+        return 0
+    out.mkdir(parents=True, exist_ok=True)
     if args.render_only:
         from tools.paper_report import load_data
 

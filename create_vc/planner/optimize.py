@@ -250,7 +250,9 @@ class _Clearance:
         on_band = (distance_transform_edt(~cells) <= k).ravel()
         ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
         pts = np.column_stack((lo[0] + h * ix.ravel(), lo[1] + h * iy.ravel()))
-        near = tree.query(shapely.LineString(path).buffer(reach_m + 2 * h + r, quad_segs=2))
+        # The walls that can matter: those within reach of the grid's box (a box query, not the path's
+        # buffer, which took as long as the distances themselves).
+        near = tree.query(shapely.box(*(lo - r), *(hi + r)))
         dist = np.full(len(pts), r)
         if near.size <= _BRUTE_FORCE_WALLS:  # few walls: all of them at once, in chunks
             idx = np.flatnonzero(on_band)
@@ -522,7 +524,13 @@ def _resample(path: FloatArray, step_m: float) -> FloatArray:
 
 
 def _nearest_distance(p: FloatArray, walls: FloatArray) -> FloatArray:
-    """Distance (N,) from points p (N, 2) to the nearest of the segments ``walls`` (S, 2, 2)."""
+    """Distance (N,) from points p (N, 2) to the nearest of the segments ``walls`` (S, 2, 2).
+
+    In float32 about the points' first one (half the time of float64; errs by µm over a 100 m world,
+    far below the grid's own interpolation error)."""
+    origin = p[0]
+    p = (p - origin).astype(np.float32)
+    walls = (walls - origin).astype(np.float32)
     a, d = walls[:, 0, :], walls[:, 1, :] - walls[:, 0, :]
     dd = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
     dd = np.where(dd > 0.0, dd, 1.0)
@@ -530,7 +538,7 @@ def _nearest_distance(p: FloatArray, walls: FloatArray) -> FloatArray:
     wy = p[:, 1, None] - a[None, :, 1]
     t = np.clip((wx * d[:, 0] + wy * d[:, 1]) / dd, 0.0, 1.0)
     ex, ey = wx - t * d[:, 0], wy - t * d[:, 1]
-    return np.asarray(np.sqrt(np.min(ex * ex + ey * ey, axis=1)), dtype=float)
+    return np.sqrt(np.min(ex * ex + ey * ey, axis=1)).astype(float)
 
 
 def _wrap(a: FloatArray) -> FloatArray:

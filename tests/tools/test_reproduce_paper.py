@@ -106,3 +106,29 @@ def test_render_refuses_a_file_of_another_schema(tmp_path: Path) -> None:
     path.write_text(json.dumps({"schema": "something-else"}), encoding="utf-8")
     with pytest.raises(ValueError, match="paper-data@1"):
         paper_report.load_data(path)
+
+
+def test_vc_only_prints_the_costs_against_the_stored_reference(
+    computed: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    mission_file, out = computed
+    stored = json.loads((out / "paper.json").read_text(encoding="utf-8"))["reference"]["tiny"]["coarse"]
+    capsys.readouterr()
+    argv = ["--vc-only", "--out", str(out), "--missions", str(mission_file), "--repeat", "1"]
+    assert reproduce_paper.main(argv) == 0
+    row = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| tiny ")]
+    assert len(row) == 1
+    cells = [c.strip() for c in row[0].strip("|").split("|")]
+    mission = load_mission(mission_file)
+    plan = plan_mission(mission, "exact", safety=SafetyModel.paper(mission.robot))
+    assert float(cells[1]) == pytest.approx(plan.trajectory.travel_time_s, abs=0.006)
+    assert float(cells[4]) == pytest.approx(stored["travel_time_s"], abs=0.006)
+    assert float(cells[5]) == pytest.approx(plan.trajectory.travel_time_s / stored["travel_time_s"], abs=6e-4)
+    assert float(cells[3]) <= float(cells[1])  # speedgraph never slower than exact
+    assert cells[-1] == "yes"
+
+
+def test_vc_only_refuses_reference_times_it_cannot_read(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit) as stop:
+        reproduce_paper.main(["--vc-only", "--out", str(tmp_path), "--reference-times", "cluster_ii=fast"])
+    assert stop.value.code == 2
