@@ -344,6 +344,10 @@ class _Objective:
         self.frac = np.concatenate([np.arange(1, k + 1) / k for k in counts])
         self.is_arc = (self.piece % 2) == 1
         self.index = self.piece // 2  # the edge of a line sample, the interior corner of an arc sample
+        # Integer positions of the line and arc samples (integer indexing is faster than masks).
+        self.line_at, self.arc_at = np.flatnonzero(~self.is_arc), np.flatnonzero(self.is_arc)
+        self.line_edge, self.arc_corner = self.index[self.line_at], self.index[self.arc_at]
+        self.line_frac, self.arc_frac = self.frac[self.line_at], self.frac[self.arc_at]
         self._wheel = (wheel_base_m(self.robot), max_wheel_speed_mps(self.robot))
         self._spin = spin_limits(self.robot)
 
@@ -409,10 +413,10 @@ class _Objective:
         s = np.concatenate((zero, s_start[:, self.piece] + self.frac * piece_len[:, self.piece]), axis=1)
         n_s = self.piece.size
         xy = np.empty((batch, n_s, 2))
-        ln, arc = ~self.is_arc, self.is_arc
-        e_idx, c_idx = self.index[ln], self.index[arc]
-        xy[:, ln] = a_line[:, e_idx] + (self.frac[ln] * line_len[:, e_idx])[..., None] * u[:, e_idx]
-        ang = phi0[:, c_idx] + self.frac[arc] * theta[:, c_idx]
+        ln, arc = self.line_at, self.arc_at
+        e_idx, c_idx = self.line_edge, self.arc_corner
+        xy[:, ln] = a_line[:, e_idx] + (self.line_frac * line_len[:, e_idx])[..., None] * u[:, e_idx]
+        ang = phi0[:, c_idx] + self.arc_frac * theta[:, c_idx]
         rad = r[:, c_idx]
         xy[:, arc, 0] = center[:, c_idx, 0] + rad * np.cos(ang)
         xy[:, arc, 1] = center[:, c_idx, 1] + rad * np.sin(ang)
@@ -427,7 +431,7 @@ class _Objective:
         )
         margin_s = np.concatenate((s[:, 1:], s[:, -1:]), axis=1)  # limits.node_margin_s per row
         lim = np.minimum(self.safety.speed_limit(c_node, margin_s), self.robot.max_speed_mps)
-        lim[:, 1:][:, arc] = np.minimum(lim[:, 1:][:, arc], self.arc_caps(rad))
+        lim[:, 1 + arc] = np.minimum(lim[:, 1 + arc], self.arc_caps(rad))
         lim = np.maximum(lim, _V_FLOOR_MPS)
         missing = np.sum(np.maximum(0.005 - clear, 0.0), axis=1)
         total = _profile_time(s, lim, self.robot.accel_mps2, self.robot.decel_mps2)

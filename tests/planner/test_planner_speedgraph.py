@@ -19,6 +19,8 @@ from create_vc.planner.limits import arc_speed_limit, turn_duration_s
 from create_vc.planner.optimize import (
     _Objective,
     _profile_time,
+    _scipy_openblas,
+    _single_threaded_blas,
     control_polygon,
     same_homotopy,
     segments_of,
@@ -62,8 +64,8 @@ def test_cluster_ii_gets_faster_and_stays_safe() -> None:
     model = SafetyModel.paper(mission.robot)
     exact = plan_mission(mission, "exact", safety=model)
     fast = plan_mission(mission, "speedgraph", safety=model)
-    # exact 34.3 s when written, speedgraph 31.5 s: at least 5 % faster
-    assert fast.trajectory.travel_time_s < 0.95 * exact.trajectory.travel_time_s
+    # exact 34.3 s when written, speedgraph 30.7 s (the fine reference: 31.0 s): at least 8 % faster
+    assert fast.trajectory.travel_time_s < 0.92 * exact.trajectory.travel_time_s
     check = check_trajectory(mission, fast.trajectory, model)
     assert check.ok, check.violations
 
@@ -124,3 +126,17 @@ def test_homotopy_check_tells_the_two_sides_of_an_obstacle_apart() -> None:
     short = other.pose_at_s(other.s)[:, :2]
     # the experiment's vc route and its shortest route pass different sides of an obstacle
     assert not same_homotopy(path, short, ws)
+
+
+def test_scipy_blas_runs_single_threaded_during_the_solve_and_is_restored_after() -> None:
+    lib = _scipy_openblas()
+    before = None if lib is None else int(lib.scipy_openblas_get_num_threads())
+    with _single_threaded_blas():
+        if lib is not None:
+            assert int(lib.scipy_openblas_get_num_threads()) == 1
+    if lib is not None:
+        assert int(lib.scipy_openblas_get_num_threads()) == before
+    with pytest.raises(RuntimeError), _single_threaded_blas():  # restored on the way out of an error too
+        raise RuntimeError("inside")
+    if lib is not None:
+        assert int(lib.scipy_openblas_get_num_threads()) == before
