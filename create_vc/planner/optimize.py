@@ -114,7 +114,9 @@ MAX_RADIUS_M = 3.0
 MAX_CORNER_RAD = 2.0
 #: Work caps: corners and route length beyond which the stage is skipped, samples evaluated in all.
 MAX_CORNERS = 24
-MAX_ROUTE_M = 60.0
+#: 25 m: the paper missions' routes are 6-21 m; on the 1,000-vertex benchmark worlds (30-35 m routes) the
+#: stage cost 1.2-3.3x exact's planning time for under 0.05 % of travel time (issue 19).
+MAX_ROUTE_M = 25.0
 MAX_SAMPLE_EVALS = 1_500_000
 #: Iterations of the solver per start (each one gradient, a few values).
 MAX_ITERATIONS = 15
@@ -686,8 +688,10 @@ def _realize(
 ) -> Trajectory | str:
     """The proposal profiled by the builder's rules, if faster than ``tr``, in its homotopy class and
     certified; else why not."""
-    if float(np.min(_fillets(best.points, best.radii_m)["line_len"])) < -1e-9:
+    fitted = fit_radii(best, fillet_min_radius(mission.robot))
+    if fitted is None:
         return "tangents overlap"
+    best = fitted
     segs = with_end_turns(segments_of(best), mission)
     try:
         new = trajectory_from_segments(segs, fast, mission.robot, safety=safety)
@@ -701,6 +705,29 @@ def _realize(
     if not certify(new, ws, mission.robot, fast=fast, safety=safety).ok:
         return "not certified"
     return new
+
+
+def fit_radii(poly: ControlPolygon, min_radius_m: float) -> ControlPolygon | None:
+    """``poly`` with the radii of the corners beside any edge whose two tangents overlap shrunk (both in
+    proportion, never below ``min_radius_m``) until they fit, or None if even that overlaps. The
+    solver's penalty keeps overlaps small but not always zero (hall worlds, issue 19); shrinking a
+    radius only shortens tangents, so it creates no new overlap."""
+    radii = poly.radii_m.copy()
+    for _ in range(4):
+        f = _fillets(poly.points, radii)
+        tan = np.concatenate(([0.0], f["tan"], [0.0]))
+        need = tan[:-1] + tan[1:]  # tangent length used on each edge
+        over = np.flatnonzero(f["length"] < need * (1.0 + 1e-9))
+        over = over[need[over] > 0.0]
+        if over.size == 0:
+            return ControlPolygon(poly.points, radii)
+        for k in over:
+            scale = 0.999 * f["length"][k] / need[k]
+            for v in (k, k + 1):  # the edge's two vertices; the ends (0, n-1) have no arc
+                if 0 < v < len(radii) - 1:
+                    radii[v] = max(min_radius_m, radii[v] * scale)
+    f = _fillets(poly.points, radii)
+    return ControlPolygon(poly.points, radii) if float(np.min(f["line_len"])) >= 0.0 else None
 
 
 def merge_corner_runs(poly: ControlPolygon, min_radius_m: float) -> ControlPolygon | None:
@@ -783,7 +810,13 @@ def speedgraph_choice(
     best_route, best = chosen, current
     plain_best = min((t.travel_time_s for _, t in realized), default=current.travel_time_s)
     others = sorted(
-        ((r, t) for r, t in realized if r is not chosen and t.travel_time_s <= CANDIDATE_RATIO * plain_best),
+        (
+            (r, t)
+            for r, t in realized
+            if r is not chosen
+            and t.travel_time_s <= CANDIDATE_RATIO * plain_best
+            and t.length_m <= CANDIDATE_RATIO * MAX_ROUTE_M  # its shortcut would be skipped anyway
+        ),
         key=lambda item: item[1].travel_time_s,
     )
     pool = [(chosen, current)] + [(r, shortcut(r, t)) for r, t in others[: CANDIDATES - 1]]

@@ -17,11 +17,13 @@ from create_vc.planner import plan_mission
 from create_vc.planner.clearance import PathClearance
 from create_vc.planner.limits import arc_speed_limit, turn_duration_s
 from create_vc.planner.optimize import (
+    ControlPolygon,
     _Objective,
     _profile_time,
     _scipy_openblas,
     _single_threaded_blas,
     control_polygon,
+    fit_radii,
     same_homotopy,
     segments_of,
     with_end_turns,
@@ -140,3 +142,18 @@ def test_scipy_blas_runs_single_threaded_during_the_solve_and_is_restored_after(
         raise RuntimeError("inside")
     if lib is not None:
         assert int(lib.scipy_openblas_get_num_threads()) == before
+
+
+def test_fit_radii_shrinks_overlapping_tangents_until_they_fit() -> None:
+    # Two right-angle corners 1 m apart: with 0.8 m radii each tangent is 0.8 m, 1.6 m on a 1 m edge.
+    pts = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [4.0, 1.0]])
+    fitted = fit_radii(ControlPolygon(pts, np.array([0.0, 0.8, 0.8, 0.0])), 0.3)
+    assert fitted is not None
+    tangents = fitted.radii_m[1:3] * math.tan(math.pi / 4)  # r·tan(θ/2), θ = 90°
+    assert tangents.sum() <= 1.0 + 1e-12  # they fit on the 1 m edge
+    assert tangents.sum() > 0.99  # shrunk no more than needed
+    assert np.all(fitted.radii_m[1:3] >= 0.3)
+    assert fitted.radii_m[1] == pytest.approx(fitted.radii_m[2])  # both in proportion
+    # With a 0.5 m edge even r_min = 0.3 m overlaps (0.6 m of tangents): refused.
+    tight = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.5], [4.0, 0.5]])
+    assert fit_radii(ControlPolygon(tight, np.array([0.0, 0.8, 0.8, 0.0])), 0.3) is None
