@@ -119,7 +119,9 @@ MAX_CORNERS = 24
 MAX_ROUTE_M = 25.0
 MAX_SAMPLE_EVALS = 1_500_000
 #: Iterations of the solver per start (each one gradient, a few values).
-MAX_ITERATIONS = 15
+MAX_ITERATIONS = 12
+#: The solver stops when an iteration gains less travel time than this (s; SLSQP's ``ftol`` is absolute).
+SOLVER_FTOL_S = 1e-5
 #: The merged start (``merge_corner_runs``) is optimized only if its time is within this ratio of the
 #: polygon's own: far behind, it never won (paper missions, issue 19) and cost a third of the stage.
 MERGED_START_RATIO = 1.05
@@ -280,8 +282,9 @@ class _Clearance:
     def __call__(self, p: FloatArray) -> FloatArray:
         q = (p - self._lo) / self._h
         nx, ny = self._shape
-        fx = np.clip(q[:, 0], 0.0, nx - 1.000001)
-        fy = np.clip(q[:, 1], 0.0, ny - 1.000001)
+        # np.minimum/np.maximum rather than np.clip, whose Python wrapper costs more than the work here
+        fx = np.minimum(np.maximum(q[:, 0], 0.0), nx - 1.000001)
+        fy = np.minimum(np.maximum(q[:, 1], 0.0), ny - 1.000001)
         i, j = fx.astype(int), fy.astype(int)
         ax, ay = fx - i, fy - j
         g = self._grid
@@ -391,7 +394,7 @@ class _Objective:
         batch = x.shape[0]
         self.evaluations += batch
         pts, r = self._shapes(x)
-        e = np.diff(pts, axis=1)
+        e = pts[:, 1:] - pts[:, :-1]
         length = np.hypot(e[..., 0], e[..., 1])
         u = e / np.maximum(length, 1e-12)[..., None]
         cross = u[:, :-1, 0] * u[:, 1:, 1] - u[:, :-1, 1] * u[:, 1:, 0]
@@ -401,7 +404,7 @@ class _Objective:
         zero = np.zeros((batch, 1))
         t_all = np.concatenate((zero, tan, zero), axis=1)
         raw_line = length - t_all[:, :-1] - t_all[:, 1:]
-        overlap = np.sum(np.maximum(-raw_line, 0.0), axis=1)
+        overlap = np.maximum(-raw_line, 0.0).sum(axis=1)
         line_len = np.maximum(raw_line, 1e-4)
         a_line = pts[:, :-1] + t_all[:, :-1, None] * u
         arc_start = pts[:, 1:-1] - tan[..., None] * u[:, :-1]
@@ -411,7 +414,7 @@ class _Objective:
         arc_len = np.maximum(r * np.abs(theta), 1e-4)
         piece_len = np.empty((batch, self.n_pieces))
         piece_len[:, 0::2], piece_len[:, 1::2] = line_len, arc_len
-        s_start = np.concatenate((zero, np.cumsum(piece_len, axis=1)[:, :-1]), axis=1)
+        s_start = np.concatenate((zero, piece_len.cumsum(axis=1)[:, :-1]), axis=1)
         s = np.concatenate((zero, s_start[:, self.piece] + self.frac * piece_len[:, self.piece]), axis=1)
         n_s = self.piece.size
         xy = np.empty((batch, n_s, 2))
@@ -435,7 +438,7 @@ class _Objective:
         lim = np.minimum(self.safety.speed_limit(c_node, margin_s), self.robot.max_speed_mps)
         lim[:, 1 + arc] = np.minimum(lim[:, 1 + arc], self.arc_caps(rad))
         lim = np.maximum(lim, _V_FLOOR_MPS)
-        missing = np.sum(np.maximum(0.005 - clear, 0.0), axis=1)
+        missing = np.maximum(0.005 - clear, 0.0).sum(axis=1)
         total = _profile_time(s, lim, self.robot.accel_mps2, self.robot.decel_mps2)
         total += self._end_turns(u)
         return total + PENALTY_S_PER_M * (overlap + missing)
@@ -562,7 +565,7 @@ def _profile_time(s: FloatArray, lim: FloatArray, accel: float, decel: float) ->
     u_b = back + np.minimum.accumulate((u - back)[:, ::-1], axis=1)[:, ::-1]
     v = np.sqrt(np.maximum(np.minimum(u, u_b), 0.0))
     vsum = np.maximum(v[:, :-1] + v[:, 1:], 1e-9)
-    return np.sum(2.0 * np.diff(s, axis=1) / vsum, axis=1)
+    return (2.0 * (s[:, 1:] - s[:, :-1]) / vsum).sum(axis=1)
 
 
 def _unit(v: FloatArray) -> FloatArray:
@@ -655,7 +658,7 @@ def optimize_trajectory(
                     jac=obj.gradient,
                     method="SLSQP",
                     bounds=obj.bounds(),
-                    options={"maxiter": max_iter, "ftol": 1e-5},
+                    options={"maxiter": max_iter, "ftol": SOLVER_FTOL_S},
                 )
         except PlanningError:
             continue
