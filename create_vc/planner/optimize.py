@@ -2,10 +2,10 @@
 
 What: after route choice, the chosen trajectory's control polygon (its start, the corner of every
 fillet's two tangents, its goal) and its fillet radii are moved within the route's corridor by a
-bounded quasi-Newton search (scipy's L-BFGS-B) to minimize the travel time of the maximal profile under
-the same limits as the trajectory builder; the result is rebuilt as lines and arcs, profiled with the
-builder's own rules (trajectory.trajectory_from_segments), certified, and kept only when it stays in
-the route's homotopy class, certifies and is faster.
+bounded sequential quadratic programming search (scipy's SLSQP) to minimize the travel time of the
+maximal profile under the same limits as the trajectory builder; the result is rebuilt as lines and
+arcs, profiled with the builder's own rules (trajectory.trajectory_from_segments), certified, and kept
+only when it stays in the route's homotopy class, certifies and is faster.
 
 Why: the vc-method's routes follow Voronoi edges, the places of locally maximal clearance, and the
 planner's chords and start runs only shorten them. Manor and Rimon's follow-up ("The speed graph
@@ -43,11 +43,14 @@ profile on the arcs and lines sampled every ``STEP_M`` (fixed sample counts per 
 continuous in the variables), the limit curve from ``limits.braking_limit`` under the SafetyModel,
 arc samples capped by ``limits.arc_speed_limit(R)``, plus the turns in place at start and goal, plus
 penalties where tangents overlap or clearance vanishes. Gradients: forward differences, all of them
-in one batched evaluation. Two starts: the trajectory's own polygon, and the same with every run of
-corners turning the same way merged into one corner with a wide arc (``merge_corner_runs``): the
-Voronoi route's wiggles give many tight arcs, each capped by the outer wheel, that a local search
-from the first start cannot merge on its own. The clearance the objective reads is interpolated on a
-4 cm grid over the corridor (``_Clearance``).
+in one batched evaluation; the solver's line-search points get the value alone. Solver: SLSQP with
+box bounds (on the paper missions it went 0.3-1.3 % further than L-BFGS-B, which stopped early on
+this piecewise-smooth objective, in fewer evaluations), ``MAX_ITERATIONS`` per start. Two starts:
+the trajectory's own polygon, and the same with every run of corners turning the same way merged
+into one corner with a wide arc (``merge_corner_runs``): the Voronoi route's wiggles give many tight
+arcs, each capped by the outer wheel, that a local search from the first start cannot merge on its
+own; the second is skipped when it starts more than ``MERGED_START_RATIO`` behind. The clearance the
+objective reads is interpolated on a 4 cm grid over the corridor (``_Clearance``).
 
 Work cap: the objective costs about (route length / STEP_M) samples and each gradient one objective per
 variable, so a route with more than ``MAX_CORNERS`` corners or longer than ``MAX_ROUTE_M`` keeps its
@@ -57,10 +60,13 @@ trajectory unchanged (the large benchmark worlds), and the evaluations are cappe
 
 from __future__ import annotations
 
+import ctypes
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TypeVar
 
 import numpy as np
@@ -108,8 +114,17 @@ MAX_RADIUS_M = 3.0
 MAX_CORNER_RAD = 2.0
 #: Work caps: corners and route length beyond which the stage is skipped, samples evaluated in all.
 MAX_CORNERS = 24
-MAX_ROUTE_M = 60.0
+#: 25 m: the paper missions' routes are 6-21 m; on the 1,000-vertex benchmark worlds (30-35 m routes) the
+#: stage cost 1.2-3.3x exact's planning time for under 0.05 % of travel time (issue 19).
+MAX_ROUTE_M = 25.0
 MAX_SAMPLE_EVALS = 1_500_000
+#: Iterations of the solver per start (each one gradient, a few values).
+MAX_ITERATIONS = 12
+#: The solver stops when an iteration gains less travel time than this (s; SLSQP's ``ftol`` is absolute).
+SOLVER_FTOL_S = 1e-5
+#: The merged start (``merge_corner_runs``) is optimized only if its time is within this ratio of the
+#: polygon's own: far behind, it never won (paper missions, issue 19) and cost a third of the stage.
+MERGED_START_RATIO = 1.05
 #: Spacing of the clearance grid the objective interpolates (m).
 CLEARANCE_GRID_M = 0.04
 #: Nodes per side of a clearance-grid tile (one wall query per tile), used beyond this many walls.
@@ -239,7 +254,9 @@ class _Clearance:
         on_band = (distance_transform_edt(~cells) <= k).ravel()
         ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
         pts = np.column_stack((lo[0] + h * ix.ravel(), lo[1] + h * iy.ravel()))
-        near = tree.query(shapely.LineString(path).buffer(reach_m + 2 * h + r, quad_segs=2))
+        # The walls that can matter: those within reach of the grid's box (a box query, not the path's
+        # buffer, which took as long as the distances themselves).
+        near = tree.query(shapely.box(*(lo - r), *(hi + r)))
         dist = np.full(len(pts), r)
         if near.size <= _BRUTE_FORCE_WALLS:  # few walls: all of them at once, in chunks
             idx = np.flatnonzero(on_band)
@@ -265,8 +282,9 @@ class _Clearance:
     def __call__(self, p: FloatArray) -> FloatArray:
         q = (p - self._lo) / self._h
         nx, ny = self._shape
-        fx = np.clip(q[:, 0], 0.0, nx - 1.000001)
-        fy = np.clip(q[:, 1], 0.0, ny - 1.000001)
+        # np.minimum/np.maximum rather than np.clip, whose Python wrapper costs more than the work here
+        fx = np.minimum(np.maximum(q[:, 0], 0.0), nx - 1.000001)
+        fy = np.minimum(np.maximum(q[:, 1], 0.0), ny - 1.000001)
         i, j = fx.astype(int), fy.astype(int)
         ax, ay = fx - i, fy - j
         g = self._grid
@@ -331,6 +349,10 @@ class _Objective:
         self.frac = np.concatenate([np.arange(1, k + 1) / k for k in counts])
         self.is_arc = (self.piece % 2) == 1
         self.index = self.piece // 2  # the edge of a line sample, the interior corner of an arc sample
+        # Integer positions of the line and arc samples (integer indexing is faster than masks).
+        self.line_at, self.arc_at = np.flatnonzero(~self.is_arc), np.flatnonzero(self.is_arc)
+        self.line_edge, self.arc_corner = self.index[self.line_at], self.index[self.arc_at]
+        self.line_frac, self.arc_frac = self.frac[self.line_at], self.frac[self.arc_at]
         self._wheel = (wheel_base_m(self.robot), max_wheel_speed_mps(self.robot))
         self._spin = spin_limits(self.robot)
 
@@ -351,7 +373,10 @@ class _Objective:
 
     def _shapes(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         n = len(self.base.points)
-        pts = self.base.points[None, :, :] + (x[:, : self.n_shift] @ self.shift).reshape(-1, n, 2)
+        # einsum's own loop, not a BLAS product: a BLAS call wakes OpenBLAS's thread pool, whose spinning
+        # threads tripled the stage's CPU time (and slowed scipy's setulb beside it) on a shared machine.
+        shift = np.einsum("br,rk->bk", x[:, : self.n_shift], self.shift)
+        pts = self.base.points[None, :, :] + shift.reshape(-1, n, 2)
         radii = np.maximum(self.base.radii_m[None, 1:-1] + x[:, self.n_shift :], self.min_r)
         return pts, radii
 
@@ -369,7 +394,7 @@ class _Objective:
         batch = x.shape[0]
         self.evaluations += batch
         pts, r = self._shapes(x)
-        e = np.diff(pts, axis=1)
+        e = pts[:, 1:] - pts[:, :-1]
         length = np.hypot(e[..., 0], e[..., 1])
         u = e / np.maximum(length, 1e-12)[..., None]
         cross = u[:, :-1, 0] * u[:, 1:, 1] - u[:, :-1, 1] * u[:, 1:, 0]
@@ -379,7 +404,7 @@ class _Objective:
         zero = np.zeros((batch, 1))
         t_all = np.concatenate((zero, tan, zero), axis=1)
         raw_line = length - t_all[:, :-1] - t_all[:, 1:]
-        overlap = np.sum(np.maximum(-raw_line, 0.0), axis=1)
+        overlap = np.maximum(-raw_line, 0.0).sum(axis=1)
         line_len = np.maximum(raw_line, 1e-4)
         a_line = pts[:, :-1] + t_all[:, :-1, None] * u
         arc_start = pts[:, 1:-1] - tan[..., None] * u[:, :-1]
@@ -389,14 +414,14 @@ class _Objective:
         arc_len = np.maximum(r * np.abs(theta), 1e-4)
         piece_len = np.empty((batch, self.n_pieces))
         piece_len[:, 0::2], piece_len[:, 1::2] = line_len, arc_len
-        s_start = np.concatenate((zero, np.cumsum(piece_len, axis=1)[:, :-1]), axis=1)
+        s_start = np.concatenate((zero, piece_len.cumsum(axis=1)[:, :-1]), axis=1)
         s = np.concatenate((zero, s_start[:, self.piece] + self.frac * piece_len[:, self.piece]), axis=1)
         n_s = self.piece.size
         xy = np.empty((batch, n_s, 2))
-        ln, arc = ~self.is_arc, self.is_arc
-        e_idx, c_idx = self.index[ln], self.index[arc]
-        xy[:, ln] = a_line[:, e_idx] + (self.frac[ln] * line_len[:, e_idx])[..., None] * u[:, e_idx]
-        ang = phi0[:, c_idx] + self.frac[arc] * theta[:, c_idx]
+        ln, arc = self.line_at, self.arc_at
+        e_idx, c_idx = self.line_edge, self.arc_corner
+        xy[:, ln] = a_line[:, e_idx] + (self.line_frac * line_len[:, e_idx])[..., None] * u[:, e_idx]
+        ang = phi0[:, c_idx] + self.arc_frac * theta[:, c_idx]
         rad = r[:, c_idx]
         xy[:, arc, 0] = center[:, c_idx, 0] + rad * np.cos(ang)
         xy[:, arc, 1] = center[:, c_idx, 1] + rad * np.sin(ang)
@@ -411,12 +436,20 @@ class _Objective:
         )
         margin_s = np.concatenate((s[:, 1:], s[:, -1:]), axis=1)  # limits.node_margin_s per row
         lim = np.minimum(self.safety.speed_limit(c_node, margin_s), self.robot.max_speed_mps)
-        lim[:, 1:][:, arc] = np.minimum(lim[:, 1:][:, arc], self.arc_caps(rad))
+        lim[:, 1 + arc] = np.minimum(lim[:, 1 + arc], self.arc_caps(rad))
         lim = np.maximum(lim, _V_FLOOR_MPS)
-        missing = np.sum(np.maximum(0.005 - clear, 0.0), axis=1)
+        missing = np.maximum(0.005 - clear, 0.0).sum(axis=1)
         total = _profile_time(s, lim, self.robot.accel_mps2, self.robot.decel_mps2)
         total += self._end_turns(u)
         return total + PENALTY_S_PER_M * (overlap + missing)
+
+    def value(self, x: FloatArray) -> float:
+        """The objective at ``x`` alone (the solver's line search needs no gradient)."""
+        return float(self.times(np.asarray(x, dtype=float)[None, :])[0])
+
+    def gradient(self, x: FloatArray) -> FloatArray:
+        """The forward-difference gradient at ``x``, from one batched evaluation."""
+        return self.value_and_grad(np.asarray(x, dtype=float))[1]
 
     def value_and_grad(self, x: FloatArray) -> tuple[float, FloatArray]:
         """The objective at ``x`` and its forward-difference gradient, from one batched evaluation."""
@@ -442,6 +475,54 @@ class _Objective:
         return extra
 
 
+@contextmanager
+def _single_threaded_blas() -> Iterator[None]:
+    """scipy's own OpenBLAS limited to one thread meanwhile, then restored.
+
+    Why: scipy's SLSQP and L-BFGS-B call small BLAS/LAPACK kernels that OpenBLAS runs on its thread
+    pool; on a 2-core machine that took 2 ms a solver step, 120-140 ms of CPU per plan on
+    paper_experiment (cProfile, issue 19), more than the whole ``exact`` plan. With one thread it is a
+    few µs. The library is the one
+    scipy's wheels bundle (scipy.libs/ or scipy/.dylibs/); where it is not found (another BLAS) nothing
+    changes but the speed. No dependency: threadpoolctl does the same, more generally.
+    """
+    lib = _scipy_openblas()
+    if lib is None:
+        yield
+        return
+    before = int(lib.scipy_openblas_get_num_threads())
+    lib.scipy_openblas_set_num_threads(1)
+    try:
+        yield
+    finally:
+        lib.scipy_openblas_set_num_threads(before)
+
+
+_OPENBLAS: list[ctypes.CDLL | None] = []
+
+
+def _scipy_openblas() -> ctypes.CDLL | None:
+    """scipy's bundled OpenBLAS (already loaded by scipy.optimize), or None; looked up once."""
+    if not _OPENBLAS:
+        import scipy
+
+        root = Path(scipy.__file__).resolve().parent
+        found: ctypes.CDLL | None = None
+        for path in sorted(
+            [*root.parent.glob("scipy.libs/*scipy_openblas*"), *root.glob(".dylibs/*scipy_openblas*")]
+        ):
+            try:
+                lib = ctypes.CDLL(str(path))
+                lib.scipy_openblas_get_num_threads.restype = ctypes.c_int
+                lib.scipy_openblas_set_num_threads.argtypes = [ctypes.c_int]
+            except (OSError, AttributeError):
+                continue
+            found = lib
+            break
+        _OPENBLAS.append(found)
+    return _OPENBLAS[0]
+
+
 def _resample(path: FloatArray, step_m: float) -> FloatArray:
     """The polyline ``path`` with points at most ``step_m`` apart."""
     seg = np.hypot(*np.diff(path, axis=0).T)
@@ -452,7 +533,13 @@ def _resample(path: FloatArray, step_m: float) -> FloatArray:
 
 
 def _nearest_distance(p: FloatArray, walls: FloatArray) -> FloatArray:
-    """Distance (N,) from points p (N, 2) to the nearest of the segments ``walls`` (S, 2, 2)."""
+    """Distance (N,) from points p (N, 2) to the nearest of the segments ``walls`` (S, 2, 2).
+
+    In float32 about the points' first one (half the time of float64; errs by µm over a 100 m world,
+    far below the grid's own interpolation error)."""
+    origin = p[0]
+    p = (p - origin).astype(np.float32)
+    walls = (walls - origin).astype(np.float32)
     a, d = walls[:, 0, :], walls[:, 1, :] - walls[:, 0, :]
     dd = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
     dd = np.where(dd > 0.0, dd, 1.0)
@@ -460,7 +547,7 @@ def _nearest_distance(p: FloatArray, walls: FloatArray) -> FloatArray:
     wy = p[:, 1, None] - a[None, :, 1]
     t = np.clip((wx * d[:, 0] + wy * d[:, 1]) / dd, 0.0, 1.0)
     ex, ey = wx - t * d[:, 0], wy - t * d[:, 1]
-    return np.asarray(np.sqrt(np.min(ex * ex + ey * ey, axis=1)), dtype=float)
+    return np.sqrt(np.min(ex * ex + ey * ey, axis=1)).astype(float)
 
 
 def _wrap(a: FloatArray) -> FloatArray:
@@ -478,7 +565,7 @@ def _profile_time(s: FloatArray, lim: FloatArray, accel: float, decel: float) ->
     u_b = back + np.minimum.accumulate((u - back)[:, ::-1], axis=1)[:, ::-1]
     v = np.sqrt(np.maximum(np.minimum(u, u_b), 0.0))
     vsum = np.maximum(v[:, :-1] + v[:, 1:], 1e-9)
-    return np.sum(2.0 * np.diff(s, axis=1) / vsum, axis=1)
+    return (2.0 * (s[:, 1:] - s[:, :-1]) / vsum).sum(axis=1)
 
 
 def _unit(v: FloatArray) -> FloatArray:
@@ -559,17 +646,20 @@ def optimize_trajectory(
         f0 = float(obj.times(x0[None, :])[0])
         if k == 0:
             base_time = f0
-        per_call = max(1, obj.samples) * (len(x0) + 1)  # samples of one value-and-gradient call
-        max_calls = max(3, max_sample_evals // (len(starts) * per_call))
+        elif f0 > MERGED_START_RATIO * base_time:
+            continue  # the merged shape starts far behind: it has not won from there on any mission
+        per_call = max(1, obj.samples) * (len(x0) + 1)  # samples of one gradient call
+        max_iter = max(3, min(MAX_ITERATIONS, max_sample_evals // (len(starts) * per_call)))
         try:
-            res = minimize(
-                obj.value_and_grad,
-                x0,
-                jac=True,
-                method="L-BFGS-B",
-                bounds=obj.bounds(),
-                options={"maxfun": max_calls, "maxiter": max_calls, "ftol": 1e-5},
-            )
+            with _single_threaded_blas():
+                res = minimize(
+                    obj.value,
+                    x0,
+                    jac=obj.gradient,
+                    method="SLSQP",
+                    bounds=obj.bounds(),
+                    options={"maxiter": max_iter, "ftol": SOLVER_FTOL_S},
+                )
         except PlanningError:
             continue
         finally:
@@ -601,8 +691,10 @@ def _realize(
 ) -> Trajectory | str:
     """The proposal profiled by the builder's rules, if faster than ``tr``, in its homotopy class and
     certified; else why not."""
-    if float(np.min(_fillets(best.points, best.radii_m)["line_len"])) < -1e-9:
+    fitted = fit_radii(best, fillet_min_radius(mission.robot))
+    if fitted is None:
         return "tangents overlap"
+    best = fitted
     segs = with_end_turns(segments_of(best), mission)
     try:
         new = trajectory_from_segments(segs, fast, mission.robot, safety=safety)
@@ -616,6 +708,29 @@ def _realize(
     if not certify(new, ws, mission.robot, fast=fast, safety=safety).ok:
         return "not certified"
     return new
+
+
+def fit_radii(poly: ControlPolygon, min_radius_m: float) -> ControlPolygon | None:
+    """``poly`` with the radii of the corners beside any edge whose two tangents overlap shrunk (both in
+    proportion, never below ``min_radius_m``) until they fit, or None if even that overlaps. The
+    solver's penalty keeps overlaps small but not always zero (hall worlds, issue 19); shrinking a
+    radius only shortens tangents, so it creates no new overlap."""
+    radii = poly.radii_m.copy()
+    for _ in range(4):
+        f = _fillets(poly.points, radii)
+        tan = np.concatenate(([0.0], f["tan"], [0.0]))
+        need = tan[:-1] + tan[1:]  # tangent length used on each edge
+        over = np.flatnonzero(f["length"] < need * (1.0 + 1e-9))
+        over = over[need[over] > 0.0]
+        if over.size == 0:
+            return ControlPolygon(poly.points, radii)
+        for k in over:
+            scale = 0.999 * f["length"][k] / need[k]
+            for v in (k, k + 1):  # the edge's two vertices; the ends (0, n-1) have no arc
+                if 0 < v < len(radii) - 1:
+                    radii[v] = max(min_radius_m, radii[v] * scale)
+    f = _fillets(poly.points, radii)
+    return ControlPolygon(poly.points, radii) if float(np.min(f["line_len"])) >= 0.0 else None
 
 
 def merge_corner_runs(poly: ControlPolygon, min_radius_m: float) -> ControlPolygon | None:
@@ -698,7 +813,13 @@ def speedgraph_choice(
     best_route, best = chosen, current
     plain_best = min((t.travel_time_s for _, t in realized), default=current.travel_time_s)
     others = sorted(
-        ((r, t) for r, t in realized if r is not chosen and t.travel_time_s <= CANDIDATE_RATIO * plain_best),
+        (
+            (r, t)
+            for r, t in realized
+            if r is not chosen
+            and t.travel_time_s <= CANDIDATE_RATIO * plain_best
+            and t.length_m <= CANDIDATE_RATIO * MAX_ROUTE_M  # its shortcut would be skipped anyway
+        ),
         key=lambda item: item[1].travel_time_s,
     )
     pool = [(chosen, current)] + [(r, shortcut(r, t)) for r, t in others[: CANDIDATES - 1]]
