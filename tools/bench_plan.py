@@ -15,7 +15,14 @@ world: shapely's union of the obstacles and the free space's rings, pyvoronoi's 
 those segments, and reading its edges, vertices and cells into Python (``voronoi_floor``). Planning
 time is the best of ``--repeat`` runs of ``plan_mission`` (wall and CPU time, after one warm-up);
 the exponent is the least-squares slope of log(time) against log(vertices). ``--cli`` also times
-``create-vc plan MISSION --out PLAN.json`` end to end as a subprocess on the largest worlds.
+``create-vc plan MISSION --out PLAN.json --robot ROBOT.yaml`` end to end as a subprocess on the
+largest worlds.
+
+The random worlds are planned under the robot's safety model with a localization margin of zero
+(``BENCH_PROFILE``: a calibrated robot with perfect localization, passed to the command line as
+``--robot``): under the uncalibrated default margin m(s) = 1 cm + 1 % of s, routes of 70 m or more
+through 0.5 m gaps have no room at all (issue 13), and the benchmark times planning, not refusals.
+paper_experiment.yaml is planned as ``create-vc plan`` plans it (the default model).
 
 Goals (issue 17): plan ≤ 2× the floor at 10,000 vertices on both kinds of world, ``create-vc plan``
 end to end ≤ 2.5× the floor, paper_experiment ≤ 50 ms, growth exponent ≤ 1.1.
@@ -39,12 +46,23 @@ import numpy as np
 
 from create_vc.mission import Mission, Pose, Robot, World, load_mission, mission_to_dict
 from create_vc.planner import plan_mission
+from create_vc.robot_profile import RobotProfile, profile_to_dict, safety_model
+from create_vc.safety import SafetyModel
 
 ROBOT = Robot(
     model="create2", radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.1, decel_mps2=0.1, min_turn_radius_m=0.3
 )
 CELL_M = 1.2
 ROOT = Path(__file__).resolve().parent.parent
+#: A calibrated Create 2 with nominal wheels and perfect localization (zero margin): see the docstring.
+BENCH_PROFILE = RobotProfile(model="create2", date="2026-12-17T00:00:00Z", wheel_scale_left=1.0,
+                             wheel_scale_right=1.0, wheel_base_m=0.235, margin_base_m=0.0,
+                             margin_per_m=0.0)
+
+
+def bench_safety(mission: Mission) -> SafetyModel:
+    """The model the random worlds are planned under: the robot's, with BENCH_PROFILE's zero margin."""
+    return safety_model(mission.robot, BENCH_PROFILE)
 
 # The hall: lanes, fences of quadrilaterals, doors.
 HALL_LANES = 10
@@ -175,13 +193,15 @@ def best_of(fn: Callable[[], object], repeat: int) -> tuple[float, float, object
     return best, cpu, out
 
 
-def time_plan(mission: Mission, repeat: int, cost: str = "exact") -> tuple[float, float, object]:
+def time_plan(mission: Mission, repeat: int, cost: str = "exact", safety: SafetyModel | None = None
+              ) -> tuple[float, float, object]:
     """Best wall and CPU time of ``plan_mission`` over ``repeat`` runs after a warm-up, and its plan."""
-    return best_of(lambda: plan_mission(mission, cost), repeat)
+    return best_of(lambda: plan_mission(mission, cost, safety=safety), repeat)
 
 
 def time_cli(mission: Mission, repeat: int) -> tuple[float, float]:
-    """Best wall time and its child CPU time of ``create-vc plan MISSION --out PLAN.json`` (a subprocess)."""
+    """Best wall time and its child CPU time of ``create-vc plan MISSION --out PLAN.json --robot ROBOT.yaml``
+    (a subprocess; the profile is BENCH_PROFILE, so it plans what ``time_plan`` does)."""
     import os
 
     import yaml
@@ -192,10 +212,13 @@ def time_cli(mission: Mission, repeat: int) -> tuple[float, float]:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "mission.yaml"
         path.write_text(yaml.safe_dump(mission_to_dict(mission)))
+        robot = Path(tmp) / "robot.yaml"
+        robot.write_text(yaml.safe_dump(profile_to_dict(BENCH_PROFILE)))
         for _ in range(repeat):
             before = os.times()
             t0 = time.perf_counter()
-            subprocess.run([*cmd, "plan", str(path), "--out", str(Path(tmp) / "plan.json")], check=True,
+            subprocess.run([*cmd, "plan", str(path), "--out", str(Path(tmp) / "plan.json"),
+                            "--robot", str(robot)], check=True,
                            stdout=subprocess.DEVNULL)
             elapsed = time.perf_counter() - t0
             after = os.times()
@@ -227,10 +250,10 @@ def main(argv: list[str] | None = None) -> int:
         import pstats
 
         mission = WORLDS[args.kinds[0]](args.profile, args.seed)
-        plan_mission(mission)
+        plan_mission(mission, args.cost, safety=bench_safety(mission))
         prof = cProfile.Profile()
         prof.enable()
-        plan_mission(mission)
+        plan_mission(mission, args.cost, safety=bench_safety(mission))
         prof.disable()
         pstats.Stats(prof).sort_stats("cumulative").print_stats(45)
         return 0
@@ -256,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
         for n in args.sizes:
             mission = WORLDS[kind](n, args.seed)
             floor, floor_cpu = best_floor(mission, args.repeat + 1)
-            t, cpu, plan = time_plan(mission, args.repeat, args.cost)
+            t, cpu, plan = time_plan(mission, args.repeat, args.cost, bench_safety(mission))
             tr = plan.trajectory  # type: ignore[attr-defined]
             nv = sum(len(o) for o in mission.world.obstacles)
             ms = {k: 1e3 * v for k, v in plan.timings_s.items()}  # type: ignore[attr-defined]
