@@ -631,14 +631,35 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
 
     pred_s, pred_t = pred_from_s.tolist(), pred_from_t.tolist()  # Python lists: fast pointer chasing
 
-    def tree_path(p: list[int], node: int, root: int) -> list[int] | None:
-        out = [node]
-        while node != root:
-            node = p[node]
-            if node < 0:
-                return None
-            out.append(node)
-        return out
+    def tree_paths(a: int, b: int) -> tuple[list[int], list[int]] | None:
+        """The start tree's path a → s and the goal tree's path b → t, or None when either is missing
+        or the two share a node (the route would not be simple).
+
+        Both are walked a step at a time, alternately, and the walk stops at the first node they share:
+        a via edge off the fastest route (into a side branch) gives paths that meet a few steps from a
+        and b, so rejecting it costs those few steps, not two whole tree paths (issue 17: 4,650 full
+        walks of ~300 nodes were 0.4 s on the 10,000-vertex hall). Same decisions as walking both
+        paths and comparing len(set(nodes)) with len(nodes).
+        """
+        out_a, out_b = [a], [b]
+        on_a, on_b = {a}, {b}
+        if a == b:
+            return None
+        x, y = a, b
+        while x != s or y != t:
+            if x != s:
+                x = pred_s[x]
+                if x < 0 or x in on_b:
+                    return None
+                out_a.append(x)
+                on_a.add(x)
+            if y != t:
+                y = pred_t[y]
+                if y < 0 or y in on_a:
+                    return None
+                out_b.append(y)
+                on_b.add(y)
+        return out_a, out_b
 
     routes: list[Route] = []
     # A route is known by its node sequence and, when its via edge is not the cheapest of its parallel
@@ -669,14 +690,12 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
             tree_edge = pair_edge[(a, b) if a < b else (b, a)]
             if ((nodes_t,) if via_edge == tree_edge else (nodes_t, via, via_edge)) in seen:
                 continue
-        to_a = tree_path(pred_s, a, s)
-        from_b = tree_path(pred_t, b, t)
-        if to_a is None or from_b is None:
-            continue
+        paths = tree_paths(a, b)
+        if paths is None:
+            continue  # no path, or the two tree paths meet: not a simple route
+        to_a, from_b = paths
         to_a.reverse()
         nodes = to_a + from_b
-        if len(set(nodes)) != len(nodes):
-            continue  # the two tree paths meet: not a simple route
         via = len(to_a) - 1  # the position of the via edge (a, b) in the node list
         via_edge = idx_list[j]
         tree_edge = pair_edge[(a, b) if a < b else (b, a)]
