@@ -28,7 +28,6 @@ from create_vc.planner.certify import Certificate, certify
 from create_vc.planner.clearance import PathClearance
 from create_vc.planner.field import ClearanceField
 from create_vc.planner.limits import CLEARANCE_SLACK_M
-from create_vc.planner.optimize import speedgraph_choice
 from create_vc.planner.roadmap import Roadmap, build_roadmap, paused_gc
 from create_vc.planner.shortcut import shorten_polyline
 from create_vc.planner.trajectory import Trajectory, build_trajectory, estimate_travel_time
@@ -300,6 +299,10 @@ def _plan_mission(mission: Mission, cost: str, k: int | None, safety: SafetyMode
                 if shortest.travel_time_s < tr.travel_time_s:
                     chosen, tr, unshortened = routes.shortest, shortest, realized[routes.shortest.edges]
     if cost == "speedgraph":  # issue 19: the shape optimization; its results are certified and faster
+        # Imported here: optimize imports scipy.optimize and scipy.ndimage (0.8 s CPU at CLI start,
+        # issue 17), which exact and paper plans never use.
+        from create_vc.planner.optimize import speedgraph_choice
+
         chosen, tr = speedgraph_choice(
             chosen,
             tr,
