@@ -254,57 +254,122 @@ class _RawEdge:
     loop: bool = False  # a closed ring of degree-2 vertices: a and b are an arbitrary anchor
 
 
-def _merge_chains(raw: list[_RawEdge], height: dict[int, float]) -> list[_RawEdge]:
+@dataclass(frozen=True)
+class _RawEdges:
+    """Boost's kept primary edges, before chains are merged: edge i runs from vertex a[i] to b[i], and
+    its polyline is rows start[i] … start[i] + count[i] − 1 of ``points`` (x, y and the distance to the
+    walls, translated). Arrays, not one object per edge: there are 25,000 of them at 10,000 vertices."""
+
+    a: NDArray[np.intp]
+    b: NDArray[np.intp]
+    points: FloatArray  # (P, 3)
+    start: NDArray[np.intp]
+    count: NDArray[np.intp]
+    parabolic: NDArray[np.bool_]
+
+    def select(self, mask: NDArray[np.bool_]) -> _RawEdges:
+        return _RawEdges(self.a[mask], self.b[mask], self.points, self.start[mask], self.count[mask],
+                         self.parabolic[mask])
+
+
+def _merge_chains(raw: _RawEdges) -> list[_RawEdge]:
     """Merge chains through degree-2 vertices into single edges between the remaining vertices.
 
     A loop made only of degree-2 vertices (a ring around an obstacle) is anchored at its vertex of
-    largest ``height`` (distance to the walls) and comes out as a loop edge from that vertex to itself.
+    largest height (distance to the walls: of a vertex, the value at the end of the last edge ending
+    there, else at the start of the last edge starting there) and comes out as a loop edge from that
+    vertex to itself. The walks run over plain Python lists; each merged polyline is then one slice of
+    a single gather of the raw rows (each piece reversed where walked backwards, its first row dropped
+    after the first piece), the same values as concatenating the pieces one chain at a time.
     """
-    degree: dict[int, int] = {}
-    incident: dict[int, list[int]] = {}
-    for i, e in enumerate(raw):
-        for v in (e.a, e.b):
-            degree[v] = degree.get(v, 0) + 1
-            incident.setdefault(v, []).append(i)
-    keep = {v for v, d in degree.items() if d != 2}
-    used = [False] * len(raw)
-    merged: list[_RawEdge] = []
+    n = len(raw.a)
+    a, b = raw.a.tolist(), raw.b.tolist()
+    ends = np.column_stack((raw.a, raw.b)).ravel()  # a0, b0, a1, b1, …: incident lists in edge order
+    degree = np.bincount(ends) if n else np.zeros(0, dtype=np.intp)
+    order = np.argsort(ends, kind="stable")
+    edge_of = (order // 2).tolist()
+    sorted_ends = ends[order]
+    cuts = np.flatnonzero(sorted_ends[1:] != sorted_ends[:-1]) + 1
+    bounds = np.concatenate(([0], cuts, [ends.size])).tolist()
+    incident: dict[int, list[int]] = {
+        v: edge_of[bounds[k] : bounds[k + 1]] for k, v in enumerate(sorted_ends[np.array(bounds[:-1],
+                                                                                      dtype=np.intp)].tolist())
+    } if n else {}
+    is_keep = ((degree > 0) & (degree != 2)).tolist()
+    used = [False] * n
+    chains: list[tuple[int, int, list[int], bool]] = []  # (start, end, pieces, loop); piece ~j: j reversed
 
-    def walk(start: int, first: int) -> _RawEdge:
-        pieces: list[FloatArray] = []
-        parabolic = False
+    def walk(start: int, first: int, loop: bool) -> None:
+        pieces: list[int] = []
         v, ei = start, first
         while True:
             used[ei] = True
-            e = raw[ei]
-            pts = e.points if e.a == v else e.points[::-1]
-            pieces.append(pts if not pieces else pts[1:])
-            parabolic = parabolic or e.parabolic
-            v = e.b if e.a == v else e.a
-            nxt = [j for j in incident[v] if not used[j]]
-            if v in keep or not nxt:
-                return _RawEdge(start, v, np.concatenate(pieces), parabolic)
-            ei = nxt[0]
+            forward = a[ei] == v
+            pieces.append(ei if forward else ~ei)
+            v = b[ei] if forward else a[ei]
+            if is_keep[v]:
+                break
+            x, y = incident[v]  # a vertex not kept has degree 2: go on along its first unused edge
+            if not used[x]:
+                ei = x
+            elif not used[y]:
+                ei = y
+            else:
+                break
+        chains.append((start, v, pieces, loop))
 
-    for v in sorted(keep):
+    for v in np.flatnonzero(np.asarray(is_keep, dtype=bool)).tolist():
         for ei in incident[v]:
             if not used[ei]:
-                merged.append(walk(v, ei))
-    while not all(used):
-        first = used.index(False)
-        start = raw[first].a
-        loop, v, j, visited = [start], start, first, {first}
+                walk(v, ei, False)
+    height: dict[int, float] | None = None
+    while True:
+        try:
+            first = used.index(False)
+        except ValueError:
+            break
+        if height is None:
+            first_d = raw.points[raw.start, 2].tolist()
+            last_d = raw.points[raw.start + raw.count - 1, 2].tolist()
+            height = dict(zip(a, first_d, strict=True))
+            height.update(zip(b, last_d, strict=True))
+        start = a[first]
+        ring, v, j, visited = [start], start, first, {first}
         while True:
-            v = raw[j].b if raw[j].a == v else raw[j].a
+            v = b[j] if a[j] == v else a[j]
             if v == start:
                 break
-            loop.append(v)
+            ring.append(v)
             j = next(k for k in incident[v] if k not in visited)
             visited.add(j)
-        anchor = max(loop, key=lambda u: height[u])
-        keep.add(anchor)
-        ring = walk(anchor, next(k for k in incident[anchor] if not used[k]))
-        merged.append(_RawEdge(ring.a, ring.b, ring.points, ring.parabolic, loop=True))
+        hv = height
+        anchor = max(ring, key=lambda u: hv[u])
+        is_keep[anchor] = True
+        walk(anchor, next(k for k in incident[anchor] if not used[k]), True)
+    if not chains:
+        return []
+    # One gather for all chains: piece rows forward (start + skip + i) or backward (end − 1 − skip − i).
+    codes = np.array([c for chain in chains for c in chain[2]], dtype=np.intp)
+    per_chain = np.array([len(chain[2]) for chain in chains], dtype=np.intp)
+    backward = codes < 0
+    edge = np.where(backward, ~codes, codes)
+    skip = np.ones(codes.size, dtype=np.intp)
+    chain_first_piece = np.concatenate(([0], np.cumsum(per_chain)[:-1]))
+    skip[chain_first_piece] = 0
+    rows_per_piece = raw.count[edge] - skip
+    piece_first_row = np.concatenate(([0], np.cumsum(rows_per_piece)[:-1]))
+    local = np.arange(int(rows_per_piece.sum())) - np.repeat(piece_first_row, rows_per_piece)
+    p_start = np.repeat(raw.start[edge] + skip, rows_per_piece)
+    p_last = np.repeat(raw.start[edge] + raw.count[edge] - 1 - skip, rows_per_piece)
+    rows = np.where(np.repeat(backward, rows_per_piece), p_last - local, p_start + local)
+    gathered = raw.points[rows]
+    chain_rows = np.add.reduceat(rows_per_piece, chain_first_piece).tolist()
+    chain_parabolic = np.logical_or.reduceat(raw.parabolic[edge], chain_first_piece).tolist()
+    merged: list[_RawEdge] = []
+    r0 = 0
+    for (u, v, _, loop), nr, par in zip(chains, chain_rows, chain_parabolic, strict=True):
+        merged.append(_RawEdge(u, v, gathered[r0 : r0 + nr], par, loop))
+        r0 += nr
     return merged
 
 
@@ -364,16 +429,17 @@ def _may_peak(edges: list[_RawEdge]) -> NDArray[np.bool_]:
     return first_rise < last_fall
 
 
-def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], prominence: float
-                     ) -> list[_RawEdge]:
+def _split_at_maxima(edges: list[_RawEdge], next_id: int, prominence: float
+                     ) -> tuple[list[_RawEdge], dict[int, FloatArray]]:
     """Split edges at interior local maxima of their distance profile, so each edge has one saddle.
 
     A maximum must have a topographic prominence of ``prominence`` (see _peaks; on a plateau, its
     middle point is taken). A ring (``loop``) is cut at all its maxima, found on the ring re-started at
     its clearance minimum; an edge from a node back to itself with a single maximum is also cut half
-    way round, so that every edge joins two distinct nodes.
+    way round, so that every edge joins two distinct nodes. New nodes are numbered from ``next_id`` on;
+    returns the edges and the new nodes' positions.
     """
-    next_id = max(vertex_xy, default=-1) + 1
+    vertex_xy: dict[int, FloatArray] = {}
     out: list[_RawEdge] = []
 
     def new_node(p: FloatArray) -> int:
@@ -412,7 +478,7 @@ def _split_at_maxima(edges: list[_RawEdge], vertex_xy: dict[int, FloatArray], pr
         if e.a == e.b and not peaks:
             peaks = [_halfway(e.points)]
         cut(e.points, e.a, e.b, peaks, e.parabolic)
-    return out
+    return out, vertex_xy
 
 
 def _point_segment_distances(pts: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -502,7 +568,7 @@ def _parabola_pieces(focus: FloatArray, sa: FloatArray, sb: FloatArray, p0: Floa
 
 
 def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArray, workspace: Workspace,
-                   origin: FloatArray, factor: int, max_chord: float, sagitta: float) -> list[_RawEdge]:
+                   origin: FloatArray, factor: int, max_chord: float, sagitta: float) -> _RawEdges:
     """The finite primary GVD edges in the free space that keep off the walls, discretised, as raw edges.
 
     Everything is decided on arrays before any edge is discretised: the Boost output is read once,
@@ -606,25 +672,33 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
     pts_all = pts_all[keep_pt]
     sites = ca[lin][owner]
     dist_all = _point_segment_distances(pts_all, site_a[sites], site_b[sites])
-    bounds = np.concatenate(([0], np.cumsum(np.bincount(owner, minlength=lin.size))))
-    with_d = np.column_stack((pts_all, dist_all))
-    linear_pts = {int(k): with_d[bounds[j] : bounds[j + 1]] for j, k in enumerate(lin)}
+    lin_rows = np.bincount(owner, minlength=lin.size)
 
     arcs = np.flatnonzero(keep & curved)
     arc_pts, arc_counts = _parabola_pieces(fa[arcs], sa[arcs], sb[arcs], p0[arcs], p1[arcs], max_chord,
                                            sagitta)
     arc_owner = np.repeat(np.arange(arcs.size), arc_counts)
     arc_d = _point_segment_distances(arc_pts, site_a[ca[arcs]][arc_owner], site_b[ca[arcs]][arc_owner])
-    arc_with_d = np.column_stack((arc_pts, arc_d))
-    arc_bounds = np.concatenate(([0], np.cumsum(arc_counts)))
-    arc_of = {int(k): arc_with_d[arc_bounds[j] : arc_bounds[j + 1]] for j, k in enumerate(arcs)}
+
+    # All polylines in one array: the linear edges' rows, then the arcs'; each edge's first row and count.
+    points = np.concatenate((np.column_stack((pts_all, dist_all)), np.column_stack((arc_pts, arc_d))))
+    first_row = np.zeros(cand.size, dtype=np.intp)
+    rows = np.zeros(cand.size, dtype=np.intp)
+    first_row[lin] = np.concatenate(([0], np.cumsum(lin_rows)[:-1]))
+    rows[lin] = lin_rows
+    first_row[arcs] = len(pts_all) + np.concatenate(([0], np.cumsum(arc_counts)[:-1]))
+    rows[arcs] = arc_counts
 
     kept = np.flatnonzero(keep)
-    root_a = [find(v) for v in e_start[cand[kept]].tolist()]
-    root_b = [find(v) for v in e_end[cand[kept]].tolist()]
-    lin_set = linear_pts | arc_of
-    return [_RawEdge(a, b, lin_set[k], k not in linear_pts)
-            for a, b, k in zip(root_a, root_b, kept.tolist(), strict=True)]
+    # Union-find roots for all vertices at once: the parents above, followed to their fixed point.
+    roots = np.array(parent, dtype=np.intp)
+    while True:
+        up = roots[roots]
+        if np.array_equal(up, roots):
+            break
+        roots = up
+    return _RawEdges(roots[e_start[cand[kept]]], roots[e_end[cand[kept]]], points, first_row[kept],
+                     rows[kept], curved[kept])
 
 
 def build_roadmap(workspace: Workspace, max_chord_m: float = 0.02, sagitta_m: float = 0.00025) -> Roadmap:
@@ -649,18 +723,17 @@ def _build_roadmap(workspace: Workspace, max_chord_m: float, sagitta_m: float) -
     vertices = np.fromiter(itertools.chain.from_iterable(map(operator.attrgetter("X", "Y"), boost_vertices)),
                            float, 2 * len(boost_vertices)).reshape(-1, 2)
     raw = _primary_edges(pv, vertices, segments / factor, workspace, origin, factor, max_chord_m, sagitta_m)
-    raw = [r for r in raw if r.a != r.b or len(r.points) > 2]
-    vertex_xy = {v: vertices[v] for r in raw for v in (r.a, r.b)}
-    # A vertex's distance to the walls is its distance to the sites of its edges (equal at a vertex).
-    height = {r.a: float(r.points[0, 2]) for r in raw}
-    height.update({r.b: float(r.points[-1, 2]) for r in raw})
-    merged = _merge_chains(raw, height)
+    raw = raw.select((raw.a != raw.b) | (raw.count > 2))
+    merged = _merge_chains(raw)
     if not merged:
         return _lone_node(workspace, vertices, origin, factor)
-    merged = _split_at_maxima(merged, vertex_xy, _PEAK_PROMINENCE_M)
+    first_new = int(max(raw.a.max(), raw.b.max())) + 1
+    merged, new_xy = _split_at_maxima(merged, first_new, _PEAK_PROMINENCE_M)
     kept = sorted({v for m in merged for v in (m.a, m.b)})
     index = {v: k for k, v in enumerate(kept)}
-    nodes = np.array([vertex_xy[v] for v in kept], dtype=float) + origin
+    n_old = int(np.searchsorted(kept, first_new))  # Boost's vertices, then the nodes split off
+    nodes = np.concatenate((vertices[np.array(kept[:n_old], dtype=np.intp)].reshape(-1, 2),
+                            np.array([new_xy[v] for v in kept[n_old:]], dtype=float).reshape(-1, 2))) + origin
     node_clearance = workspace.clearance(nodes)
     # All edges at once on their concatenated polylines; each edge keeps views of its rows.
     counts = np.array([len(m.points) for m in merged], dtype=np.intp)
@@ -680,12 +753,13 @@ def _build_roadmap(workspace: Workspace, max_chord_m: float, sagitta_m: float) -
     n_low = np.add.reduceat(low, starts)
     first_low = np.minimum.reduceat(np.where(low, np.arange(len(low)), len(low)), starts) - starts
     out: list[RoadmapEdge] = []
-    for k, m in enumerate(merged):
-        s0, s1 = int(starts[k]), int(ends[k])
+    add = np.add.reduce  # what np.sum calls (the same pairwise sum), without its Python wrapper
+    for s0, s1, u, v, lo, one_low, first, m in zip(starts.tolist(), ends.tolist(), ua.tolist(), vb.tolist(),
+                                                  lowest.tolist(), (n_low == 1).tolist(), first_low.tolist(),
+                                                  merged, strict=True):
         pts, clearance = pts_all[s0:s1], clear_all[s0:s1]
-        saddle = int(first_low[k]) if n_low[k] == 1 else saddle_index(pts, clearance)
-        out.append(RoadmapEdge(int(ua[k]), int(vb[k]), pts, clearance, float(np.sum(steps[s0 : s1 - 1])),
-                               saddle, float(lowest[k]), m.parabolic))
+        saddle = first if one_low else saddle_index(pts, clearance)
+        out.append(RoadmapEdge(u, v, pts, clearance, float(add(steps[s0 : s1 - 1])), saddle, lo, m.parabolic))
     return Roadmap(nodes, node_clearance, tuple(out), factor)
 
 
