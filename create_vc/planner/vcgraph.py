@@ -129,7 +129,6 @@ class VcGraph:
     workspace: Workspace
     node_speed_mps: FloatArray  # v_n per roadmap node (0 at start and goal)
     edge_speed_mps: FloatArray  # v_e per roadmap edge (0 for edges the robot cannot pass)
-    critical_points: tuple[CriticalPoint, ...]
     cells: dict[int, tuple[Cell, ...]]  # stack of cells per roadmap node
     # G^v as plain lists: vertices ((node, level), attributes) and arcs (a, b, key, attributes).
     cell_vertices: tuple[tuple[tuple[int, int], dict[str, object]], ...] = field(repr=False, compare=False)
@@ -139,6 +138,26 @@ class VcGraph:
     @property
     def roadmap(self) -> Roadmap:
         return self.connected.roadmap
+
+    @cached_property
+    def critical_points(self) -> tuple[CriticalPoint, ...]:
+        """Type I points (each edge's saddle), then Type II points (each node but start and goal).
+
+        Made on first use: the search does not read them, and 9,000 of them took 30 ms of the route
+        search at 10,000 obstacle vertices (issue 17).
+        """
+        rm = self.connected.roadmap
+        ends = (self.connected.start_node, self.connected.goal_node)
+        edge_speed = self.edge_speed_mps.tolist()
+        node_speed = self.node_speed_mps.tolist()
+        critical: list[CriticalPoint] = []
+        for i, e in enumerate(rm.edges):
+            x, y = e.points[e.saddle_index].tolist()
+            critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, edge_speed[i], edge=i))
+        for n, ((x, y), clear) in enumerate(zip(rm.nodes.tolist(), rm.node_clearance.tolist(), strict=True)):
+            if n not in ends:
+                critical.append(CriticalPoint("II", x, y, clear, node_speed[n], node=n))
+        return tuple(critical)
 
     @cached_property
     def graph(self) -> nx.MultiDiGraph:
@@ -298,17 +317,7 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
     # Plain Python values throughout: this runs once per node and edge (20,000 at 10,000 vertices).
     edge_speed_list = edge_speed.tolist()
     node_speed_list = node_speed.tolist()
-    node_clear_list = rm.node_clearance.tolist()
     node_pos = [tuple(p) for p in rm.nodes.tolist()]
-    ends = (connected.start_node, connected.goal_node)
-    critical: list[CriticalPoint] = []
-    for i, e in enumerate(rm.edges):
-        x, y = e.points[e.saddle_index].tolist()
-        critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, edge_speed_list[i], edge=i))
-    for n, (x, y) in enumerate(node_pos):
-        if n in ends:
-            continue
-        critical.append(CriticalPoint("II", x, y, node_clear_list[n], node_speed_list[n], node=n))
 
     incident: list[list[int]] = [[] for _ in range(len(rm.nodes))]
     for i, e in enumerate(rm.edges):
@@ -350,8 +359,7 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
             arcs.append(((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))), (i, forward),
                          {"kind": "A", "edge": i, "forward": forward, "paper_cost": cost,
                           "weight": cost + _TIE_BREAK_S_PER_M * e.length_m}))
-    return VcGraph(connected, workspace, node_speed, edge_speed, tuple(critical), cells, tuple(vertices),
-                   tuple(arcs))
+    return VcGraph(connected, workspace, node_speed, edge_speed, cells, tuple(vertices), tuple(arcs))
 
 
 # ---- routes ----------------------------------------------------------------------------------------
