@@ -162,6 +162,23 @@ def braking_limit(
     return np.minimum(model.speed_limit(c_node, node_margin_s(s)), robot.max_speed_mps)
 
 
+def even_samples(length: float, n: int) -> FloatArray:
+    """``np.linspace(0.0, length, n + 1)`` (n ≥ 1), the same floats, without its 15 µs of overhead.
+
+    As numpy computes it: k · (length / n), the last sample set to ``length`` exactly (and, when the
+    step underflows to 0, k / n · length). Called once per drive segment of every trajectory built.
+    """
+    y = np.arange(n + 1, dtype=float)
+    step = length / n
+    if step == 0.0:
+        y /= n
+        y *= length
+    else:
+        y *= step
+    y[-1] = length
+    return y
+
+
 def leg_grid(
     leg: list[DriveSegment],
     s0: float,
@@ -180,7 +197,7 @@ def leg_grid(
     offset = s0
     for g in leg:
         n = max(1, math.ceil(g.length_m / grid_step_m))
-        local = np.linspace(0.0, g.length_m, n + 1)
+        local = even_samples(g.length_m, n)
         lim = arc_speed_limit(g.radius_m, robot) if isinstance(g, ArcSegment) else math.inf
         curv = np.full(n + 1, lim)
         if s_list:  # the junction sample is shared; it takes the lower limit of its two sides
@@ -215,7 +232,7 @@ def _segment_samples_clearance(
         if memo is not None and key in memo:
             known[key] = memo[key]
             continue
-        pts = g.point_at(np.linspace(0.0, g.length_m, n + 1))
+        pts = g.point_at(even_samples(g.length_m, n))
         todo.append((key, pts))
         known[key] = pts  # replaced by its clearance below
     if todo:

@@ -33,7 +33,7 @@ from create_vc.geometry import wrap_angle
 from create_vc.mission import Robot
 from create_vc.planner.clearance import point_segment_sq_distance
 from create_vc.planner.field import ClearanceField
-from create_vc.planner.limits import arc_speed_limit, fillet_min_radius, turn_duration_s
+from create_vc.planner.limits import arc_speed_limit, even_samples, fillet_min_radius, turn_duration_s
 from create_vc.planner.profile import profile_times
 from create_vc.planner.smoothing import simplify_polyline
 from create_vc.planner.workspace import Workspace
@@ -77,7 +77,7 @@ def _densify(pts: FloatArray, piece_m: float) -> FloatArray:
     out = [pts[:1]]
     for a, b in zip(pts[:-1], pts[1:], strict=True):
         n = max(1, math.ceil(float(np.hypot(*(b - a))) / piece_m))
-        f = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        f = even_samples(1.0, n)[1:, None]
         out.append(a[None, :] + f * (b - a)[None, :])
     return np.vstack(out)
 
@@ -124,7 +124,7 @@ class _SampledField:
         c = self._cache.get(key)
         if c is None:
             n = max(1, math.ceil(float(np.hypot(*(b - a))) / ESTIMATE_STEP_M))
-            f = np.linspace(0.0, 1.0, n + 1)[:, None]
+            f = even_samples(1.0, n)[:, None]
             c = self.clearance(a[None, :] + f * (b - a)[None, :])
             self._cache[key] = c
         return c
