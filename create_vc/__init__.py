@@ -6,12 +6,20 @@ from create_vc.startup_signals import install_early as _install_early  # isort: 
 
 _install_early()
 
-from importlib.metadata import PackageNotFoundError, version  # noqa: E402
 
-try:
-    __version__ = version("create-vc")
-except PackageNotFoundError:  # running from a source tree without an install
-    __version__ = "0.0.0+unknown"
+def __getattr__(name: str) -> str:
+    """``__version__``, looked up on first use: importlib.metadata costs ~40-100 ms of every start-up
+    (issue 17) and only ``--version`` reads it."""
+    if name != "__version__":
+        raise AttributeError(f"module 'create_vc' has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        value = version("create-vc")
+    except PackageNotFoundError:  # running from a source tree without an install
+        value = "0.0.0+unknown"
+    globals()["__version__"] = value
+    return value
 
 import serial as _serial  # noqa: E402
 

@@ -20,7 +20,6 @@ import typer
 from typer import _click as click  # typer vendors click; its exceptions live here
 from typer.core import TyperArgument, TyperGroup, TyperOption
 
-from create_vc import __version__
 from create_vc.errors import DeviceError
 
 #: ``-h`` beside ``--help``; inherited by every subcommand's context.
@@ -158,6 +157,8 @@ state = _State()
 
 def _show_version(value: bool) -> None:
     if value:
+        from create_vc import __version__  # looked up only here (create_vc.__getattr__)
+
         typer.echo(f"create-vc {__version__}")
         raise typer.Exit(0)
 
