@@ -140,6 +140,12 @@ class VcGraph:
         return self.connected.roadmap
 
     @cached_property
+    def speed_lists(self) -> tuple[list[float], list[float]]:
+        """``node_speed_mps`` and ``edge_speed_mps`` as Python floats (the same values), for loops that
+        read them one at a time: a numpy scalar read costs ten times a list read (issue 17)."""
+        return self.node_speed_mps.tolist(), self.edge_speed_mps.tolist()
+
+    @cached_property
     def critical_points(self) -> tuple[CriticalPoint, ...]:
         """Type I points (each edge's saddle), then Type II points (each node but start and goal).
 
@@ -333,9 +339,14 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         bounds = sorted({edge_speed_list[i] for i in incident[n] if 0.0 < edge_speed_list[i] < vn})
         levels = [0.0, *bounds, vn]
         levels_of.append(levels)
+        pos = node_pos[n]
+        if not bounds:  # one cell (most nodes): no generator, no pairwise
+            c = Cell(n, 0, 0.0, vn)
+            cells[n] = (c,)
+            vertices.append(((n, 0), {"cell": c, "pos": pos, "speed": c.speed_mid_mps}))
+            continue
         stack = tuple(Cell(n, k, lo, hi) for k, (lo, hi) in enumerate(itertools.pairwise(levels)))
         cells[n] = stack
-        pos = node_pos[n]
         for c in stack:
             vertices.append(((n, c.level), {"cell": c, "pos": pos, "speed": c.speed_mid_mps}))
         for k in range(len(stack) - 1):
@@ -353,12 +364,19 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         ve = edge_speed_list[i]
         if ve <= 0.0 or e.saddle_clearance_m <= 0.0:
             continue  # too narrow for the robot: no vertical partition above the floor
-        for a, b, forward in ((e.u, e.v, True), (e.v, e.u, False)):
-            va, vb = node_speed_list[a], node_speed_list[b]
-            cost = _type_a_cost(va, vb, ve, decel, accel)
-            arcs.append(((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))), (i, forward),
-                         {"kind": "A", "edge": i, "forward": forward, "paper_cost": cost,
-                          "weight": cost + _TIE_BREAK_S_PER_M * e.length_m}))
+        # Both directions at once: _type_a_cost's arithmetic inline (the same operations), each end's
+        # cell found once.
+        u, v = e.u, e.v
+        vu, vv = node_speed_list[u], node_speed_list[v]
+        low = min(ve, vu, vv)
+        cell_u, cell_v = (u, cell_below(u, min(ve, vu))), (v, cell_below(v, min(ve, vv)))
+        tie = _TIE_BREAK_S_PER_M * e.length_m
+        cost = (vu - low) / decel + (vv - low) / accel
+        arcs.append((cell_u, cell_v, (i, True),
+                     {"kind": "A", "edge": i, "forward": True, "paper_cost": cost, "weight": cost + tie}))
+        cost = (vv - low) / decel + (vu - low) / accel
+        arcs.append((cell_v, cell_u, (i, False),
+                     {"kind": "A", "edge": i, "forward": False, "paper_cost": cost, "weight": cost + tie}))
     return VcGraph(connected, workspace, node_speed, edge_speed, cells, tuple(vertices), tuple(arcs))
 
 
@@ -394,6 +412,8 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
     clearances: list[FloatArray] = []
     paper = 0.0
     robot = vc.workspace.robot
+    decel, accel = robot.decel_mps2, robot.accel_mps2
+    node_speed, edge_speed = vc.speed_lists
     for a, b, i in zip(node_ids[:-1], node_ids[1:], edge_ids, strict=True):
         e = rm.edges[i]
         forward = e.u == a
@@ -402,8 +422,7 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
         skip = 1 if pieces else 0
         pieces.append(pts[skip:])
         clearances.append(c[skip:])
-        paper += _type_a_cost(float(vc.node_speed_mps[a]), float(vc.node_speed_mps[b]),
-                              float(vc.edge_speed_mps[i]), robot.decel_mps2, robot.accel_mps2)
+        paper += _type_a_cost(node_speed[a], node_speed[b], edge_speed[i], decel, accel)
     if pieces:
         polyline = np.concatenate(pieces)
         clearance = np.concatenate(clearances)
