@@ -165,7 +165,13 @@ class FieldChecker:
         """The vertices of a polygon: at least 3 distinct ones, repeats dropped (shape not checked)."""
         if not isinstance(value, (list, tuple)):
             raise self.fail(path, f"expected a list of [x, y] points, got {value_kind(value)}")
-        points = [self.point(p, f"{path}[{i}]") for i, p in enumerate(value)]
+        if all(type(p) is list and len(p) == 2 and type(p[0]) is float and type(p[1]) is float for p in value
+               ) and all(math.isfinite(x) and math.isfinite(y) for x, y in value):
+            # Every vertex a pair of finite floats (what number() and point() accept and return
+            # unchanged): built directly, without two checks and three path strings per vertex.
+            points = [(x, y) for x, y in value]
+        else:
+            points = [self.point(p, f"{path}[{i}]") for i, p in enumerate(value)]
         # A repeated closing vertex and repeated consecutive vertices carry no information: drop them.
         ring: list[Point] = []
         for p in points:
