@@ -134,6 +134,10 @@ class VcGraph:
     cell_vertices: tuple[tuple[tuple[int, int], dict[str, object]], ...] = field(repr=False, compare=False)
     cell_arcs: tuple[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]], ...] = field(
         repr=False, compare=False)
+    # The same arcs as indices into cell_vertices (source, target) and weights, and each node's first
+    # vertex index; build_vcgraph records them as it goes, so the search need not map the arcs again.
+    arc_index: tuple[list[int], list[int], list[float], list[int]] | None = field(
+        default=None, repr=False, compare=False)
 
     @property
     def roadmap(self) -> Roadmap:
@@ -334,12 +338,18 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
     levels_of: list[list[float]] = []
     vertices: list[tuple[tuple[int, int], dict[str, object]]] = []
     arcs: list[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]]] = []
+    first_vertex: list[int] = []  # index in ``vertices`` of each node's lowest cell
+    arc_src: list[int] = []
+    arc_dst: list[int] = []
+    arc_weight: list[float] = []
     for n in range(len(rm.nodes)):
         vn = node_speed_list[n]
         bounds = sorted({edge_speed_list[i] for i in incident[n] if 0.0 < edge_speed_list[i] < vn})
         levels = [0.0, *bounds, vn]
         levels_of.append(levels)
         pos = node_pos[n]
+        base = len(vertices)
+        first_vertex.append(base)
         if not bounds:  # one cell (most nodes): no generator, no pairwise
             c = Cell(n, 0, 0.0, vn)
             cells[n] = (c,)
@@ -352,6 +362,9 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         for k in range(len(stack) - 1):
             arcs.append(((n, k), (n, k + 1), 0, {"kind": "B", "weight": 0.0, "edge": None}))
             arcs.append(((n, k + 1), (n, k), 0, {"kind": "B", "weight": 0.0, "edge": None}))
+            arc_src += (base + k, base + k + 1)
+            arc_dst += (base + k + 1, base + k)
+            arc_weight += (0.0, 0.0)
 
     def cell_below(n: int, speed: float) -> int:
         """The level of the cell with speed_low < speed ≤ speed_high (levels rise strictly), else 0."""
@@ -372,12 +385,18 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         cell_u, cell_v = (u, cell_below(u, min(ve, vu))), (v, cell_below(v, min(ve, vv)))
         tie = _TIE_BREAK_S_PER_M * e.length_m
         cost = (vu - low) / decel + (vv - low) / accel
+        w_forward = cost + tie
         arcs.append((cell_u, cell_v, (i, True),
-                     {"kind": "A", "edge": i, "forward": True, "paper_cost": cost, "weight": cost + tie}))
+                     {"kind": "A", "edge": i, "forward": True, "paper_cost": cost, "weight": w_forward}))
         cost = (vv - low) / decel + (vu - low) / accel
         arcs.append((cell_v, cell_u, (i, False),
                      {"kind": "A", "edge": i, "forward": False, "paper_cost": cost, "weight": cost + tie}))
-    return VcGraph(connected, workspace, node_speed, edge_speed, cells, tuple(vertices), tuple(arcs))
+        iu, iv = first_vertex[u] + cell_u[1], first_vertex[v] + cell_v[1]
+        arc_src += (iu, iv)
+        arc_dst += (iv, iu)
+        arc_weight += (w_forward, cost + tie)
+    return VcGraph(connected, workspace, node_speed, edge_speed, cells, tuple(vertices), tuple(arcs),
+                   (arc_src, arc_dst, arc_weight, first_vertex))
 
 
 # ---- routes ----------------------------------------------------------------------------------------
@@ -549,15 +568,32 @@ def _dijkstra_cells(vc: VcGraph, source: tuple[int, int], target: tuple[int, int
                     ) -> list[tuple[int, int]] | None:
     """nx.dijkstra_path(vc.graph, source, target, weight="weight"), on the arc lists (dijkstra_tree)."""
     nodes = [c for c, _ in vc.cell_vertices]
-    index = {c: i for i, c in enumerate(nodes)}
-    if source not in index or target not in index:
-        return None
-    if not vc.cell_arcs:
-        return [source] if source == target else None
-    src = np.array([index[a] for a, _, _, _ in vc.cell_arcs], dtype=np.intp)
-    dst = np.array([index[b] for _, b, _, _ in vc.cell_arcs], dtype=np.intp)
-    weight = np.array([float(d["weight"]) for _, _, _, d in vc.cell_arcs])  # type: ignore[arg-type]
-    found = _sparse_dijkstra_path(len(nodes), src, dst, weight, index[source], index[target])
+    if vc.arc_index is not None:  # recorded by build_vcgraph: vertex k of node n is first[n] + k
+        arc_src, arc_dst, arc_weight, first = vc.arc_index
+
+        def position(cell: tuple[int, int]) -> int | None:
+            n, k = cell
+            return first[n] + k if n in vc.cells and 0 <= k < len(vc.cells[n]) else None
+
+        i_source, i_target = position(source), position(target)
+        if i_source is None or i_target is None:
+            return None
+        if not vc.cell_arcs:
+            return [source] if source == target else None
+        src = np.array(arc_src, dtype=np.intp)
+        dst = np.array(arc_dst, dtype=np.intp)
+        weight = np.array(arc_weight, dtype=float)
+    else:
+        index = {c: i for i, c in enumerate(nodes)}
+        if source not in index or target not in index:
+            return None
+        if not vc.cell_arcs:
+            return [source] if source == target else None
+        i_source, i_target = index[source], index[target]
+        src = np.array([index[a] for a, _, _, _ in vc.cell_arcs], dtype=np.intp)
+        dst = np.array([index[b] for _, b, _, _ in vc.cell_arcs], dtype=np.intp)
+        weight = np.array([float(d["weight"]) for _, _, _, d in vc.cell_arcs])  # type: ignore[arg-type]
+    found = _sparse_dijkstra_path(len(nodes), src, dst, weight, i_source, i_target)
     return None if found is None else [nodes[i] for i in found]
 
 

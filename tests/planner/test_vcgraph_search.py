@@ -170,3 +170,18 @@ def test_lone_node_room_routes_through_its_centre() -> None:
     routes = plan_routes(ws, start, goal)
     check_route(ws, routes.paper, start, goal)
     assert routes.paper.nodes[1] == pytest.approx((1.5, 1.5))
+
+
+def test_arc_index_is_cell_arcs_mapped_to_vertex_positions() -> None:
+    # build_vcgraph records the arcs as vertex indices for the search (issue 17); mapped back through
+    # cell_vertices they must be cell_arcs exactly, in order, with the same weights.
+    ws, rm = two_passages()
+    vc = build_vcgraph(connect_endpoints(rm, ws, START, GOAL), ws)
+    assert vc.arc_index is not None
+    src, dst, weight, first = vc.arc_index
+    cells = [c for c, _ in vc.cell_vertices]
+    mapped = [(cells[a], cells[b]) for a, b in zip(src, dst, strict=True)]
+    assert mapped == [(a, b) for a, b, _, _ in vc.cell_arcs]
+    assert weight == [d["weight"] for _, _, _, d in vc.cell_arcs]
+    assert [cells[i] for i in first] == [(n, 0) for n in range(len(vc.cells))]
+    assert any(d["kind"] == "B" for _, _, _, d in vc.cell_arcs)  # the stacks have more than one cell here
