@@ -129,16 +129,45 @@ class VcGraph:
     workspace: Workspace
     node_speed_mps: FloatArray  # v_n per roadmap node (0 at start and goal)
     edge_speed_mps: FloatArray  # v_e per roadmap edge (0 for edges the robot cannot pass)
-    critical_points: tuple[CriticalPoint, ...]
     cells: dict[int, tuple[Cell, ...]]  # stack of cells per roadmap node
     # G^v as plain lists: vertices ((node, level), attributes) and arcs (a, b, key, attributes).
     cell_vertices: tuple[tuple[tuple[int, int], dict[str, object]], ...] = field(repr=False, compare=False)
     cell_arcs: tuple[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]], ...] = field(
         repr=False, compare=False)
+    # The same arcs as indices into cell_vertices (source, target) and weights, and each node's first
+    # vertex index; build_vcgraph records them as it goes, so the search need not map the arcs again.
+    arc_index: tuple[list[int], list[int], list[float], list[int]] | None = field(
+        default=None, repr=False, compare=False)
 
     @property
     def roadmap(self) -> Roadmap:
         return self.connected.roadmap
+
+    @cached_property
+    def speed_lists(self) -> tuple[list[float], list[float]]:
+        """``node_speed_mps`` and ``edge_speed_mps`` as Python floats (the same values), for loops that
+        read them one at a time: a numpy scalar read costs ten times a list read (issue 17)."""
+        return self.node_speed_mps.tolist(), self.edge_speed_mps.tolist()
+
+    @cached_property
+    def critical_points(self) -> tuple[CriticalPoint, ...]:
+        """Type I points (each edge's saddle), then Type II points (each node but start and goal).
+
+        Made on first use: the search does not read them, and 9,000 of them took 30 ms of the route
+        search at 10,000 obstacle vertices (issue 17).
+        """
+        rm = self.connected.roadmap
+        ends = (self.connected.start_node, self.connected.goal_node)
+        edge_speed = self.edge_speed_mps.tolist()
+        node_speed = self.node_speed_mps.tolist()
+        critical: list[CriticalPoint] = []
+        for i, e in enumerate(rm.edges):
+            x, y = e.points[e.saddle_index].tolist()
+            critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, edge_speed[i], edge=i))
+        for n, ((x, y), clear) in enumerate(zip(rm.nodes.tolist(), rm.node_clearance.tolist(), strict=True)):
+            if n not in ends:
+                critical.append(CriticalPoint("II", x, y, clear, node_speed[n], node=n))
+        return tuple(critical)
 
     @cached_property
     def graph(self) -> nx.MultiDiGraph:
@@ -298,17 +327,7 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
     # Plain Python values throughout: this runs once per node and edge (20,000 at 10,000 vertices).
     edge_speed_list = edge_speed.tolist()
     node_speed_list = node_speed.tolist()
-    node_clear_list = rm.node_clearance.tolist()
     node_pos = [tuple(p) for p in rm.nodes.tolist()]
-    ends = (connected.start_node, connected.goal_node)
-    critical: list[CriticalPoint] = []
-    for i, e in enumerate(rm.edges):
-        x, y = e.points[e.saddle_index].tolist()
-        critical.append(CriticalPoint("I", x, y, e.saddle_clearance_m, edge_speed_list[i], edge=i))
-    for n, (x, y) in enumerate(node_pos):
-        if n in ends:
-            continue
-        critical.append(CriticalPoint("II", x, y, node_clear_list[n], node_speed_list[n], node=n))
 
     incident: list[list[int]] = [[] for _ in range(len(rm.nodes))]
     for i, e in enumerate(rm.edges):
@@ -319,19 +338,33 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
     levels_of: list[list[float]] = []
     vertices: list[tuple[tuple[int, int], dict[str, object]]] = []
     arcs: list[tuple[tuple[int, int], tuple[int, int], object, dict[str, object]]] = []
+    first_vertex: list[int] = []  # index in ``vertices`` of each node's lowest cell
+    arc_src: list[int] = []
+    arc_dst: list[int] = []
+    arc_weight: list[float] = []
     for n in range(len(rm.nodes)):
         vn = node_speed_list[n]
         bounds = sorted({edge_speed_list[i] for i in incident[n] if 0.0 < edge_speed_list[i] < vn})
         levels = [0.0, *bounds, vn]
         levels_of.append(levels)
+        pos = node_pos[n]
+        base = len(vertices)
+        first_vertex.append(base)
+        if not bounds:  # one cell (most nodes): no generator, no pairwise
+            c = Cell(n, 0, 0.0, vn)
+            cells[n] = (c,)
+            vertices.append(((n, 0), {"cell": c, "pos": pos, "speed": c.speed_mid_mps}))
+            continue
         stack = tuple(Cell(n, k, lo, hi) for k, (lo, hi) in enumerate(itertools.pairwise(levels)))
         cells[n] = stack
-        pos = node_pos[n]
         for c in stack:
             vertices.append(((n, c.level), {"cell": c, "pos": pos, "speed": c.speed_mid_mps}))
         for k in range(len(stack) - 1):
             arcs.append(((n, k), (n, k + 1), 0, {"kind": "B", "weight": 0.0, "edge": None}))
             arcs.append(((n, k + 1), (n, k), 0, {"kind": "B", "weight": 0.0, "edge": None}))
+            arc_src += (base + k, base + k + 1)
+            arc_dst += (base + k + 1, base + k)
+            arc_weight += (0.0, 0.0)
 
     def cell_below(n: int, speed: float) -> int:
         """The level of the cell with speed_low < speed ≤ speed_high (levels rise strictly), else 0."""
@@ -344,14 +377,26 @@ def build_vcgraph(roadmap: Roadmap | ConnectedRoadmap, workspace: Workspace) -> 
         ve = edge_speed_list[i]
         if ve <= 0.0 or e.saddle_clearance_m <= 0.0:
             continue  # too narrow for the robot: no vertical partition above the floor
-        for a, b, forward in ((e.u, e.v, True), (e.v, e.u, False)):
-            va, vb = node_speed_list[a], node_speed_list[b]
-            cost = _type_a_cost(va, vb, ve, decel, accel)
-            arcs.append(((a, cell_below(a, min(ve, va))), (b, cell_below(b, min(ve, vb))), (i, forward),
-                         {"kind": "A", "edge": i, "forward": forward, "paper_cost": cost,
-                          "weight": cost + _TIE_BREAK_S_PER_M * e.length_m}))
-    return VcGraph(connected, workspace, node_speed, edge_speed, tuple(critical), cells, tuple(vertices),
-                   tuple(arcs))
+        # Both directions at once: _type_a_cost's arithmetic inline (the same operations), each end's
+        # cell found once.
+        u, v = e.u, e.v
+        vu, vv = node_speed_list[u], node_speed_list[v]
+        low = min(ve, vu, vv)
+        cell_u, cell_v = (u, cell_below(u, min(ve, vu))), (v, cell_below(v, min(ve, vv)))
+        tie = _TIE_BREAK_S_PER_M * e.length_m
+        cost = (vu - low) / decel + (vv - low) / accel
+        w_forward = cost + tie
+        arcs.append((cell_u, cell_v, (i, True),
+                     {"kind": "A", "edge": i, "forward": True, "paper_cost": cost, "weight": w_forward}))
+        cost = (vv - low) / decel + (vu - low) / accel
+        arcs.append((cell_v, cell_u, (i, False),
+                     {"kind": "A", "edge": i, "forward": False, "paper_cost": cost, "weight": cost + tie}))
+        iu, iv = first_vertex[u] + cell_u[1], first_vertex[v] + cell_v[1]
+        arc_src += (iu, iv)
+        arc_dst += (iv, iu)
+        arc_weight += (w_forward, cost + tie)
+    return VcGraph(connected, workspace, node_speed, edge_speed, cells, tuple(vertices), tuple(arcs),
+                   (arc_src, arc_dst, arc_weight, first_vertex))
 
 
 # ---- routes ----------------------------------------------------------------------------------------
@@ -386,6 +431,8 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
     clearances: list[FloatArray] = []
     paper = 0.0
     robot = vc.workspace.robot
+    decel, accel = robot.decel_mps2, robot.accel_mps2
+    node_speed, edge_speed = vc.speed_lists
     for a, b, i in zip(node_ids[:-1], node_ids[1:], edge_ids, strict=True):
         e = rm.edges[i]
         forward = e.u == a
@@ -394,8 +441,7 @@ def _route_from_edges(vc: VcGraph, node_ids: list[int], edge_ids: list[int]) -> 
         skip = 1 if pieces else 0
         pieces.append(pts[skip:])
         clearances.append(c[skip:])
-        paper += _type_a_cost(float(vc.node_speed_mps[a]), float(vc.node_speed_mps[b]),
-                              float(vc.edge_speed_mps[i]), robot.decel_mps2, robot.accel_mps2)
+        paper += _type_a_cost(node_speed[a], node_speed[b], edge_speed[i], decel, accel)
     if pieces:
         polyline = np.concatenate(pieces)
         clearance = np.concatenate(clearances)
@@ -522,15 +568,32 @@ def _dijkstra_cells(vc: VcGraph, source: tuple[int, int], target: tuple[int, int
                     ) -> list[tuple[int, int]] | None:
     """nx.dijkstra_path(vc.graph, source, target, weight="weight"), on the arc lists (dijkstra_tree)."""
     nodes = [c for c, _ in vc.cell_vertices]
-    index = {c: i for i, c in enumerate(nodes)}
-    if source not in index or target not in index:
-        return None
-    if not vc.cell_arcs:
-        return [source] if source == target else None
-    src = np.array([index[a] for a, _, _, _ in vc.cell_arcs], dtype=np.intp)
-    dst = np.array([index[b] for _, b, _, _ in vc.cell_arcs], dtype=np.intp)
-    weight = np.array([float(d["weight"]) for _, _, _, d in vc.cell_arcs])  # type: ignore[arg-type]
-    found = _sparse_dijkstra_path(len(nodes), src, dst, weight, index[source], index[target])
+    if vc.arc_index is not None:  # recorded by build_vcgraph: vertex k of node n is first[n] + k
+        arc_src, arc_dst, arc_weight, first = vc.arc_index
+
+        def position(cell: tuple[int, int]) -> int | None:
+            n, k = cell
+            return first[n] + k if n in vc.cells and 0 <= k < len(vc.cells[n]) else None
+
+        i_source, i_target = position(source), position(target)
+        if i_source is None or i_target is None:
+            return None
+        if not vc.cell_arcs:
+            return [source] if source == target else None
+        src = np.array(arc_src, dtype=np.intp)
+        dst = np.array(arc_dst, dtype=np.intp)
+        weight = np.array(arc_weight, dtype=float)
+    else:
+        index = {c: i for i, c in enumerate(nodes)}
+        if source not in index or target not in index:
+            return None
+        if not vc.cell_arcs:
+            return [source] if source == target else None
+        i_source, i_target = index[source], index[target]
+        src = np.array([index[a] for a, _, _, _ in vc.cell_arcs], dtype=np.intp)
+        dst = np.array([index[b] for _, b, _, _ in vc.cell_arcs], dtype=np.intp)
+        weight = np.array([float(d["weight"]) for _, _, _, d in vc.cell_arcs])  # type: ignore[arg-type]
+    found = _sparse_dijkstra_path(len(nodes), src, dst, weight, i_source, i_target)
     return None if found is None else [nodes[i] for i in found]
 
 
@@ -631,14 +694,35 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
 
     pred_s, pred_t = pred_from_s.tolist(), pred_from_t.tolist()  # Python lists: fast pointer chasing
 
-    def tree_path(p: list[int], node: int, root: int) -> list[int] | None:
-        out = [node]
-        while node != root:
-            node = p[node]
-            if node < 0:
-                return None
-            out.append(node)
-        return out
+    def tree_paths(a: int, b: int) -> tuple[list[int], list[int]] | None:
+        """The start tree's path a → s and the goal tree's path b → t, or None when either is missing
+        or the two share a node (the route would not be simple).
+
+        Both are walked a step at a time, alternately, and the walk stops at the first node they share:
+        a via edge off the fastest route (into a side branch) gives paths that meet a few steps from a
+        and b, so rejecting it costs those few steps, not two whole tree paths (issue 17: 4,650 full
+        walks of ~300 nodes were 0.4 s on the 10,000-vertex hall). Same decisions as walking both
+        paths and comparing len(set(nodes)) with len(nodes).
+        """
+        out_a, out_b = [a], [b]
+        on_a, on_b = {a}, {b}
+        if a == b:
+            return None
+        x, y = a, b
+        while x != s or y != t:
+            if x != s:
+                x = pred_s[x]
+                if x < 0 or x in on_b:
+                    return None
+                out_a.append(x)
+                on_a.add(x)
+            if y != t:
+                y = pred_t[y]
+                if y < 0 or y in on_a:
+                    return None
+                out_b.append(y)
+                on_b.add(y)
+        return out_a, out_b
 
     routes: list[Route] = []
     # A route is known by its node sequence and, when its via edge is not the cheapest of its parallel
@@ -669,14 +753,12 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
             tree_edge = pair_edge[(a, b) if a < b else (b, a)]
             if ((nodes_t,) if via_edge == tree_edge else (nodes_t, via, via_edge)) in seen:
                 continue
-        to_a = tree_path(pred_s, a, s)
-        from_b = tree_path(pred_t, b, t)
-        if to_a is None or from_b is None:
-            continue
+        paths = tree_paths(a, b)
+        if paths is None:
+            continue  # no path, or the two tree paths meet: not a simple route
+        to_a, from_b = paths
         to_a.reverse()
         nodes = to_a + from_b
-        if len(set(nodes)) != len(nodes):
-            continue  # the two tree paths meet: not a simple route
         via = len(to_a) - 1  # the position of the via edge (a, b) in the node list
         via_edge = idx_list[j]
         tree_edge = pair_edge[(a, b) if a < b else (b, a)]
