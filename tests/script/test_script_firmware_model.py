@@ -125,9 +125,8 @@ def test_calibrated_wheels_drive_straight_on_the_simulated_robot() -> None:
     wheels = {"scale_left": 1.03, "scale_right": 0.98, "base_scale": 0.265 / CREATE1.wheel_base_m}
     port = open_sim("create1", start="2.0,2.0,0.0", accel=1.0, **wheels)
     try:
-        body = (
-            commands.safe() + fw.wheels.drive(250, None) + commands.wait_distance(wait_mm) + commands.drive_straight(0)
-        )
+        drive = fw.wheels.drive(250, None) + commands.wait_distance(wait_mm)
+        body = commands.safe() + drive + commands.drive_straight(0)
         upload_script(port, body, play=True)
         port.clock.sleep(10.0)
         truth = port.sim.truth
