@@ -31,6 +31,9 @@ from firmware_protocol.sensors import decode_query
 #: truncation hides a slow turn, is read less often than the distance (``angle_read_s``).
 ODOMETRY_READ_S = 0.5
 ANGLE_READ_S = 3.0
+#: With "drop" the angle is read when the odometry's gain set says a read would tell something
+#: (``Create1Counters._angle_wanted``), and at least this often (s).
+ANGLE_READ_MAX_S = 20.0
 #: Where on the tick grid a read's counters end, relative to a frame's arrival stamp (s). The robot's
 #: exact instant is not observable from the host; -2 ms was chosen on the simulator, where it leaves the
 #: perfect-wheel missions within 4 mm (0 ms: up to 11 mm; no grid at all: up to 18 mm).
@@ -113,7 +116,7 @@ class Create1Counters:
 
     def read(self, stream: StreamReader, baud: int) -> None:
         """Query 19 (and 20 when due) with every packet of the stream; the reply becomes a frame."""
-        angle = self.clock.now() >= self._angle_due_s
+        angle = self._angle_wanted()
         counters = ODOMETRY_IDS if angle else ODOMETRY_IDS[:1]
         ids = [*stream.stream_ids, *counters]
         size = sum(reply_size(self.model, pid) for pid in ids)
@@ -121,7 +124,9 @@ class Create1Counters:
         now = self.clock.now()
         self.due_s = now + self._next_interval(0)
         if angle:
-            self._angle_due_s = now + self._next_interval(1)
+            adaptive = self.odometry.angle_uncertainty_units() is not None
+            stretch = ANGLE_READ_MAX_S / self.angle_read_s if adaptive else 1.0
+            self._angle_due_s = now + self._next_interval(1) * stretch
         # The robot's counters move at its 15 ms ticks: the reply holds the motion up to the last tick
         # before the query was served. The read is stamped on the robot's tick grid (the stream
         # reader follows it through USB batching), or the interval would claim up to a tick of motion
@@ -164,6 +169,21 @@ class Create1Counters:
         stream.push(
             SensorFrame(time_s=now, values=values, mode_offset=feed.modes.offset, queried=True, pose=pose)
         )
+
+    def _angle_wanted(self) -> bool:
+        """Whether this read includes 20: when the heading the odometry's gain set still allows has grown
+        to about a degree since the last read (its threshold varied over 0.75..1.25 like the intervals),
+        at least every ``ANGLE_READ_MAX_S``; with "keep" (no gain set), every ``angle_read_s``.
+
+        A fixed 3 s schedule lets a turn the tracking loop has mostly offset stay inside the (-1, 1)
+        degree a 0 report allows read after read, so a residual gain error is never seen and the
+        heading drifts (0.2 degree/m under a 3 % motor mismatch, results/bench_execution.md, issue 13).
+        """
+        now = self.clock.now()
+        spread = self.odometry.angle_uncertainty_units()
+        if spread is None:
+            return now >= self._angle_due_s
+        return spread >= 0.75 + 0.5 * self._phase[1] or now >= self._angle_due_s
 
     def _next_interval(self, which: int) -> float:
         """The distance (0) or angle (1) read interval, varied over 0.75..1.25 of its setting by a

@@ -59,6 +59,7 @@ from collections import deque
 from collections.abc import Mapping
 from typing import Literal, NamedTuple
 
+from create_vc.driver.gain_set import GainSet, Slab
 from create_vc.geometry import wrap_angle
 from firmware_protocol.models import Model, as_model
 from firmware_protocol.robot_spec import robot_spec
@@ -85,6 +86,11 @@ _SIGMA_M = 0.001 / math.sqrt(12.0)
 _SIGMA_RAD = math.radians(1.0) / math.sqrt(12.0)
 #: A learned gain never leaves this band: beyond it the wheel is blocked or broken, not mismatched.
 GAIN_BAND = (0.8, 1.25)
+#: "drop" slabs (gain_set.py) are widened by this much of a unit, plus this fraction of the interval's
+#: predicted motion: what the wheel model cannot know (a read's instant within a few ms of a speed
+#: change, the ramp's shape), measured on the simulator as up to ~0.1 unit on a straight read.
+SLAB_TOLERANCE_UNITS = 0.15
+SLAB_TOLERANCE_FRACTION = 0.005
 
 
 class Pose2D(NamedTuple):
@@ -202,6 +208,7 @@ class Odometry:
         self._normal = [[GAIN_PRIOR_WEIGHT, 0.0], [0.0, GAIN_PRIOR_WEIGHT]]
         self._rhs = [GAIN_PRIOR_WEIGHT, GAIN_PRIOR_WEIGHT]
         self._gain = [1.0, 1.0]
+        self._gain_set = GainSet(GAIN_BAND, GAIN_MEMORY_S)  # "drop": the gains the reads allow
         # Recent closed angle intervals ("drop" only): [report, left_cmd_m, right_cmd_m, estimate_deg],
         # re-estimated when the gains change (see _revise_headings).
         self._angle_history: deque[list[float]] = deque(maxlen=ANGLE_HISTORY)
@@ -272,6 +279,24 @@ class Odometry:
             self._remainder[channel] = 0.0
         self._trim()
         return self._pose
+
+    def angle_uncertainty_units(self) -> float | None:
+        """How far (degrees) the robot's angle counter since its last read may be from the prediction, for
+        any gains the "drop" reads still allow (gain_set.py); None with "keep" (no gain set).
+
+        The driver reads packet 20 when this reaches about a unit (create1_counters.py): sooner, a read
+        cannot tell the gains apart (its report allows a unit either way, or two for a 0), later, the
+        prediction's error may pass a unit before a read corrects it.
+        """
+        if self.truncation != "drop":
+            return None
+        steps = self._steps[self._open[1] :]
+        left = sum(step[3] for step in steps)
+        right = sum(step[4] for step in steps)
+        row = (-left / self.counter_base_m, right / self.counter_base_m)
+        g = self._gain
+        spread = max(abs(row[0] * (v[0] - g[0]) + row[1] * (v[1] - g[1])) for v in self._gain_set.polygon)
+        return math.degrees(spread)
 
     @staticmethod
     def uses(values: Mapping[int, int]) -> bool:
@@ -397,7 +422,10 @@ class Odometry:
         if channel == 1 and self.truncation == "drop":
             self._angle_history.append([float(report), left, right, estimate])
         before = tuple(self._gain)
-        self._fit(row, y, 1.0 / sigma**2, sum(step[0] for step in steps))
+        if self.truncation == "drop":
+            self._fit_slab(channel, report, predicted, row)
+        else:
+            self._fit(row, y, 1.0 / sigma**2, sum(step[0] for step in steps))
         if tuple(self._gain) != before:
             self._revise_headings()
 
@@ -417,6 +445,20 @@ class Odometry:
             entry[3] = revised
         if delta:  # a turn in place now (a marked step no read reconciles), so no position jumps
             self._steps.append([0.0, 0.0, delta, 0.0, 0.0, 1.0])
+
+    def _fit_slab(self, channel: int, report: int, predicted: float, row: tuple[float, float]) -> None:
+        """A "drop" read as a slab of gains (gain_set.py): the truncated report's interval, widened."""
+        if report > 0:
+            lo, hi = float(report), report + 1.0
+        elif report < 0:
+            lo, hi = report - 1.0, float(report)
+        else:
+            lo, hi = -1.0, 1.0
+        tol = SLAB_TOLERANCE_UNITS + SLAB_TOLERANCE_FRACTION * abs(predicted)
+        unit = 0.001 if channel == 0 else math.radians(1.0)
+        slab = Slab(row, (lo - tol) * unit, (hi + tol) * unit, self._model_time_s)
+        gains = self._gain_set.add(slab)
+        self._gain = [gains[0], gains[1]]
 
     def _fit(self, row: tuple[float, float], y: float, weight: float, duration_s: float) -> None:
         """One observation y ~ row . (gL, gR) into the forgetting least squares; solve for the gains."""

@@ -222,8 +222,13 @@ class _SlowTurnRobot:
         self._counter = [0.0, 0.0]
         odo.command(speed, speed)
 
-    def run(self, seconds: float, read_every: int, angle_every: int, dt: float = 0.015) -> None:
+    def run(
+        self, seconds: float, read_every: int, angle_every: int, dt: float = 0.015, vary: bool = False
+    ) -> None:
+        """``vary``: the angle intervals spread over 0.75..1.25 of ``angle_every`` as the driver's do
+        (create1_counters.py), so the dropped fractions differ from read to read."""
         base = self.odo.wheel_base_m
+        phase, next_angle = 0.0, angle_every
         for frame in range(1, round(seconds / dt) + 1):
             left, right = self.speed * self.gain * dt, self.speed * dt
             turn = math.degrees((right - left) / base)
@@ -234,8 +239,10 @@ class _SlowTurnRobot:
             report: dict[int, int] = {}
             if frame % read_every == 0:
                 report[19] = self._read(0)
-            if frame % angle_every == 0:
+            if (frame >= next_angle) if vary else (frame % angle_every == 0):
                 report[20] = self._read(1)
+                phase = (phase + 0.6180339887498949) % 1.0
+                next_angle = frame + round(angle_every * (0.75 + 0.5 * phase))
             if report:
                 self.odo.update(report, dt)
             else:
@@ -251,7 +258,7 @@ def test_create1_sparse_reads_see_the_turn_that_frame_reads_lose() -> None:
     wheel_accel_mps2 = 1e9  # the synthetic robot is at speed at once
     sparse = Odometry("create1", wheel_accel_mps2=wheel_accel_mps2)
     robot = _SlowTurnRobot(sparse, gain=1.03)
-    robot.run(20.0, read_every=33, angle_every=200)
+    robot.run(20.0, read_every=33, angle_every=200, vary=True)
     assert robot.heading_deg < -35.0  # the mismatch really turned the robot
     # Within 1.5 deg and 8 cm after 20 s (6 m): the first angle read (3 s of unknown drift) costs up to
     # one degree; the heading revision after learning cannot move the positions already passed.
