@@ -26,14 +26,21 @@ truncated report allows (n > 0: [n, n + 1); n < 0: (n - 1, n]; n = 0: (-1, 1)), 
 over the interval's steps in proportion to their wheel travel, and the held steps are re-integrated, so
 the measured motion replaces the predicted one.
 
-Wheel gains (true / commanded wheel travel): a forgetting weighted least-squares fit (60 s memory, a
-weak prior at 1) of the reads against the commanded travel. A read the prediction agrees with (to
-0.3 unit) teaches only the clamp's correction; one it contradicts is taken as the middle of its
-interval, unbiased because the driver varies the read intervals so the dropped fractions spread. A gain
-is used only once it differs from 1 by 3 standard deviations, so perfect wheels stay exact. When the
-gains change, the last ~20 angle intervals are re-estimated with them (each still within its report) and
-the difference is applied as a turn at the current pose: the turn hidden before the mismatch was known
-is recovered, without moving the pose at once.
+Wheel gains (true / commanded wheel travel). With "drop" (the default): the set of gains every read of
+the last minute allows, each read a slab (the truncated report's interval, widened by
+``SLAB_TOLERANCE_*``), intersected in gain_set.py; the gains are (1, 1) while the set holds them, else
+its centroid. Least squares on the interval middles (the earlier fit) converged too slowly: 0.05 % off
+after 20 m, 2-3 degrees of hidden heading on city_blocks under a 3 % mismatch (issue 13). The driver
+reads the angle when the set could have turned the robot by about a degree since the last read
+(:meth:`Odometry.angle_uncertainty_units`, create1_counters.py): once the gains are learned and the
+tracking loop offsets the mismatch, what is left turns less than the (-1, 1) degree a 0 report allows
+per 3 s, and only a longer interval can see it. With "keep": a forgetting weighted least-squares fit
+(60 s memory, a weak prior at 1) of the reads against the commanded travel; a read the prediction
+agrees with (to 0.3 unit) teaches only the clamp's correction; a gain is used only once it differs from
+1 by 3 standard deviations, so perfect wheels stay exact. When the gains change, the last ~20 angle
+intervals are re-estimated with them (each still within its report) and the difference is applied as a
+turn at the current pose: the turn hidden before the mismatch was known is recovered, without moving the
+pose at once.
 
 Bounds and limits: an interval's estimate is within one unit of the truth (1 mm, 1 degree; two if a 0
 report meets a prediction of the wrong sign) whatever the prediction, so an unlearned drift costs at
@@ -91,6 +98,8 @@ GAIN_BAND = (0.8, 1.25)
 #: change, the ramp's shape), measured on the simulator as up to ~0.1 unit on a straight read.
 SLAB_TOLERANCE_UNITS = 0.15
 SLAB_TOLERANCE_FRACTION = 0.005
+#: This many "drop" slabs contradicting the older ones (gain_set.py) mean the model is wrong: fall back.
+SLABS_SKIPPED_FALLBACK = 3
 
 
 class Pose2D(NamedTuple):
@@ -208,6 +217,7 @@ class Odometry:
         self._normal = [[GAIN_PRIOR_WEIGHT, 0.0], [0.0, GAIN_PRIOR_WEIGHT]]
         self._rhs = [GAIN_PRIOR_WEIGHT, GAIN_PRIOR_WEIGHT]
         self._gain = [1.0, 1.0]
+        self._ls_gain = [1.0, 1.0]  # the least-squares fit's ("keep", and "drop" when the slabs disagree)
         self._gain_set = GainSet(GAIN_BAND, GAIN_MEMORY_S)  # "drop": the gains the reads allow
         # Recent closed angle intervals ("drop" only): [report, left_cmd_m, right_cmd_m, estimate_deg],
         # re-estimated when the gains change (see _revise_headings).
@@ -288,7 +298,7 @@ class Odometry:
         cannot tell the gains apart (its report allows a unit either way, or two for a 0), later, the
         prediction's error may pass a unit before a read corrects it.
         """
-        if self.truncation != "drop":
+        if self.truncation != "drop" or self._slabs_disagree():
             return None
         steps = self._steps[self._open[1] :]
         left = sum(step[3] for step in steps)
@@ -422,10 +432,9 @@ class Odometry:
         if channel == 1 and self.truncation == "drop":
             self._angle_history.append([float(report), left, right, estimate])
         before = tuple(self._gain)
+        self._fit(row, y, 1.0 / sigma**2, sum(step[0] for step in steps))
         if self.truncation == "drop":
             self._fit_slab(channel, report, predicted, row)
-        else:
-            self._fit(row, y, 1.0 / sigma**2, sum(step[0] for step in steps))
         if tuple(self._gain) != before:
             self._revise_headings()
 
@@ -458,7 +467,14 @@ class Odometry:
         unit = 0.001 if channel == 0 else math.radians(1.0)
         slab = Slab(row, (lo - tol) * unit, (hi + tol) * unit, self._model_time_s)
         gains = self._gain_set.add(slab)
-        self._gain = [gains[0], gains[1]]
+        if not self._slabs_disagree():
+            self._gain = [gains[0], gains[1]]
+
+    def _slabs_disagree(self) -> bool:
+        """Whether several recent "drop" reads contradict the others (firmware that keeps the remainder
+        though "drop" was assumed, a wheel slipping on the floor): then the least-squares gains are used
+        and the angle is read on its fixed schedule, as before issue 13."""
+        return self._gain_set.skipped >= SLABS_SKIPPED_FALLBACK
 
     def _fit(self, row: tuple[float, float], y: float, weight: float, duration_s: float) -> None:
         """One observation y ~ row . (gL, gR) into the forgetting least squares; solve for the gains."""
@@ -475,10 +491,12 @@ class Odometry:
         gains = ((a[1][1] * b[0] - a[0][1] * b[1]) / det, (a[0][0] * b[1] - a[1][0] * b[0]) / det)
         sigmas = (math.sqrt(a[1][1] / det), math.sqrt(a[0][0] / det))  # from the inverse normal matrix
         # A gain is used only once it differs from nominal significantly: perfect wheels stay exact.
-        self._gain = [
+        self._ls_gain = [
             min(GAIN_BAND[1], max(GAIN_BAND[0], g)) if abs(g - 1.0) > GAIN_SIGNIFICANCE * sigma else 1.0
             for g, sigma in zip(gains, sigmas, strict=True)
         ]
+        if self.truncation == "keep" or self._slabs_disagree():
+            self._gain = list(self._ls_gain)
 
     def _trim(self) -> None:
         """Fold the steps both channels have measured into the base pose."""
