@@ -108,7 +108,7 @@ class LoopContext:
         #: margin m(s) carries on through the leg's own safety model (executive.replan.Replanner.safety).
         self.start_travelled_m = 0.0
         # Leave headroom for the tracking correction on top of the reference curve's outer wheel speed.
-        ref.set_wheel_limit(WHEEL_MAX_MPS - WHEEL_HEADROOM_MPS, limits.half_track_m, limits.decel_mps2)
+        ref.set_wheel_limit(WHEEL_MAX_MPS, limits.half_track_m, limits.decel_mps2, WHEEL_HEADROOM_MPS)
 
     def initial_state(self, time_s: float) -> LoopState:
         return LoopState(

@@ -238,12 +238,17 @@ class ReferencePath:
         self._speed_t = samples[:, 0]
         self.travel_time_s = float(samples[-1, 0] - samples[0, 0])
 
-    def set_wheel_limit(self, wheel_max_mps: float, half_track_m: float, decel_mps2: float) -> None:
+    def set_wheel_limit(
+        self, wheel_max_mps: float, half_track_m: float, decel_mps2: float, headroom_mps: float = 0.0
+    ) -> None:
         """Cap the speed profile where a curve needs an outer wheel above ``wheel_max_mps``, braking into it.
 
         On an arc of curvature κ the outer wheel turns at v(1 + |κ|·b/2); the firmware clamps each wheel to
-        0.5 m/s, which would bend the path. The cap v_w(s) = wheel_max/(1 + |κ(s)|·b/2) gets a backward
-        pass at ``decel_mps2`` so the robot is already slow enough when it reaches the curve.
+        0.5 m/s, which would bend the path. The cap v_w(s) = (wheel_max - headroom)/(1 + |κ(s)|·b/2) gets a
+        backward pass at ``decel_mps2`` so the robot is already slow enough when it reaches the curve. The
+        headroom (outer-wheel speed left for the steering correction) is kept on arcs only: on a straight
+        the step's own cap on the commanded curvature (controller.sent_speed) leaves what a correction
+        needs, and a flat headroom cost 6 % of a 0.5 m/s plan on every straight (issue 13, cluster_ii).
         """
         if not len(self._s):
             return
@@ -254,7 +259,7 @@ class ReferencePath:
                 # both ends inclusive, so a dense point at a joint sees the sharper side
                 mask = (self._s >= p.s0_m - 1e-9) & (self._s <= p.s0_m + p.length_m + 1e-9)
                 kappa[mask] = np.maximum(kappa[mask], 1.0 / arc.radius_m)
-        cap = wheel_max_mps / (1.0 + kappa * half_track_m)
+        cap = (wheel_max_mps - np.where(kappa > 0.0, headroom_mps, 0.0)) / (1.0 + kappa * half_track_m)
         ds = np.diff(self._s)
         for i in range(len(cap) - 2, -1, -1):
             cap[i] = min(cap[i], math.sqrt(cap[i + 1] ** 2 + 2.0 * decel_mps2 * ds[i]))
