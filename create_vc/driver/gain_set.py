@@ -14,6 +14,8 @@ per 3 s angle read that no read corrects (it stays inside the report's interval)
 heading by the end (results/bench_execution.md, city_blocks). The slabs' intersection shrinks like 1/N
 (the driver varies the read intervals, create1_counters.py, so the slabs' edges spread).
 
+The point estimate: see :meth:`GainSet.solve`.
+
 Robustness: a slab is widened by a tolerance for what the model does not know (the read's exact instant,
 a wheel's ramp); a slab that would leave the polygon empty is skipped (its read disagrees with the older
 ones: a corrupt reply that passed the plausibility checks, a stall), so one bad read cannot move the
@@ -102,15 +104,23 @@ class GainSet:
         lo, hi = self.band
         return [(lo, lo), (hi, lo), (hi, hi), (lo, hi)]
 
-    def add(self, slab: Slab) -> Point:
+    def add(self, slab: Slab, direction: Point | None = None) -> Point:
         """Record one read's slab, forget the expired ones, and return the gains the rest allow."""
         self.slabs.append(slab)
         while self.slabs and self.slabs[0].time_s < slab.time_s - self.memory_s:
             self.slabs.popleft()
-        return self.solve()
+        return self.solve(direction)
 
-    def solve(self) -> Point:
-        """Intersect the slabs oldest first (a newer one that contradicts them is skipped)."""
+    def solve(self, direction: Point | None = None) -> Point:
+        """Intersect the slabs oldest first (a newer one that contradicts them is skipped).
+
+        The gains are (1, 1) if the polygon holds them, else its centroid, moved along ``direction`` (if
+        given) to the middle of the polygon's extent there. The odometry passes the sum of its recent angle
+        intervals' rows, whose headings it re-estimates with these gains: the centroid of a polygon cut
+        on one side at a time drifts off-centre along it, and every such drift turned the re-estimated
+        heading (city_blocks under a 3 % mismatch, seeds 1-4: worst true braking violation 39 mm with the
+        centroid, 1.5 mm centred; issue 13).
+        """
         polygon = self._box()
         self.skipped = 0
         for slab in self.slabs:
@@ -124,4 +134,11 @@ class GainSet:
             return 1.0, 1.0
         lo, hi = self.band
         gl, gr = area_centroid(polygon)[1]
+        if direction is not None:  # centre the heading over the recent history in what the slabs allow
+            dd = direction[0] ** 2 + direction[1] ** 2
+            if dd > 0.0:
+                along = [direction[0] * p[0] + direction[1] * p[1] for p in polygon]
+                mid = (min(along) + max(along)) / 2.0
+                t = (mid - (direction[0] * gl + direction[1] * gr)) / dd
+                gl, gr = gl + t * direction[0], gr + t * direction[1]
         return min(hi, max(lo, gl)), min(hi, max(lo, gr))

@@ -466,7 +466,11 @@ class Odometry:
         tol = SLAB_TOLERANCE_UNITS + SLAB_TOLERANCE_FRACTION * abs(predicted)
         unit = 0.001 if channel == 0 else math.radians(1.0)
         slab = Slab(row, (lo - tol) * unit, (hi + tol) * unit, self._model_time_s)
-        gains = self._gain_set.add(slab)
+        direction = (
+            -sum(e[1] for e in self._angle_history) / self.counter_base_m,
+            sum(e[2] for e in self._angle_history) / self.counter_base_m,
+        )
+        gains = self._gain_set.add(slab, direction if self._angle_history else None)
         if not self._slabs_disagree():
             self._gain = [gains[0], gains[1]]
 

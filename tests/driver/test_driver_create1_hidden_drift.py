@@ -8,11 +8,12 @@ the old fixed 3 s angle reads left the heading drifting ~0.2 degree/m on the sim
 (results/bench_execution.md, city_blocks). The driver now reads the angle when the gains the reads still
 allow could have turned it by about a degree (create1_counters.py, gain_set.py).
 
-The check is against the simulator's ground truth, not the odometry: a 10 m line held with a
+The check is against the simulator's ground truth, not the odometry: a 14 m line held with a
 proportional heading-and-offset controller on the odometry's pose must end with the true heading within
-1 degree of the line and the true lateral offset within 0.2 m. Measured: 0.18 degree, 139 mm; the old
-driver (fixed 3 s angle reads, least-squares gains): -2.97 degrees, -240 mm. Not monotone: at 6 m the new
-driver is 2.95 degrees off (the old one 1.57), before the read that corrects it.
+1.5 degrees of the line and the true lateral offset within 0.35 m. Measured: 0.45 degree, 227 mm (at
+18 m: 0.27 degree, 255 mm: bounded); the old driver (fixed 3 s angle reads, least-squares gains):
+-4.32 degrees, -495 mm (at 10 m -2.97, 18 m -5.69: growing). Not monotone: at 6 m the new driver is
+3.2 degrees off (the old one 1.6), before the read that corrects it.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import serial
 
 from create_vc.driver import Create
 
-LENGTH_M = 10.0
+LENGTH_M = 14.0
 SPEED_MPS = 0.3
 
 
@@ -54,6 +55,6 @@ def test_create1_with_a_fast_left_motor_holds_a_straight_line_in_truth() -> None
         truth = sim.truth
         assert truth.x_m > LENGTH_M - 0.1  # it really drove the line (the odometry's x is near the truth's)
         # The truth, not the odometry: heading and offset from the line the host held by odometry.
-        assert abs(math.degrees(math.remainder(truth.heading_rad, math.tau))) < 1.0
-        assert abs(truth.y_m) < 0.2
+        assert abs(math.degrees(math.remainder(truth.heading_rad, math.tau))) < 1.5
+        assert abs(truth.y_m) < 0.35
         assert robot.odometry_reads > 10 and robot.odometry_reads_rejected == 0
