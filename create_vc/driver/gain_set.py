@@ -1,8 +1,8 @@
 """The Create 1 wheel gains every recent truncated read allows: a set-membership estimate (issue 13).
 
 A Create 1 read of distance (19) or angle (20) is an integer the firmware truncated toward zero, and with
-the remainder dropped at each read (users' reports; docs/oi_notes.md, oi_facts.md §6 "Known
-inaccuracies") it says only that the interval's true motion lies in [n, n+1) for n > 0, (n-1, n] for
+the remainder dropped at each read (users' reports: create_robot #28, libcreate #22; docs/oi_notes.md
+§6 "Create 1 odometry") it says only that the interval's true motion lies in [n, n+1) for n > 0, (n-1, n] for
 n < 0 and (-1, 1) for 0. The motion is linear in the two wheel gains (true / commanded travel):
 distance = (gL l + gR r) / 2, angle = (gR r - gL l) / axle, l and r the commanded-model travel. So each
 read is a slab in the (gL, gR) plane, and the gains lie in the intersection of the slabs: a convex

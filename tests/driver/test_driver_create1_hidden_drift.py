@@ -1,10 +1,10 @@
 """A Create 1 holding a straight line on a mismatched motor: the hidden residual turn (issue 13).
 
 Create 1 reports only integer distance/angle (19/20), truncated with the remainder dropped at each read
-(docs/oi_notes.md; oi_facts.md §6). A host that steers by the odometry's heading offsets the motor
-mismatch the odometry has learned, so what is left of the turn (its gain error) may stay inside the
-(-1, 1) degree a 0 report allows read after read, and never be corrected: under a 3 % fast left motor
-the old fixed 3 s angle reads left the heading drifting ~0.2 degree/m on the simulator
+(docs/oi_notes.md §6, create_robot #28, libcreate #22). A host that steers by the odometry's heading
+offsets the motor mismatch the odometry has learned, so what is left of the turn (its gain error) may
+stay inside the (-1, 1) degree a 0 report allows read after read, and never be corrected: under a 3 %
+fast left motor the old fixed 3 s angle reads left the heading drifting ~0.2 degree/m on the simulator
 (results/bench_execution.md, city_blocks). The driver now reads the angle when the gains the reads still
 allow could have turned it by about a degree (create1_counters.py, gain_set.py).
 
