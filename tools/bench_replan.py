@@ -61,6 +61,8 @@ from create_vc.sim.world import box_polygon  # noqa: E402
 from firmware_protocol.robot_spec import robot_spec  # noqa: E402
 
 Box = tuple[float, float, float, float]
+#: The models, in the order that seeds their runs' box generators.
+MODELS = ("create1", "create2")
 
 
 @dataclass
@@ -248,12 +250,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", default="", help="only the scenarios whose name contains this")
     parser.add_argument("--no-informed-run", action="store_true", help="compare with the informed plan only")
     args = parser.parse_args(argv)
-    rng = np.random.default_rng(args.seed)
     outcomes: list[Outcome] = []
-    for name, base in scenarios(args.rooms, args.seed, args.quick):
+    for index, (name, base) in enumerate(scenarios(args.rooms, args.seed, args.quick)):
         if args.only and args.only not in name:
             continue
-        counts = [int(rng.integers(1, 4))] if args.quick else [1, 2, 3]
+        counts = [int(np.random.default_rng((args.seed, index)).integers(1, 4))] if args.quick else [1, 2, 3]
         for model in args.models.split(","):
             mission = replace(base, robot=replace(base.robot, model=model))  # type: ignore[arg-type]
             try:
@@ -262,6 +263,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{name}: not planned ({error})", flush=True)
                 continue
             for count in counts:
+                # Each run's own generator: --only and --models pick runs out of the full table unchanged.
+                rng = np.random.default_rng((args.seed, index, MODELS.index(model), count))
                 boxes = place_boxes(mission, plan, count, rng)
                 if boxes is None:
                     continue

@@ -14,9 +14,13 @@ the sensor's cone within its assumed reach (widened by the odometry margin), the
 2. The likely position is marked: for each sensor that fired, the stretch of its axis from the rim
    out to the assumed range (``bit_range_m`` if its bit is set, else ``detect_range_m``), logged as an
    ``early_warning`` event and kept for re-planning (``last``).
-3. If a bit is set and the stretch's middle (the likely point) lies in the corridor the robot's disc
-   sweeps along the path ahead, the obstacle is on the way: the robot stops before touching it (an
-   ``obstacle`` stop: exit 1, or a re-plan with ``--replan``).
+3. If the stretch's middle (the likely point) lies in the corridor the robot's disc sweeps along the
+   path ahead, the obstacle is on the way: the robot stops before touching it (an ``obstacle`` stop:
+   exit 1, or a re-plan with ``--replan``). A light bump stops on its signal (``stop_on_signal``), at
+   about 0.15 m, not only on its bit: a stop is the same firmware deceleration as the cut to
+   ``warn_speed_mps``, carried on to 0, so the contact-speed bound below holds for it too, and it
+   saves the crawl to the bit range and the back-off it would need. Create 1's wall sensor stops on its
+   bit only: it looks sideways, and its signal sees the boxes the robot passes.
 
 Why 0.1 m/s, and the assumed range. The governor brakes at the mission's decel (0.1 m/s² in the
 paper's missions); the firmware stops a wheel far harder, at its motors' limit (robot_spec's
@@ -71,6 +75,9 @@ class WarningConfig:
     )
     lookahead_m: float = 1.0  # path ahead checked for an obstacle on the way
     path_margin_m: float = 0.02  # an obstacle within radius + this of the path is on the way
+    #: Stop for a light bump's signal on the way, not only its bit: the stop comes ~6 cm earlier, with no
+    #: crawl at warn_speed_mps to the bit range, and leaves the room the back-off would otherwise make.
+    stop_on_signal: bool = True
 
 
 @dataclass(frozen=True)
@@ -161,6 +168,12 @@ class EarlyWarning:
     ) -> EarlyWarning:
         return cls(Model(model), mission.robot.radius_m, KnownMap(mission), config or WarningConfig(), log)
 
+    @property
+    def _stops_on_signal(self) -> bool:
+        """A light bump's signal alone may stop the robot (Create 2, ``stop_on_signal``); the wall
+        sensor's bit only (it looks sideways: its signal sees boxes the robot passes)."""
+        return self.config.stop_on_signal and self.model is not Model.CREATE1
+
     def stream_ids(self, create: Any) -> tuple[int, ...]:
         """The driver's default stream set plus the proximity packets it lacks, if that fits the baud's
         15 ms budget; else the bits alone (45 or 8) if they fit; else the default set (no warning)."""
@@ -216,9 +229,15 @@ class EarlyWarning:
         now = float(result.record.get("t", 0.0))
         if found:
             on_path = state.phase == "track" and any(
-                s.bit
-                and _near_path(s, ctx.ref, state.s_m, cfg.lookahead_m, self.radius_m + cfg.path_margin_m)
+                _near_path(
+                    s.likely if s.bit else s.far,
+                    ctx.ref,
+                    state.s_m,
+                    cfg.lookahead_m,
+                    self.radius_m + cfg.path_margin_m,
+                )
                 for s in found
+                if s.bit or self._stops_on_signal
             )
             detection = Detection(now, pose, found, on_path)
             self.last = detection
@@ -261,13 +280,16 @@ class EarlyWarning:
         )
 
 
-def _near_path(sighting: Sighting, ref: Any, s_m: float, lookahead_m: float, within_m: float) -> bool:
-    """True if the sighting's likely point lies within ``within_m`` of the path from ``s_m`` on: in the
-    corridor the robot's disc sweeps. The likely point, not the whole stretch: the stretch starts on the
-    robot's own rim, inside the corridor for every sensor; the cap covers a likely point that is wrong."""
+def _near_path(point: Point, ref: Any, s_m: float, lookahead_m: float, within_m: float) -> bool:
+    """True if ``point`` lies within ``within_m`` of the path from ``s_m`` on: in the corridor the robot's
+    disc sweeps. For a bit, the sighting's likely point, not the whole stretch: the stretch starts on the
+    robot's own rim, inside the corridor for every sensor; the cap covers a likely point that is wrong.
+    For a signal alone (stop_on_signal), the stretch's far end: the signal reaches farther than the bit,
+    so only a sighting whose every possible place is in the corridor stops the robot this early (a box
+    passed 4 cm beside the robot's side lights the diagonal sensors' signals, and is not on the way)."""
     end = min(s_m + lookahead_m, ref.length_m)
     if end - s_m < 1e-6:
         return False
     n = max(2, int(math.ceil((end - s_m) / 0.05)) + 1)
     path = LineString([ref.at(s_m + (end - s_m) * i / (n - 1))[:2] for i in range(n)])
-    return bool(path.distance(Point_(sighting.likely)) < within_m)
+    return bool(path.distance(Point_(point)) < within_m)

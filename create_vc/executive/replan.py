@@ -11,10 +11,14 @@ re-plans are left, ``Replanner.recover``:
    from the rim out to ``depth_m`` beyond it. The robot's own disc, where it stood and where it backs off
    to, is cut out (it was there, so it is free), and the shape is clipped to the room;
 3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel: at least
-   ``back_off_m``, further (up to ``back_off_max_m``) while the new start would lie within the
-   localization margin m(s) of an obstacle, and only as far as the known map and the shapes leave the rear
-   clear (the clearance never falls below ``rear_clearance_m`` while closing in); it stops for a cliff,
-   a wheel drop or a wrong mode (the bumper is still pressed at first, so bumps are ignored while backing);
+   ``back_off_m`` after a bump (the body touched the obstacle) or ``sighting_back_off_m`` after a stop
+   for a sighting (the robot stands short of it), further (up to ``back_off_max_m``) while the new start
+   would lie within the localization margin m(s) (plus ``start_clearance_m``) of an obstacle on the map
+   the new leg is planned on (the shapes eroded as below), and only as far as the known map and the
+   shapes as seen leave the rear clear (the clearance never falls below ``rear_clearance_m`` while
+   closing in); it stops for a cliff, a wheel drop or a wrong mode (the bumper is still pressed at
+   first, so bumps are ignored while backing). At the mission's 0.1 m/s² a back-off is accel-bound:
+   0.05 m takes about 1.4 s, 0.15 m about 2.5 s (tools/bench_replan.py's time breakdown);
 4. re-plans from the pose reached, at rest and with its heading, with the same planner and cost, on the
    known map plus every shape added so far, under the first plan's safety model with its margin m(s)
    carried on from the distance driven so far (``Replanner.safety``), which the monitor then enforces.
@@ -69,7 +73,8 @@ class ReplanConfig:
     """How re-planning backs off and how big the shape it adds is."""
 
     max_replans: int = 5
-    back_off_m: float = 0.15
+    back_off_m: float = 0.10  # after a bump: the body touched it (and the bumper must release)
+    sighting_back_off_m: float = 0.05  # after a stop for a sighting: the robot stands short of it
     back_off_max_m: float = 0.4  # backing further, while the new leg's start would be within the margin
     start_clearance_m: float = 0.05  # clearance wanted at the new start beyond the monitor's margin
     back_off_speed_mps: float = 0.08
@@ -208,7 +213,14 @@ class Replanner:
         if shape is not None:
             freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
         trial = self._with(freed)
-        distance = self._clear_rear(stop_pose, trial, self._margin_now())  # type: ignore[arg-type]
+        margin = self._margin_now()
+        distance = self._clear_rear(
+            stop_pose,  # type: ignore[arg-type]
+            trial,
+            margin,
+            self._with(freed, planned=True, credit_m=margin),
+            cfg.back_off_m if reason.code == "bump" else cfg.sighting_back_off_m,
+        )
         fault = self._back_off(create, stop_pose, distance, expected_mode)  # type: ignore[arg-type]
         if fault is not None:
             return fault
@@ -259,11 +271,16 @@ class Replanner:
             return None
         return unary_union(parts).convex_hull
 
-    def _with(self, shape: Any) -> Mission:
+    def _with(self, shape: Any, planned: bool = False, credit_m: float = 0.0) -> Mission:
+        """The known map plus the shapes added and ``shape``: as seen, or (``planned``) as the planner
+        will get them, eroded by ``credit_m`` (see _eroded)."""
         extra = _pieces(shape, self.mission)
+        if planned:
+            extra = [e for piece in extra for e in _eroded(piece, credit_m, self.mission)]
+        shapes = self.planned_shapes if planned else self.added
         world = World(
             self.mission.world.boundary,
-            (*self.mission.world.obstacles, *map(tuple, self.added), *map(tuple, extra)),
+            (*self.mission.world.obstacles, *map(tuple, shapes), *map(tuple, extra)),
         )
         return replace(self.mission, world=world)
 
@@ -286,13 +303,22 @@ class Replanner:
         """The safety model the first plan was certified under (the paper's for a plan without one)."""
         return self.plan.safety or SafetyModel.paper(self.mission.robot)
 
-    def _clear_rear(self, pose: tuple[float, float, float], mission: Mission, margin_m: float) -> float:
-        """How far to back straight off on ``mission``'s map: at least back_off_m, further (up to
-        back_off_max_m) until the clearance exceeds the monitor's margin by ``start_clearance_m``, so the
-        new leg can start; never beyond where the rear stops being known clear."""
+    def _clear_rear(
+        self,
+        pose: tuple[float, float, float],
+        mission: Mission,
+        margin_m: float,
+        planned: Mission,
+        least_m: float,
+    ) -> float:
+        """How far to back straight off: at least ``least_m``, further (up to back_off_max_m) until the
+        clearance on the map the new leg is planned and monitored on (``planned``: the shapes eroded)
+        exceeds the monitor's margin by ``start_clearance_m``, so the new leg can start; never beyond
+        where the rear stops being known clear on ``mission``'s map (the shapes as seen, not eroded)."""
         from create_vc.planner.workspace import Workspace
 
         clearance_at = Workspace.from_mission(mission).clearance_at
+        start_clearance_at = Workspace.from_mission(planned).clearance_at
         x, y, heading = pose
         cfg = self.config
         ok = 0.0
@@ -300,11 +326,12 @@ class Replanner:
         previous = clearance_at(x, y)
         for i in range(1, int(round(cfg.back_off_max_m / step)) + 1):
             d = step * i
-            c = clearance_at(x - d * math.cos(heading), y - d * math.sin(heading))
+            px, py = x - d * math.cos(heading), y - d * math.sin(heading)
+            c = clearance_at(px, py)
             if c < cfg.rear_clearance_m and c < previous:  # closing in on something known: not clear
                 break
             ok, previous = d, c
-            if d >= cfg.back_off_m - 1e-9 and c >= margin_m + cfg.start_clearance_m:
+            if d >= least_m - 1e-9 and start_clearance_at(px, py) >= margin_m + cfg.start_clearance_m:
                 break
         return ok
 

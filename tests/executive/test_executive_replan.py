@@ -20,7 +20,7 @@ import yaml
 from create_vc.braking import braking_distance
 from create_vc.driver import Create
 from create_vc.executive import ReferencePath, execute
-from create_vc.executive.early_warning import EarlyWarning, KnownMap
+from create_vc.executive.early_warning import EarlyWarning, KnownMap, WarningConfig
 from create_vc.executive.executive import RunResult, start_pose
 from create_vc.executive.replan import ReplanConfig, Replanner, bump_shape
 from create_vc.executive.telemetry import RunLog
@@ -278,3 +278,57 @@ def test_the_stream_carries_the_proximity_packets_where_the_baud_allows(model, b
     assert set(expected_extra) <= set(ids)
     if model == "create2" and baud == 19200:
         assert 45 not in ids  # 27 + 2 bytes would not fit: no light bumps at 19200
+
+
+def _warning_step(tmp_path: Path, values: dict[int, int], config: WarningConfig | None = None):
+    """One loop step at s = 1 m of the corridor plan, driving at 0.3 m/s, through the early warning."""
+    from types import SimpleNamespace
+
+    from create_vc.executive.controller import Command, LoopState, StepResult
+
+    mission = load_mission(corridor(tmp_path, "create2"))
+    ref = ReferencePath.from_plan(plan_file_of(plan_mission(mission), "corridor"))
+    warning = EarlyWarning.for_mission(mission, "create2", config=config)
+    x, y, heading, _ = ref.at(1.0)
+    state = LoopState(phase="track", s_m=1.0, speed_mps=0.3, sent_mps=0.3, travelled_m=1.0)
+    result = StepResult(state, Command("drive", 0.3), {"t": 5.0, "v_cmd": 0.3})
+    return warning.apply(values, (x, y, heading), result, SimpleNamespace(ref=ref))
+
+
+def test_a_light_bump_signal_straight_ahead_stops_the_robot_before_the_bit(tmp_path: Path) -> None:
+    # center left (packet 48) reads 300, no bit: an obstacle within the signal's reach straight ahead.
+    signal_ahead = {45: 0, 46: 0, 47: 0, 48: 300, 49: 0, 50: 0, 51: 0}
+    stopped = _warning_step(tmp_path, signal_ahead)
+    assert stopped.fault is not None and stopped.fault.code == "obstacle"
+    assert stopped.command.kind == "stop"
+    # Without stop_on_signal only the bit stops it: the signal caps the speed at the warning speed.
+    capped = _warning_step(tmp_path, signal_ahead, WarningConfig(stop_on_signal=False))
+    assert capped.fault is None and capped.command.speed_mps == pytest.approx(0.1)
+
+
+def test_a_diagonal_signal_alone_slows_but_its_bit_stops(tmp_path: Path) -> None:
+    # front right (packet 50, bit 4) looks 38° off the heading: the far end of its signal's reach lies
+    # (0.17 + 0.16)·sin 38° = 0.20 m off the path, outside the corridor (0.17 + 0.02 m): not on the way.
+    diagonal = {45: 0, 46: 0, 47: 0, 48: 0, 49: 0, 50: 300, 51: 0}
+    slowed = _warning_step(tmp_path, diagonal)
+    assert slowed.fault is None and slowed.command.speed_mps == pytest.approx(0.1)
+    # Its bit (reach 0.10 m): the likely point, (0.17 + 0.05)·sin 38° = 0.14 m off the path, is in it.
+    stopped = _warning_step(tmp_path, {**diagonal, 45: 1 << 4})
+    assert stopped.fault is not None and stopped.fault.code == "obstacle"
+
+
+def test_back_off_is_short_after_a_sighting_and_stops_short_of_what_is_behind(tmp_path: Path) -> None:
+    from create_vc.mission import World
+
+    mission = load_mission(corridor(tmp_path, "create2"))
+    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "corridor"), mission=mission))
+    cfg = replanner.config
+    pose = (1.0, 1.2, 0.0)  # 1.03 m of open floor behind the robot's rim (walls 1.03 m to each side)
+    assert replanner._clear_rear(pose, mission, 0.05, mission, cfg.sighting_back_off_m) == pytest.approx(0.05)
+    assert replanner._clear_rear(pose, mission, 0.05, mission, cfg.back_off_m) == pytest.approx(0.10)
+    # A box 8 cm behind the rim: backing closes in on it; it stops while the rim keeps 2 cm (one 1 cm
+    # step of the search) and before the wanted start clearance (margin + 5 cm) is reached.
+    behind = ((0.60, 1.0), (0.75, 1.0), (0.75, 1.4), (0.60, 1.4))
+    boxed = replace(mission, world=World(mission.world.boundary, (behind,)))
+    d = replanner._clear_rear(pose, boxed, 0.05, boxed, cfg.sighting_back_off_m)
+    assert 0.0 < d < 0.08 and (pose[0] - d - 0.17) - 0.75 >= cfg.rear_clearance_m - 0.01
