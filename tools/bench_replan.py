@@ -24,6 +24,11 @@ Goals (issue 18): ≥ 95 % reach the goal on both models; Create 2: ≥ 80 % of 
 before contact and every contact at ≤ 0.1 m/s; time ≤ 1.3 × the informed plan; no braking violation.
 
     .venv/bin/python tools/bench_replan.py [--rooms N] [--seed S] [--models create1,create2] [--quick]
+        [--only NAME] [--verbose] [--breakdown] [--no-informed-run]
+
+``--breakdown`` adds where each run's time beyond the informed plan went (Breakdown) and the median
+shares; ``--only`` and ``--models`` run a subset of the same runs (each run's boxes come from its own
+generator, seeded by the seed, the scenario, the model and the box count).
 """
 
 from __future__ import annotations
@@ -83,13 +88,72 @@ class Outcome:
 
 
 class _Events(RunLog):
-    def __init__(self) -> None:
+    """The run's events, each loop step's (time, phase, s), and the reference of every leg driven."""
+
+    def __init__(self, first: ReferencePath) -> None:
         super().__init__(None)
         self.events: list[dict[str, Any]] = []
+        self.steps: list[tuple[float, str, float]] = []
+        self.legs: list[ReferencePath] = [first]
 
     def write(self, kind: str, **fields: Any) -> None:
         if kind == "event":
             self.events.append(dict(fields))
+        elif kind == "step":
+            self.steps.append((float(fields["t"]), str(fields["phase"]), float(fields.get("s", 0.0))))
+
+
+class _Recording(Replanner):
+    """A Replanner that keeps each new leg's reference in the log (for the time breakdown)."""
+
+    def _plan(self, mission: Mission) -> Any:
+        leg = super()._plan(mission)
+        if isinstance(self.log, _Events):
+            self.log.legs.append(leg.ref)
+        return leg
+
+
+@dataclass(frozen=True)
+class Breakdown:
+    """Where a run's time went beyond the informed plan's (s; the first three add up to the excess).
+
+    ``tracking``: each leg's driven time over its plan's time for the part driven (the early warning's
+    cap, the monitor, the stop); ``recovery``: from each stop to the next leg's first step (spin-down
+    wait, back-off, confirmed stops); ``route``: the plan times of the parts driven over the informed
+    plan's (the way to the box and back, the detour, each new leg's start turn and start from rest);
+    ``start_turns``: of ``route``, the new legs' turns in place at their start; ``back_off_m``: the
+    distance backed off."""
+
+    tracking_s: float
+    recovery_s: float
+    route_s: float
+    start_turns_s: float
+    back_off_m: float
+
+
+def breakdown(log: _Events, informed_plan_s: float) -> Breakdown:
+    """Split a re-planned run's time (from the log's steps, legs and events) into Breakdown's parts."""
+    cuts = [float(e["t"]) for e in log.events if e.get("event") == "replan" and "plan_time" in e]
+    legs: list[list[tuple[float, str, float]]] = [[] for _ in range(len(cuts) + 1)]
+    k = 0
+    for step in log.steps:
+        while k < len(cuts) and step[0] > cuts[k]:
+            k += 1
+        legs[k].append(step)
+    tracking = recovery = route = turns = 0.0
+    for k, (steps, ref) in enumerate(zip(legs, log.legs, strict=False)):
+        if not steps:
+            continue
+        s_end = max((s for _, phase, s in steps if phase == "track"), default=0.0)
+        plan_s = ref.travel_time_s if s_end >= ref.length_m - 0.02 else ref.plan_time_at(s_end)
+        route += plan_s
+        tracking += steps[-1][0] - steps[0][0] - plan_s
+        if k > 0:
+            turns += sum(b[0] - a[0] for a, b in zip(steps, steps[1:], strict=False) if a[1] == "align")
+        if k + 1 < len(legs) and legs[k + 1]:
+            recovery += legs[k + 1][0][0] - steps[-1][0]
+    backed = sum(float(e["distance"]) for e in log.events if e.get("event") == "back_off")
+    return Breakdown(tracking, recovery, route - informed_plan_s, turns, backed)
 
 
 def planned(mission: Mission) -> PlanFile:
@@ -129,8 +193,8 @@ def place_boxes(mission: Mission, plan: PlanFile, count: int, rng: np.random.Gen
 
 def drive(
     mission: Mission, plan: PlanFile, model: str, sim_boxes: list[Box], replan: bool, seed: int
-) -> tuple[Any, Any, list[dict[str, Any]], float]:
-    """Drive ``plan`` on the simulator holding ``sim_boxes``: (result, simulator, events, CPU s)."""
+) -> tuple[Any, Any, _Events, float]:
+    """Drive ``plan`` on the simulator holding ``sim_boxes``: (result, simulator, log, CPU s)."""
     import tempfile
 
     import yaml
@@ -148,9 +212,9 @@ def drive(
     port = serial.serial_for_url(url, baudrate=robot_spec(model).default_baud, timeout=0.1)
     Path(path).unlink()
     create = Create(port, model)
-    log = _Events()
+    log = _Events(ref)
     watch = EarlyWarning.for_mission(mission, model, log=log)
-    replanner = Replanner(mission, plan, watch, ReplanConfig(), log) if replan else None
+    replanner = _Recording(mission, plan, watch, ReplanConfig(), log) if replan else None
     t0 = time.process_time()
     result = execute(
         create,
@@ -161,7 +225,7 @@ def drive(
         watch=watch,
         replanner=replanner,
     )
-    return result, port.sim, log.events, time.process_time() - t0
+    return result, port.sim, log, time.process_time() - t0
 
 
 def judge(
@@ -249,7 +313,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--verbose", action="store_true", help="print each run's boxes")
     parser.add_argument("--only", default="", help="only the scenarios whose name contains this")
     parser.add_argument("--no-informed-run", action="store_true", help="compare with the informed plan only")
+    parser.add_argument("--breakdown", action="store_true", help="where each run's extra time went")
     args = parser.parse_args(argv)
+    parts: list[tuple[str, bool, Breakdown, float]] = []
     outcomes: list[Outcome] = []
     for index, (name, base) in enumerate(scenarios(args.rooms, args.seed, args.quick)):
         if args.only and args.only not in name:
@@ -282,10 +348,14 @@ def main(argv: list[str] | None = None) -> int:
                 if not args.no_informed_run:
                     r, _, _, _ = drive(informed_mission, informed, model, [], False, args.seed)
                     informed_run = r.travel_time_s if r.exit_code == 0 else None
-                result, sim, events, cpu = drive(mission, plan, model, boxes, True, args.seed)
+                result, sim, log, cpu = drive(mission, plan, model, boxes, True, args.seed)
                 o = judge(
-                    name, mission, model, boxes, result, sim, events, informed.travel_time_s, informed_run
+                    name, mission, model, boxes, result, sim, log.events, informed.travel_time_s, informed_run
                 )
+                if args.breakdown:
+                    parts.append(
+                        (model, o.reached, breakdown(log, informed.travel_time_s), o.informed_plan_s)
+                    )
                 outcomes.append(o)
                 ratio = o.time_s / o.informed_plan_s
                 vmax = max(o.contact_speeds, default=0.0)
@@ -295,7 +365,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"replans {o.replans}  time {o.time_s:6.1f} s / informed plan {o.informed_plan_s:6.1f} s "
                     f"= {ratio:.2f}  brake {o.brake_m * 1000:+.1f} mm  cpu {cpu:.1f} s"
                     + ("" if o.reached else f"  ({o.reason})")
-                    + (f"\n    boxes {[tuple(round(v, 3) for v in b) for b in boxes]}" * args.verbose),
+                    + (f"\n    boxes {[tuple(round(v, 3) for v in b) for b in boxes]}" * args.verbose)
+                    + (f"\n    {_describe(parts[-1][2])}" if args.breakdown else ""),
                     flush=True,
                 )
     print()
@@ -324,7 +395,26 @@ def main(argv: list[str] | None = None) -> int:
             f"                        {run_median:.2f}              "
             f"{max(o.brake_m for o in rows) * 1000:+.1f} mm"
         )
+    if parts:
+        print()
+        print("time beyond the informed plan, median share of its time over the runs that reached the goal:")
+        for model in args.models.split(","):
+            split_rows = [(split, plan_s) for m, ok, split, plan_s in parts if m == model and ok]
+            if split_rows:
+                shares = {
+                    name: statistics.median([getattr(split, name) / plan_s for split, plan_s in split_rows])
+                    for name in ("tracking_s", "recovery_s", "route_s", "start_turns_s")
+                }
+                print(f"{model}  " + "  ".join(f"{n[:-2]} {v:.2f}" for n, v in shares.items()))
     return 0
+
+
+def _describe(b: Breakdown) -> str:
+    return (
+        f"beyond the informed plan: tracking {b.tracking_s:+.1f} s, recovery {b.recovery_s:.1f} s "
+        f"(back-off {b.back_off_m:.2f} m), route {b.route_s:+.1f} s "
+        f"(new legs' start turns {b.start_turns_s:.1f} s)"
+    )
 
 
 if __name__ == "__main__":
