@@ -81,6 +81,9 @@ class ReplanConfig:
     min_back_speed_mps: float = 0.02  # the creep floor, so the back-off finishes (cf. governor creep)
     rear_clearance_m: float = 0.02
     depth_m: float = 0.2  # how far beyond what was seen the obstacle is assumed to reach
+    #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
+    #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
+    sighting_widen_m: float = 0.0
     back_off_timeout_s: float = 10.0
     both_span_deg: tuple[float, float] = (-30.0, 30.0)
     side_span_deg: tuple[float, float] = (10.0, 80.0)
@@ -131,8 +134,10 @@ def bump_shape(
     return Polygon(outer + inner).buffer(0)
 
 
-def sighting_shape(warning: EarlyWarning, depth_m: float) -> Polygon | None:
-    """The cones of the last sightings, pushed ``depth_m`` along each sensor's axis, as one convex hull."""
+def sighting_shape(warning: EarlyWarning, depth_m: float, widen_m: float = 0.0) -> Polygon | None:
+    """The cones of the last sightings, pushed ``depth_m`` along each sensor's axis (and, beyond the
+    sensor's own rim, ``widen_m`` to each side of it: a cone that caught a box's corner says nothing of
+    how far the box reaches sideways), as one convex hull."""
     detection = warning.last
     if detection is None:
         return None
@@ -144,6 +149,11 @@ def sighting_shape(warning: EarlyWarning, depth_m: float) -> Polygon | None:
         for px, py in s.cone:
             points.append((px, py))
             points.append((px + depth_m * ux, py + depth_m * uy))
+            if widen_m > 0.0 and (px, py) != s.near:
+                for side in (-1.0, 1.0):
+                    wx, wy = -uy * side * widen_m, ux * side * widen_m
+                    points.append((px + wx, py + wy))
+                    points.append((px + depth_m * ux + wx, py + depth_m * uy + wy))
     return Polygon(points).convex_hull if len(points) >= 3 else None  # type: ignore[return-value]
 
 
@@ -264,7 +274,7 @@ class Replanner:
             parts.append(bump_shape(pose, reason.detail, self.mission.robot.radius_m, self.config))
         w = self.warning
         if w is not None and w.last is not None and now - w.last.time_s <= SIGHTING_MAX_AGE_S:
-            seen = sighting_shape(w, self.config.depth_m)
+            seen = sighting_shape(w, self.config.depth_m, self.config.sighting_widen_m)
             if seen is not None:
                 parts.append(seen)
         if not parts:

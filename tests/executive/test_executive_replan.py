@@ -332,3 +332,21 @@ def test_back_off_is_short_after_a_sighting_and_stops_short_of_what_is_behind(tm
     boxed = replace(mission, world=World(mission.world.boundary, (behind,)))
     d = replanner._clear_rear(pose, boxed, 0.05, boxed, cfg.sighting_back_off_m)
     assert 0.0 < d < 0.08 and (pose[0] - d - 0.17) - 0.75 >= cfg.rear_clearance_m - 0.01
+
+
+def test_a_sighting_shape_reaches_depth_m_along_the_axis_and_widen_m_to_its_sides(tmp_path: Path) -> None:
+    from create_vc.executive.early_warning import Detection, Sighting
+    from create_vc.executive.replan import sighting_shape
+
+    mission = load_mission(corridor(tmp_path, "create2"))
+    warning = EarlyWarning.for_mission(mission, "create2")
+    # A sensor on the rim at (1.17, 1.2) looking along +x, its cone ±10° out to 0.16 m.
+    near, reach, half = (1.17, 1.2), 0.16, math.radians(10.0)
+    cone = (near, *((1.17 + reach * math.cos(a), 1.2 + reach * math.sin(a)) for a in (-half, 0.0, half)))
+    warning.last = Detection(1.0, (1.0, 1.2, 0.0), (Sighting("center", 300, False, near, (1.33, 1.2), cone),))
+    plain = sighting_shape(warning, 0.2)
+    wide = sighting_shape(warning, 0.2, 0.08)
+    assert plain is not None and wide is not None
+    deep, beside = Polygon_point(1.17 + 0.16 + 0.19, 1.2), Polygon_point(1.17 + 0.16, 1.2 + 0.028 + 0.07)
+    assert plain.contains(deep) and not plain.contains(beside)
+    assert wide.contains(deep) and wide.contains(beside)
