@@ -16,11 +16,12 @@ the sensor's cone within its assumed reach (widened by the odometry margin), the
    ``early_warning`` event and kept for re-planning (``last``).
 3. If the stretch's middle (the likely point) lies in the corridor the robot's disc sweeps along the
    path ahead, the obstacle is on the way: the robot stops before touching it (an ``obstacle`` stop:
-   exit 1, or a re-plan with ``--replan``). A light bump stops on its signal (``stop_on_signal``), at
-   about 0.15 m, not only on its bit: a stop is the same firmware deceleration as the cut to
-   ``warn_speed_mps``, carried on to 0, so the contact-speed bound below holds for it too, and it
-   saves the crawl to the bit range and the back-off it would need. Create 1's wall sensor stops on its
-   bit only: it looks sideways, and its signal sees the boxes the robot passes.
+   exit 1, or a re-plan with ``--replan``). The bit decides it (its likely point in the corridor); with
+   ``stop_on_signal`` (off by default, see WarningConfig) a light bump's signal alone stops the robot
+   too, at about 0.15 m, if the far end of its reach lies in the corridor: a stop is the same firmware
+   deceleration as the cut to ``warn_speed_mps``, carried on to 0, so the contact-speed bound below
+   holds for it as well. Create 1's wall sensor stops on its bit only: it looks sideways, and its
+   signal sees the boxes the robot passes.
 
 Why 0.1 m/s, and the assumed range. The governor brakes at the mission's decel (0.1 m/s² in the
 paper's missions); the firmware stops a wheel far harder, at its motors' limit (robot_spec's
@@ -76,8 +77,10 @@ class WarningConfig:
     lookahead_m: float = 1.0  # path ahead checked for an obstacle on the way
     path_margin_m: float = 0.02  # an obstacle within radius + this of the path is on the way
     #: Stop for a light bump's signal on the way, not only its bit: the stop comes ~6 cm earlier, with no
-    #: crawl at warn_speed_mps to the bit range, and leaves the room the back-off would otherwise make.
-    stop_on_signal: bool = True
+    #: crawl at warn_speed_mps to the bit range. Off by default: on tools/bench_replan.py's 30 Create 2
+    #: runs it stopped again for boxes the bit lets the robot pass (1.80 re-plans a run against 1.53;
+    #: the median time 1.58 × the informed plan against 1.46), which cost more than the crawl saved.
+    stop_on_signal: bool = False
 
 
 @dataclass(frozen=True)

@@ -295,22 +295,24 @@ def _warning_step(tmp_path: Path, values: dict[int, int], config: WarningConfig 
     return warning.apply(values, (x, y, heading), result, SimpleNamespace(ref=ref))
 
 
-def test_a_light_bump_signal_straight_ahead_stops_the_robot_before_the_bit(tmp_path: Path) -> None:
+def test_a_light_bump_signal_straight_ahead_stops_the_robot_with_stop_on_signal(tmp_path: Path) -> None:
     # center left (packet 48) reads 300, no bit: an obstacle within the signal's reach straight ahead.
     signal_ahead = {45: 0, 46: 0, 47: 0, 48: 300, 49: 0, 50: 0, 51: 0}
-    stopped = _warning_step(tmp_path, signal_ahead)
+    stopped = _warning_step(tmp_path, signal_ahead, WarningConfig(stop_on_signal=True))
     assert stopped.fault is not None and stopped.fault.code == "obstacle"
     assert stopped.command.kind == "stop"
-    # Without stop_on_signal only the bit stops it: the signal caps the speed at the warning speed.
-    capped = _warning_step(tmp_path, signal_ahead, WarningConfig(stop_on_signal=False))
+    # Without stop_on_signal (the default) only the bit stops it: the signal caps the speed.
+    capped = _warning_step(tmp_path, signal_ahead)
     assert capped.fault is None and capped.command.speed_mps == pytest.approx(0.1)
+    bit = _warning_step(tmp_path, {**signal_ahead, 45: 1 << 2})
+    assert bit.fault is not None and bit.fault.code == "obstacle"
 
 
-def test_a_diagonal_signal_alone_slows_but_its_bit_stops(tmp_path: Path) -> None:
+def test_with_stop_on_signal_a_diagonal_signal_alone_slows_but_its_bit_stops(tmp_path: Path) -> None:
     # front right (packet 50, bit 4) looks 38° off the heading: the far end of its signal's reach lies
     # (0.17 + 0.16)·sin 38° = 0.20 m off the path, outside the corridor (0.17 + 0.02 m): not on the way.
     diagonal = {45: 0, 46: 0, 47: 0, 48: 0, 49: 0, 50: 300, 51: 0}
-    slowed = _warning_step(tmp_path, diagonal)
+    slowed = _warning_step(tmp_path, diagonal, WarningConfig(stop_on_signal=True))
     assert slowed.fault is None and slowed.command.speed_mps == pytest.approx(0.1)
     # Its bit (reach 0.10 m): the likely point, (0.17 + 0.05)·sin 38° = 0.14 m off the path, is in it.
     stopped = _warning_step(tmp_path, {**diagonal, 45: 1 << 4})
