@@ -176,7 +176,7 @@ def script_rows(accels: list[float], seed: int) -> list[tuple[float, float, floa
         measured = measured_accel(accel, seed)
         errors = []
         for assumed in (robot_spec("create1").wheel_accel_mps2, measured):
-            firmware = FirmwareModel(accel_mps2=assumed, decel_bound_mps2=min(0.5, assumed))
+            firmware = FirmwareModel.for_motors(assumed)
             compiled = compile_plan(plan, ScriptOptions(firmware=firmware))
             port = _sim_port(compiled.mission, compiled.start_pose, False, f"accel={accel}")
             upload_script(port, compiled.body, play=True, wake=True)
@@ -196,22 +196,16 @@ def profile_script_rows(
     from create_vc.cli.run import load_run_input
     from create_vc.cli.upload import _sim_port
     from create_vc.script import FirmwareModel, ScriptOptions, compile_plan, simulated_outcome, upload_script
+    from create_vc.script.firmware import WheelMap
 
     path = ROOT / "missions" / "paper_experiment.yaml"
     rows = []
     for robot, profile in robots:
         plan = load_run_input(path, profile=profile).plan
         accel = profile.motor_accel_mps2 or robot_spec("create1").wheel_accel_mps2
-        wheels = {
-            "scale_left": profile.wheel_scale_left,
-            "scale_right": profile.wheel_scale_right,
-            "wheel_base_m": profile.wheel_base_m,
-        }
+        wheels = WheelMap(profile.wheel_scale_left, profile.wheel_scale_right, profile.wheel_base_m)
         errors = []
-        for firmware in (
-            FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel)),
-            FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel), **wheels),
-        ):
+        for firmware in (FirmwareModel.for_motors(accel), FirmwareModel.for_motors(accel, wheels)):
             compiled = compile_plan(plan, ScriptOptions(firmware=firmware))
             opts = f"{replace(robot, gain_left=1.0, gain_right=1.0).sim_opts()}&seed={seed}"
             port = _sim_port(compiled.mission, compiled.start_pose, False, opts)

@@ -223,6 +223,7 @@ def upload(
     """Store a mission as an OI script in a Create 1 (plan on a laptop, upload, unplug, press play)."""
     from create_vc.cli.run import load_run_input
     from create_vc.script import FirmwareModel, ScriptOptions, compile_plan, upload_script
+    from create_vc.script.firmware import WheelMap
 
     if model is not None and model not in ("create1", "create2"):
         raise InputError(f"--model: expected create1 or create2, got {model!r}")
@@ -263,16 +264,12 @@ def upload(
     # A profile's wheels: the script drives each wheel's encoder speed and waits for the encoder counts
     # that mean the planned ground travel (script.firmware.WheelMap), as the firmware counts nominal wheels.
     wheels = (
-        {
-            "scale_left": profile.wheel_scale_left,
-            "scale_right": profile.wheel_scale_right,
-            "wheel_base_m": profile.wheel_base_m,
-        }
+        WheelMap(profile.wheel_scale_left, profile.wheel_scale_right, profile.wheel_base_m)
         if profile is not None
-        else {}
+        else None
     )
     try:
-        firmware = FirmwareModel(accel_mps2=accel, decel_bound_mps2=min(0.5, accel), **wheels)
+        firmware = FirmwareModel.for_motors(accel, wheels)
     except ValueError as error:
         raise InputError(f"--firmware-accel: {error}") from None
     options = ScriptOptions(firmware=firmware, start_delay_s=delay, wait_for_play_button=on_button)

@@ -30,6 +30,8 @@ from firmware_protocol.robot_spec import robot_spec
 #: The Create 1's facts (axle, wheel limit, radius limit, firmware tick).
 CREATE1 = robot_spec(Model.CREATE1)
 _WHEEL_BASE_MM = CREATE1.wheel_base_m * 1000.0
+#: The lowest wheel deceleration a script assumes by default (m/s²): it places the step-downs.
+DECEL_BOUND_MPS2 = 0.5
 
 
 @dataclass(frozen=True)
@@ -43,7 +45,7 @@ class FirmwareModel:
     """
 
     accel_mps2: float = robot_spec(Model.CREATE1).wheel_accel_mps2
-    decel_bound_mps2: float = 0.5
+    decel_bound_mps2: float = DECEL_BOUND_MPS2
     tick_s: float = CREATE1.stream_period_s
     #: The robot's calibrated wheels (robot profile): ground travel per encoder travel of each wheel.
     scale_left: float = 1.0
@@ -58,6 +60,19 @@ class FirmwareModel:
             raise ValueError("firmware model needs 0 < decel_bound <= accel and a positive tick")
         if not (self.scale_left > 0.0 and self.scale_right > 0.0 and self.wheel_base_m > 0.0):
             raise ValueError("firmware model needs positive wheel scales and wheel base")
+
+    @classmethod
+    def for_motors(cls, accel_mps2: float, wheels: WheelMap | None = None) -> FirmwareModel:
+        """The model for motors of ``accel_mps2`` (braking assumed no weaker than DECEL_BOUND_MPS2, nor
+        than the motors) and, from a robot profile, its calibrated ``wheels``."""
+        w = wheels or WheelMap()
+        return cls(
+            accel_mps2=accel_mps2,
+            decel_bound_mps2=min(DECEL_BOUND_MPS2, accel_mps2),
+            scale_left=w.scale_left,
+            scale_right=w.scale_right,
+            wheel_base_m=w.wheel_base_m,
+        )
 
     def slowest(self) -> FirmwareModel:
         """The same firmware with its wheels at the slowest assumed rate (accel = decel_bound)."""
@@ -112,11 +127,10 @@ class WheelMap:
             return commands.drive(velocity_mm_s, commands.RADIUS_STRAIGHT if radius_mm is None else radius_mm)
         if velocity_mm_s == 0:
             return commands.drive_direct(0, 0)
-        left, right = self.encoder_wheels(velocity_mm_s / 1000.0, radius_mm)
-        lim = CREATE1.max_wheel_speed_mps
-        top = max(abs(left), abs(right))
-        if top > lim:  # keep the ratio, as the firmware's own Drive rule does (kinematics.saturate)
-            left, right = left * lim / top, right * lim / top
+        # Both wheels scaled by one factor past the limit, as the firmware's own Drive rule does.
+        left, right = kinematics.saturate(
+            *self.encoder_wheels(velocity_mm_s / 1000.0, radius_mm), CREATE1.max_wheel_speed_mps
+        )
         return commands.drive_direct(round(right * 1000.0), round(left * 1000.0))
 
     def distance_factor(self, radius_mm: int | None) -> float:
