@@ -90,16 +90,18 @@ class SafetyModel:
 
     # ----------------------------------------------------------------------------------- the math
 
-    def link_shortfall_s(self, stream_period_s: float, round_trip_s: float | None) -> float:
-        """How much (s) a link's measured round trip exceeds the link latency this model allows (0 if
-        within it, unmeasured, or the model ignores latency, as the paper's does).
+    def link_allowance_s(self, stream_period_s: float) -> float:
+        """The link round trip (s) this model allows: its latency less one stream period. The round trip
+        of a query (out to the robot and back) bounds the delay from a frame's state to the command
+        acting on the robot."""
+        return self.latency_s - stream_period_s
 
-        The round trip of a query (out to the robot and back) bounds the delay from a frame's state to
-        the command acting on the robot, which the model covers with latency_s less one stream period.
-        """
+    def link_shortfall_s(self, stream_period_s: float, round_trip_s: float | None) -> float:
+        """How much (s) a link's measured round trip exceeds ``link_allowance_s`` (0 if within it,
+        unmeasured, or the model ignores latency, as the paper's does)."""
         if round_trip_s is None or self.latency_s == 0.0:
             return 0.0
-        return max(round_trip_s - (self.latency_s - stream_period_s), 0.0)
+        return max(round_trip_s - self.link_allowance_s(stream_period_s), 0.0)
 
     @property
     def delay_s(self) -> float:

@@ -312,7 +312,7 @@ def _check_link(create: Create, safety: SafetyModel | None) -> list[str]:
     # 2 ms of slack: the round trip is a median of a few pings and jitters by about a byte time.
     if rtt is None or over <= 0.002:
         return []
-    allowed = safety.latency_s - create.spec.stream_period_s
+    allowed = safety.link_allowance_s(create.spec.stream_period_s)
     return [
         f"the link's round trip is {rtt * 1000:.0f} ms, {over * 1000:.0f} ms more than the "
         f"{allowed * 1000:.0f} ms the plan was certified for: braking starts that much later than planned; "
