@@ -83,10 +83,10 @@ def fixed_bytes(items: Sequence[Item], head: bytes) -> tuple[int, int]:
     return fixed, drive_count
 
 
-def max_drive_mm_s(velocity_mm_s: int, radius_mm: int | None, fw: FirmwareModel | None = None) -> int:
+def max_drive_mm_s(velocity_mm_s: int, radius_mm: int | None, fw: FirmwareModel) -> int:
     """``velocity_mm_s`` lowered (whole mm/s) until the Drive's outer wheel is within the firmware limit
     (on a calibrated robot ``fw``: until each wheel's encoder speed is)."""
-    if fw is not None and not fw.wheels.nominal:
+    if not fw.wheels.nominal:
         cap_mps = fw.wheels.max_velocity_mps(velocity_mm_s / 1000.0, radius_mm)
         return min(velocity_mm_s, math.floor(cap_mps * 1000.0 + 1e-9))
     if radius_mm is None:
