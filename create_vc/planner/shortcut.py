@@ -22,13 +22,16 @@ unchanged and a shortcut never makes a plan slower.
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Iterable
+from typing import NamedTuple
 
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from create_vc.braking import braking_distance, stoppable_speed
+from create_vc.braking import braking_distance
 from create_vc.geometry import wrap_angle
 from create_vc.mission import Robot
 from create_vc.planner.clearance import point_segment_sq_distance
@@ -82,6 +85,19 @@ def _densify(pts: FloatArray, piece_m: float) -> FloatArray:
     return np.vstack(out)
 
 
+class _Piece(NamedTuple):
+    """One straight piece's estimate samples (``_SampledField.pieces``)."""
+
+    #: min(clearance, cap) at its ⌈|ab|/ESTIMATE_STEP_M⌉ + 1 evenly spaced points, ends included.
+    clearance: FloatArray
+    #: The same without the first sample (where the piece joins the one before it).
+    tail: FloatArray
+    #: The fractions (0, 1] of |ab| at the samples after the first.
+    fractions: FloatArray
+    #: A lower bound of the clearance on ab (1-Lipschitz: min (c_i + c_{i+1} − Δ)/2).
+    floor: float
+
+
 class _SampledField:
     """Clearance samples along polyline pieces, cached per piece: candidates share most of their pieces.
 
@@ -89,15 +105,20 @@ class _SampledField:
     cannot raise the speed limit), so only the walls within cap + inflation of the points can matter:
     those from one box query, then brute force. A capped distance is still 1-Lipschitz, so the
     interval bounds stay valid lower bounds.
+
+    Pieces are keyed by their ends' coordinates and measured in batches (``prefetch``): every chord a
+    chord pass may check from one point, or every new piece of a polyline, in one query (issue 17: on
+    small worlds the per-call overhead was most of the cost). Every value is computed elementwise, so
+    a batch gives the same floats as measuring each piece alone.
     """
 
     def __init__(self, robot: Robot, inflation_m: float, walls: FloatArray) -> None:
-        self._cache: dict[bytes, FloatArray] = {}
-        self._by_rows: dict[tuple[float, ...], FloatArray] = {}
+        self._pieces: dict[tuple[float, ...], _Piece] = {}
         #: The smallest fillet radius and its arc speed limit, for the corner caps of ``quick_time``.
         self.corner_radius_m = fillet_min_radius(robot)
         self.corner_speed_mps = arc_speed_limit(self.corner_radius_m, robot)
         self._s_cache: dict[int, FloatArray] = {}
+        self._even: dict[int, FloatArray] = {}
         self.cap_m = float(braking_distance(robot.max_speed_mps, robot.decel_mps2, robot.reaction_time_s))
         self.cap_m += _CAP_SLACK_M
         self._inflation = inflation_m
@@ -118,37 +139,85 @@ class _SampledField:
         dist = np.sqrt(point_segment_sq_distance(p, a, b).min(axis=1))  # x and y planes: no einsum
         return np.minimum(dist - self._inflation, self.cap_m)
 
+    def prefetch(self, rows: list[list[float]], pairs: Iterable[tuple[int, int]]) -> None:
+        """Measure the pieces rows[i] → rows[j] of ``pairs`` that are not known yet, all at once."""
+        self.measure((*rows[i], *rows[j]) for i, j in pairs)
+
+    def measure(self, keys: Iterable[tuple[float, ...]]) -> None:
+        """Measure the pieces (x_a, y_a, x_b, y_b) of ``keys`` that are not known yet, all at once.
+
+        With few walls every point of every piece goes in one brute-force block; with a wall tree each
+        piece keeps its own box query (one box around far-apart pieces would hold too many walls).
+        """
+        todo = dict.fromkeys(k for k in keys if k not in self._pieces)
+        if not todo:
+            return
+        ends = np.array(list(todo), dtype=float)  # (m, 4): x_a, y_a, x_b, y_b
+        a, ab = ends[:, :2], ends[:, 2:] - ends[:, :2]
+        lengths = np.hypot(ab[:, 0], ab[:, 1]).tolist()
+        counts = [max(1, math.ceil(x / ESTIMATE_STEP_M)) for x in lengths]
+        sizes = [n + 1 for n in counts]
+        f = np.concatenate([self._even_fractions(n) for n in counts])
+        # a + f·(b − a) at each piece's fractions: per element the same two operations as piece by piece.
+        pts = np.repeat(a, sizes, axis=0) + f[:, None] * np.repeat(ab, sizes, axis=0)
+        offsets = np.cumsum([0, *sizes]).tolist()
+        if self._tree is None:
+            clear = self.clearance(pts)
+        else:
+            clear = np.concatenate([self.clearance(pts[lo:hi]) for lo, hi in itertools.pairwise(offsets)])
+        # Floors of all pieces at once: (c_i + c_{i+1} − step)/2 on every pair of samples, the pairs that
+        # straddle two pieces left out (+inf), then a minimum per piece.
+        steps = np.repeat(np.array([x / n for x, n in zip(lengths, counts, strict=True)]), sizes)
+        pair = clear[:-1] + clear[1:]
+        pair -= steps[:-1]
+        pair *= 0.5
+        pair[np.array(offsets[1:-1], dtype=np.intp) - 1] = math.inf
+        floors = np.minimum.reduceat(pair, offsets[:-1]).tolist()
+        for key, n, lo, hi, floor in zip(todo, counts, offsets[:-1], offsets[1:], floors, strict=True):
+            c = clear[lo:hi]
+            self._pieces[key] = _Piece(c, c[1:], self._fractions(n + 1), floor)
+
+    def pieces(self, rows: list[list[float]]) -> list[_Piece]:
+        """The pieces of the polyline ``rows`` in order (the unknown ones measured first, at once)."""
+        known = self._pieces
+        keys = [(*p, *q) for p, q in itertools.pairwise(rows)]
+        if not all(k in known for k in keys):
+            self.prefetch(rows, ((k, k + 1) for k in range(len(rows) - 1)))
+        return [known[k] for k in keys]
+
     def piece(self, a: FloatArray, b: FloatArray) -> FloatArray:
         """Clearance at the ⌈|ab|/ESTIMATE_STEP_M⌉ + 1 evenly spaced points of ab, ends included."""
-        key = a.tobytes() + b.tobytes()
-        c = self._cache.get(key)
-        if c is None:
-            n = max(1, math.ceil(float(np.hypot(*(b - a))) / ESTIMATE_STEP_M))
-            f = even_samples(1.0, n)[:, None]
-            c = self.clearance(a[None, :] + f * (b - a)[None, :])
-            self._cache[key] = c
-        return c
+        return self.pieces([a.tolist(), b.tolist()])[0].clearance
 
-    def piece_at(self, pts: FloatArray, rows: list[list[float]], k: int) -> FloatArray:
-        """``piece(pts[k], pts[k + 1])``, keyed by the rows' Python floats (no array slicing)."""
-        key = (*rows[k], *rows[k + 1])
-        c = self._by_rows.get(key)
-        if c is None:
-            c = self._by_rows[key] = self.piece(pts[k], pts[k + 1])
-        return c
+    def chord_floor(self, a: FloatArray, b: FloatArray) -> float:
+        """A lower bound of the clearance on ab (1-Lipschitz: min (c_i + c_{i+1} − Δ)/2)."""
+        return self.floor_of((*a.tolist(), *b.tolist()))
 
-    def fractions(self, n: int) -> FloatArray:
-        """The n − 1 fractions (0, 1] of n evenly spaced samples, cached by n."""
+    def floor_at(self, rows: list[list[float]], i: int, j: int) -> float:
+        """``chord_floor(rows[i], rows[j])`` (prefetch first to measure several at once)."""
+        return self.floor_of((*rows[i], *rows[j]))
+
+    def floor_of(self, key: tuple[float, ...]) -> float:
+        """The clearance floor of the piece (x_a, y_a, x_b, y_b) (``chord_floor``)."""
+        piece = self._pieces.get(key)
+        if piece is None:
+            self.measure((key,))
+            piece = self._pieces[key]
+        return piece.floor
+
+    def _fractions(self, n: int) -> FloatArray:
+        """The n − 1 fractions (0, 1] of n evenly spaced samples, cached by n (the estimate's s grid)."""
         f = self._s_cache.get(n)
         if f is None:
             f = self._s_cache[n] = np.linspace(0.0, 1.0, n)[1:]
         return f
 
-    def chord_floor(self, a: FloatArray, b: FloatArray) -> float:
-        """A lower bound of the clearance on ab (1-Lipschitz: min (c_i + c_{i+1} − Δ)/2)."""
-        c = self.piece(a, b)
-        step = float(np.hypot(*(b - a))) / (c.size - 1)
-        return float(np.min(0.5 * (c[:-1] + c[1:] - step)))
+    def _even_fractions(self, n: int) -> FloatArray:
+        """``even_samples(1.0, n)``, cached by n (where a piece's clearance is sampled)."""
+        f = self._even.get(n)
+        if f is None:
+            f = self._even[n] = even_samples(1.0, n)
+        return f
 
 
 def quick_time(
@@ -158,60 +227,50 @@ def quick_time(
 
     Corners are capped at the arc speed limit of the smallest fillet radius (the builder may use a
     larger one); inf when the polyline touches an obstacle.
+
+    It runs thousands of times per plan on polylines of ~15 points (issue 17), so the per-vertex work
+    is on Python floats (+, −, ×, ÷ and comparisons: the same IEEE results as numpy's) and numpy is
+    called once per array operation; arctan2, tan and hypot stay numpy's own (libm's may differ).
     """
     sampled = field_
-    d = np.diff(pts, axis=0)
+    d = pts[1:] - pts[:-1]  # np.diff's own operation
     seg = np.hypot(d[:, 0], d[:, 1])
-    if float(seg.min()) < 1e-9:
+    seg_l = seg.tolist()
+    if min(seg_l) < 1e-9:
         return math.inf
-    s_v = np.concatenate(([0.0], np.cumsum(seg)))
-    # Python floats in the loop: the same float64 arithmetic as numpy scalars, without their overhead.
-    s_parts, c_parts = [np.zeros(1)], []
     rows = pts.tolist()
-    for k, (sv, sk) in enumerate(zip(s_v.tolist()[:-1], seg.tolist(), strict=True)):
-        ck = sampled.piece_at(pts, rows, k)
-        c_parts.append(ck if k == 0 else ck[1:])
-        s_parts.append(sv + sk * sampled.fractions(ck.size))
-    s = np.concatenate(s_parts)
-    c = np.concatenate(c_parts)
-    c_int = 0.5 * (c[:-1] + c[1:] - np.diff(s))
-    if float(c_int.min()) <= 0.0:
+    pieces = sampled.pieces(rows)
+    s_v = [0.0, *itertools.accumulate(seg_l)]  # np.cumsum's order: one running sum
+    # The samples: s_v[k] + |seg k|·f at each piece's fractions f (per element as numpy did per piece).
+    sizes = [p.fractions.size for p in pieces]
+    c = np.concatenate([pieces[0].clearance, *[p.tail for p in pieces[1:]]])
+    s = np.empty(c.size)
+    s[0] = 0.0
+    np.multiply(np.repeat(seg, sizes), np.concatenate([p.fractions for p in pieces]), out=s[1:])
+    s[1:] += np.repeat(s_v[:-1], sizes)
+    ds = s[1:] - s[:-1]
+    c_int = c[:-1] + c[1:]
+    c_int -= ds
+    c_int *= 0.5
+    if not float(c_int.min()) > 0.0:  # touches an obstacle (NaN too: the profile would refuse it)
         return math.inf
-    c_node = np.minimum(np.concatenate((c_int[:1], c_int)), np.concatenate((c_int, c_int[-1:])))
-    lim = np.minimum(stoppable_speed(c_node, robot.decel_mps2, robot.reaction_time_s), robot.max_speed_mps)
+    # c_node = min of the intervals next to each node; lim = min(stoppable_speed(c_node), max_speed)
+    # (c_node > 0, so braking.stoppable_speed's clamp at 0 is the identity).
+    lim = np.empty(c.size)
+    lim[0], lim[-1] = c_int[0], c_int[-1]
+    np.minimum(c_int[:-1], c_int[1:], out=lim[1:-1])
+    decel, t_r = robot.decel_mps2, robot.reaction_time_s
+    lim *= 2.0
+    lim /= decel
+    lim += t_r * t_r
+    np.sqrt(lim, out=lim)
+    lim -= t_r
+    lim *= decel
+    np.minimum(lim, robot.max_speed_mps, out=lim)
     stops_s = 0.0
     if len(pts) > 2:
-        u = d / seg[:, None]
-        cross = u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0]
-        bend = np.arctan2(np.abs(cross), np.einsum("ij,ij->i", u[:-1], u[1:]))
-        r, v_arc = sampled.corner_radius_m, sampled.corner_speed_mps
-        # Tangent lengths r·tan(θ/2); where two do not fit on their segment the builder stops and
-        # turns in place at the sharper corner (trajectory.fillet_route), so the estimate does too.
-        tan = np.concatenate(([0.0], r * np.tan(np.minimum(bend, 3.0) / 2.0), [0.0]))
-        tan[1:-1][bend <= 1e-3] = 0.0
-        stop = np.zeros(tan.size, dtype=bool)
-        # Fit check between consecutive real corners (densified collinear points are no corners).
-        corners = np.flatnonzero(tan[1:-1] > 0.0) + 1
-        ends = np.concatenate(([0], corners, [tan.size - 1]))
-        gap = np.diff(s_v[ends])
-        for kk in np.flatnonzero(tan[ends[:-1]] + tan[ends[1:]] > gap + 1e-12).tolist():
-            a, b = int(ends[kk]), int(ends[kk + 1])
-            j = a if tan[a] >= tan[b] else b
-            if 0 < j < tan.size - 1:
-                stop[j] = True
-        # Arcs: every sample within a tangent length of the corner is capped at v_arc (all corners at
-        # once); stop-and-turn corners get a near-rest sample, which no arc cap can raise.
-        arcs = corners[~stop[corners]]
-        if arcs.size:
-            lo = np.searchsorted(s, s_v[arcs] - tan[arcs])
-            hi = np.searchsorted(s, s_v[arcs] + tan[arcs])
-            cover = np.bincount(lo, minlength=s.size + 1) - np.bincount(hi, minlength=s.size + 1)
-            capped = np.cumsum(cover[:-1]) > 0
-            lim[capped] = np.minimum(lim[capped], v_arc)
-        for k in corners[stop[corners]].tolist():
-            lim[int(np.searchsorted(s, s_v[k] - 1e-9))] = 1e-6  # a near-rest sample: the profile brakes
-            stops_s += turn_duration_s(float(bend[k - 1]), robot)
-    total = _profile_total_s(s, lim, robot.accel_mps2, robot.decel_mps2) + stops_s
+        stops_s = _corner_caps(d.tolist(), seg_l, s_v, s, lim, sampled, robot)
+    total = _profile_total_s(s, ds, lim, robot.accel_mps2, robot.decel_mps2) + stops_s
     if start_heading_rad is not None:
         sweep = wrap_angle(math.atan2(d[0, 1], d[0, 0]) - start_heading_rad)
         if abs(sweep) > 1e-6:
@@ -219,28 +278,89 @@ def quick_time(
     return total
 
 
-def _profile_total_s(s: FloatArray, lim: FloatArray, accel_mps2: float, decel_mps2: float) -> float:
+def _corner_caps(
+    d: list[list[float]],
+    seg: list[float],
+    s_v: list[float],
+    s: FloatArray,
+    lim: FloatArray,
+    sampled: _SampledField,
+    robot: Robot,
+) -> float:
+    """Cap ``lim`` at the polyline's corners (in place); returns the time of its stop-and-turn corners.
+
+    Corners are capped at the arc speed of the smallest fillet radius over a tangent length r·tan(θ/2)
+    each side; where two tangents do not fit on their segment the builder stops and turns in place at
+    the sharper corner (trajectory.fillet_route), so the estimate does too.
+    """
+    u = [(dx / sk, dy / sk) for (dx, dy), sk in zip(d, seg, strict=True)]
+    cross = [abs(ax * by - ay * bx) for (ax, ay), (bx, by) in itertools.pairwise(u)]
+    dot = [ax * bx + ay * by for (ax, ay), (bx, by) in itertools.pairwise(u)]
+    bend = np.arctan2(cross, dot)
+    bends = bend.tolist()
+    r, v_arc = sampled.corner_radius_m, sampled.corner_speed_mps
+    half_tan = np.tan([min(b, 3.0) / 2.0 for b in bends]).tolist()
+    tan = [0.0, *[r * x if b > 1e-3 else 0.0 for x, b in zip(half_tan, bends, strict=True)], 0.0]
+    last = len(tan) - 1
+    # Fit check between consecutive real corners (densified collinear points are no corners).
+    corners = [k for k in range(1, last) if tan[k] > 0.0]
+    ends = [0, *corners, last]
+    stop = set()
+    for a, b in itertools.pairwise(ends):
+        if tan[a] + tan[b] > (s_v[b] - s_v[a]) + 1e-12:
+            j = a if tan[a] >= tan[b] else b
+            if 0 < j < last:
+                stop.add(j)
+    # Arcs: every sample within a tangent length of the corner is capped at v_arc; stop-and-turn corners
+    # get a near-rest sample, which no arc cap can raise.
+    arcs = [k for k in corners if k not in stop]
+    if arcs:
+        lo = np.searchsorted(s, [s_v[k] - tan[k] for k in arcs]).tolist()
+        hi = np.searchsorted(s, [s_v[k] + tan[k] for k in arcs]).tolist()
+        capped = np.zeros(s.size, dtype=bool)
+        for a, b in zip(lo, hi, strict=True):
+            capped[a:b] = True
+        np.minimum(lim, v_arc, out=lim, where=capped)
+    stops_s = 0.0
+    for k in corners:
+        if k in stop:
+            lim[int(np.searchsorted(s, s_v[k] - 1e-9))] = 1e-6  # a near-rest sample: the profile brakes
+            stops_s += turn_duration_s(bends[k - 1], robot)
+    return stops_s
+
+
+def _profile_total_s(
+    s: FloatArray, ds: FloatArray, lim: FloatArray, accel_mps2: float, decel_mps2: float
+) -> float:
     """profile_times(s, max_velocity_profile(s, lim, accel, decel))[-1], or inf where the profile
     cannot be built (max_velocity_profile's errors), without its argument checks: the same operations
-    in the same order, so the same float (quick_time runs thousands of times per plan, issue 17)."""
-    ds = np.diff(s)
+    in the same order, so the same float (quick_time runs thousands of times per plan, issue 17).
+    ``ds`` is np.diff(s); ``lim`` is free of NaN (quick_time's clearance check)."""
     if s.size < 2 or float(ds.min()) <= 0.0 or (s.size > 2 and float(lim[1:-1].min()) <= 0.0):
         return math.inf
-    if np.isnan(lim).any() or lim[0] < -1e-12 or lim[-1] < -1e-12:  # pragma: no cover - as the profile
+    if lim[0] < -1e-12 or lim[-1] < -1e-12:  # pragma: no cover - as the profile
         return math.inf
-    u_lim = np.maximum(lim, 0.0) ** 2
+    # np.maximum(lim, 0.0) ** 2: the interior is > 0 (checked above) and both ends are set to 0.
+    u_lim = lim * lim
     u_lim[0] = 0.0
     u_lim[-1] = 0.0
     fwd = 2.0 * accel_mps2 * s
-    u = fwd + np.minimum.accumulate(u_lim - fwd)
+    u_lim -= fwd
+    u = np.minimum.accumulate(u_lim)
+    u += fwd
     back = 2.0 * decel_mps2 * (s[-1] - s)
-    u_b = back + np.minimum.accumulate((u - back)[::-1])[::-1]
-    v = np.sqrt(np.maximum(np.minimum(u, u_b), 0.0))
+    u_b = np.minimum.accumulate((u - back)[::-1])[::-1]
+    u_b += back
+    np.minimum(u, u_b, out=u)
+    np.maximum(u, 0.0, out=u)
+    v = np.sqrt(u, out=u)
     v[0] = v[-1] = 0.0
     vsum = v[:-1] + v[1:]
     if float(vsum.min()) <= 0.0:  # at rest across an interval: profile_times' own error
         profile_times(s, v)
-    return float(np.cumsum(2.0 * ds / vsum)[-1])
+    ds2 = ds * 2.0
+    ds2 /= vsum
+    return float(np.cumsum(ds2)[-1])
 
 
 class _Budget:
@@ -266,28 +386,33 @@ def _chord_pass(
 ) -> tuple[FloatArray, float]:
     """Greedy pass: from each point keep the best time-improving chord among the farthest few free ones.
 
-    Chords start at point ``first`` or later, so a start run's first piece is kept.
+    Chords start at point ``first`` or later, so a start run's first piece is kept. The chords a point
+    may check (the first ``CHECKS_PER_POINT`` within ``MAX_CHORD_M``) are measured in one batch.
     """
     best_t = quick_time(path, field_, robot, start_heading_rad)
+    rows = path.tolist()
     i = first
     while i < len(path) - 2 and budget.left > 0:
         tried = checked = 0
         best_j, best_cand = -1, path
-        for j in range(len(path) - 1, i + 1, -1):
-            if float(np.hypot(*(path[j] - path[i]))) > MAX_CHORD_M:
-                continue
+        span = path - path[i]
+        near = (np.hypot(span[:, 0], span[:, 1]) <= MAX_CHORD_M).tolist()
+        reach = [j for j in range(len(path) - 1, i + 1, -1) if near[j]]
+        field_.prefetch(rows, ((i, j) for j in reach[:CHECKS_PER_POINT]))
+        for j in reach:
             if tried >= CHORDS_PER_POINT or checked >= CHECKS_PER_POINT or not budget.take():
                 break
             checked += 1
-            if field_.chord_floor(path[i], path[j]) <= MIN_CHORD_CLEARANCE_M:
+            if field_.floor_at(rows, i, j) <= MIN_CHORD_CLEARANCE_M:
                 continue
             tried += 1
-            cand = np.vstack((path[: i + 1], path[j:]))
+            cand = np.concatenate((path[: i + 1], path[j:]))
             t = quick_time(cand, field_, robot, start_heading_rad)
             if t < best_t - 1e-6:
                 best_t, best_j, best_cand = t, j, cand
         if best_j >= 0:
             path = best_cand
+            rows = path.tolist()
         i += 1
     return path, best_t
 
@@ -312,16 +437,22 @@ def _start_runs(
 ) -> list[tuple[float, FloatArray]]:
     """Polylines that start along the start heading and join the route, with their estimates, best first."""
     found: list[tuple[float, FloatArray]] = []
-    for prefix in _start_prefixes(path, start_heading_rad, fillet_min_radius(robot)):
-        pieces = zip(prefix[:-1], prefix[1:], strict=True)
-        if any(field_.chord_floor(a, b) <= MIN_CHORD_CLEARANCE_M for a, b in pieces):
+    joins = range(1, min(len(path) - 1, START_JOIN_POINTS) + 1)
+    path_rows = path.tolist()
+    prefixes = _start_prefixes(path, start_heading_rad, fillet_min_radius(robot))
+    prefix_rows = [p.tolist() for p in prefixes]
+    field_.measure((*a, *b) for rows in prefix_rows for a, b in itertools.pairwise(rows))
+    for prefix, rows in zip(prefixes, prefix_rows, strict=True):
+        if any(field_.floor_of((*a, *b)) <= MIN_CHORD_CLEARANCE_M for a, b in itertools.pairwise(rows)):
             continue
-        for j in range(1, min(len(path) - 1, START_JOIN_POINTS) + 1):
+        if budget.left - budget.cost >= 0.0:  # some join will be estimated: measure them all at once
+            field_.measure((*rows[-1], *path_rows[j]) for j in joins)
+        for j in joins:
             if not budget.take():
                 break
-            if field_.chord_floor(prefix[-1], path[j]) <= MIN_CHORD_CLEARANCE_M:
+            if field_.floor_of((*rows[-1], *path_rows[j])) <= MIN_CHORD_CLEARANCE_M:
                 continue
-            cand = np.vstack((prefix, path[j:]))
+            cand = np.concatenate((prefix, path[j:]))
             t = quick_time(cand, field_, robot, start_heading_rad)
             if math.isfinite(t):
                 found.append((t, cand))
