@@ -64,6 +64,10 @@ START_CANDIDATES = 1
 START_ESTIMATE_SLACK_S = 2.0
 #: Start candidates estimated per call (their own budget, after the chords').
 START_BUDGET = 40
+#: numpy reductions called as ufunc methods: the same operations as np.cumsum / ndarray.min without
+#: their Python wrappers (quick_time calls them ~20 times per estimate).
+_accumulate = np.add.accumulate
+_min = np.minimum.reduce
 #: Longest chord tried (m).
 MAX_CHORD_M = 4.0
 #: Up to this many walls, clearance is brute force over all of them.
@@ -117,7 +121,6 @@ class _SampledField:
         #: The smallest fillet radius and its arc speed limit, for the corner caps of ``quick_time``.
         self.corner_radius_m = fillet_min_radius(robot)
         self.corner_speed_mps = arc_speed_limit(self.corner_radius_m, robot)
-        self._s_cache: dict[int, FloatArray] = {}
         self._even: dict[int, FloatArray] = {}
         self.cap_m = float(braking_distance(robot.max_speed_mps, robot.decel_mps2, robot.reaction_time_s))
         self.cap_m += _CAP_SLACK_M
@@ -175,7 +178,7 @@ class _SampledField:
         floors = np.minimum.reduceat(pair, offsets[:-1]).tolist()
         for key, n, lo, hi, floor in zip(todo, counts, offsets[:-1], offsets[1:], floors, strict=True):
             c = clear[lo:hi]
-            self._pieces[key] = _Piece(c, c[1:], self._fractions(n + 1), floor)
+            self._pieces[key] = _Piece(c, c[1:], self._even_fractions(n)[1:], floor)
 
     def pieces(self, rows: list[list[float]]) -> list[_Piece]:
         """The pieces of the polyline ``rows`` in order (the unknown ones measured first, at once)."""
@@ -205,15 +208,10 @@ class _SampledField:
             piece = self._pieces[key]
         return piece.floor
 
-    def _fractions(self, n: int) -> FloatArray:
-        """The n − 1 fractions (0, 1] of n evenly spaced samples, cached by n (the estimate's s grid)."""
-        f = self._s_cache.get(n)
-        if f is None:
-            f = self._s_cache[n] = np.linspace(0.0, 1.0, n)[1:]
-        return f
-
     def _even_fractions(self, n: int) -> FloatArray:
-        """``even_samples(1.0, n)``, cached by n (where a piece's clearance is sampled)."""
+        """``even_samples(1.0, n)``, cached by n: where a piece's clearance is sampled, and (without the
+        0) the fractions of its length at the estimate's s grid (the same floats as the
+        ``np.linspace(0, 1, n + 1)[1:]`` it used to be)."""
         f = self._even.get(n)
         if f is None:
             f = self._even[n] = even_samples(1.0, n)
@@ -240,19 +238,20 @@ def quick_time(
         return math.inf
     rows = pts.tolist()
     pieces = sampled.pieces(rows)
-    s_v = [0.0, *itertools.accumulate(seg_l)]  # np.cumsum's order: one running sum
+    s_v = np.zeros(seg.size + 1)
+    _accumulate(seg, out=s_v[1:])  # np.cumsum
     # The samples: s_v[k] + |seg k|·f at each piece's fractions f (per element as numpy did per piece).
-    sizes = [p.fractions.size for p in pieces]
+    sizes = np.array([p.fractions.size for p in pieces])
     c = np.concatenate([pieces[0].clearance, *[p.tail for p in pieces[1:]]])
     s = np.empty(c.size)
     s[0] = 0.0
-    np.multiply(np.repeat(seg, sizes), np.concatenate([p.fractions for p in pieces]), out=s[1:])
-    s[1:] += np.repeat(s_v[:-1], sizes)
+    np.multiply(seg.repeat(sizes), np.concatenate([p.fractions for p in pieces]), out=s[1:])
+    s[1:] += s_v[:-1].repeat(sizes)
     ds = s[1:] - s[:-1]
     c_int = c[:-1] + c[1:]
     c_int -= ds
     c_int *= 0.5
-    if not float(c_int.min()) > 0.0:  # touches an obstacle (NaN too: the profile would refuse it)
+    if not _min(c_int) > 0.0:  # touches an obstacle (NaN too: the profile would refuse it)
         return math.inf
     # c_node = min of the intervals next to each node; lim = min(stoppable_speed(c_node), max_speed)
     # (c_node > 0, so braking.stoppable_speed's clamp at 0 is the identity).
@@ -269,7 +268,7 @@ def quick_time(
     np.minimum(lim, robot.max_speed_mps, out=lim)
     stops_s = 0.0
     if len(pts) > 2:
-        stops_s = _corner_caps(d.tolist(), seg_l, s_v, s, lim, sampled, robot)
+        stops_s = _corner_caps(d.tolist(), seg_l, s_v.tolist(), s, lim, sampled, robot)
     total = _profile_total_s(s, ds, lim, robot.accel_mps2, robot.decel_mps2) + stops_s
     if start_heading_rad is not None:
         sweep = wrap_angle(math.atan2(d[0, 1], d[0, 0]) - start_heading_rad)
@@ -314,12 +313,13 @@ def _corner_caps(
     # Arcs: every sample within a tangent length of the corner is capped at v_arc; stop-and-turn corners
     # get a near-rest sample, which no arc cap can raise.
     arcs = [k for k in corners if k not in stop]
-    if arcs:
-        lo = np.searchsorted(s, [s_v[k] - tan[k] for k in arcs]).tolist()
-        hi = np.searchsorted(s, [s_v[k] + tan[k] for k in arcs]).tolist()
+    if arcs:  # every sample in [lo, hi) of an arc (np.searchsorted's left side)
+        bounds = np.searchsorted(
+            s, [s_v[k] - tan[k] for k in arcs] + [s_v[k] + tan[k] for k in arcs]
+        ).tolist()
         capped = np.zeros(s.size, dtype=bool)
-        for a, b in zip(lo, hi, strict=True):
-            capped[a:b] = True
+        for lo, hi in zip(bounds[: len(arcs)], bounds[len(arcs) :], strict=True):
+            capped[lo:hi] = True
         np.minimum(lim, v_arc, out=lim, where=capped)
     stops_s = 0.0
     for k in corners:
@@ -336,7 +336,7 @@ def _profile_total_s(
     cannot be built (max_velocity_profile's errors), without its argument checks: the same operations
     in the same order, so the same float (quick_time runs thousands of times per plan, issue 17).
     ``ds`` is np.diff(s); ``lim`` is free of NaN (quick_time's clearance check)."""
-    if s.size < 2 or float(ds.min()) <= 0.0 or (s.size > 2 and float(lim[1:-1].min()) <= 0.0):
+    if s.size < 2 or _min(ds) <= 0.0 or (s.size > 2 and _min(lim[1:-1]) <= 0.0):
         return math.inf
     if lim[0] < -1e-12 or lim[-1] < -1e-12:  # pragma: no cover - as the profile
         return math.inf
@@ -356,11 +356,11 @@ def _profile_total_s(
     v = np.sqrt(u, out=u)
     v[0] = v[-1] = 0.0
     vsum = v[:-1] + v[1:]
-    if float(vsum.min()) <= 0.0:  # at rest across an interval: profile_times' own error
+    if _min(vsum) <= 0.0:  # at rest across an interval: profile_times' own error
         profile_times(s, v)
     ds2 = ds * 2.0
     ds2 /= vsum
-    return float(np.cumsum(ds2)[-1])
+    return float(_accumulate(ds2)[-1])  # np.cumsum(2Δs / (v_0 + v_1))[-1]: the same running sum
 
 
 class _Budget:
