@@ -29,8 +29,9 @@ from create_vc.errors import PlanningError
 from create_vc.geometry import ArcSegment, Segment, Vec, end_heading, start_heading, wrap_angle
 from create_vc.mission import Robot
 from create_vc.planner.field import ClearanceField, fast_field
-from create_vc.planner.limits import max_wheel_speed_mps, outer_wheel_factor, r_min, spin_peak_wheel_speed_mps
+from create_vc.planner.limits import max_wheel_speed_mps, r_min, spin_peak_wheel_speed_mps, wheel_base_m
 from create_vc.safety import SafetyModel, resolve_safety
+from firmware_protocol import kinematics
 
 if TYPE_CHECKING:  # the trajectory module re-exports this one, so no run-time import back
     from create_vc.planner.trajectory import Trajectory
@@ -260,10 +261,17 @@ def _arc_speeds(tr: Trajectory) -> Iterator[tuple[ArcSegment, FloatArray, FloatA
         s0 = s1
 
 
-def check_curvature(tr: Trajectory, robot: Robot) -> Check:
-    """The largest r_min(v)/R on any arc (≤ 1: the arc is no tighter than the speed allows)."""
+#: Per arc: (arc, s values on it, speeds there), as ``_arc_speeds`` yields them.
+ArcSpeeds = list[tuple[ArcSegment, FloatArray, FloatArray]]
+
+
+def check_curvature(tr: Trajectory, robot: Robot, arcs: ArcSpeeds | None = None) -> Check:
+    """The largest r_min(v)/R on any arc (≤ 1: the arc is no tighter than the speed allows).
+
+    ``arcs``: ``_arc_speeds(tr)`` if the caller has it already (certify shares it with the wheel check).
+    """
     ratio, ratio_at = 0.0, 0.0
-    for seg, local, v_loc in _arc_speeds(tr):
+    for seg, local, v_loc in _arc_speeds(tr) if arcs is None else arcs:
         rr = r_min(v_loc, robot) / seg.radius_m
         k = int(np.argmax(rr))
         if rr[k] > ratio:
@@ -274,12 +282,17 @@ def check_curvature(tr: Trajectory, robot: Robot) -> Check:
     return Check(ratio, ratio_at, _found(message))
 
 
-def check_wheel_speed(tr: Trajectory, robot: Robot) -> Check:
-    """The fastest wheel anywhere: v on lines, v·(1 + b/(2R)) on arcs, ω·b/2 in spins."""
+def check_wheel_speed(tr: Trajectory, robot: Robot, arcs: ArcSpeeds | None = None) -> Check:
+    """The fastest wheel anywhere: v on lines, v·(1 + b/(2R)) on arcs, ω·b/2 in spins.
+
+    ``arcs``: ``_arc_speeds(tr)`` if the caller has it already, as for ``check_curvature``.
+    """
     wheel = float(np.max(tr.v))  # on lines both wheels run at v
     wheel_at = float(tr.s[int(np.argmax(tr.v))])
-    for seg, local, v_loc in _arc_speeds(tr):
-        w = v_loc * float(outer_wheel_factor(seg.radius_m, robot))
+    base = wheel_base_m(robot)
+    for seg, local, v_loc in _arc_speeds(tr) if arcs is None else arcs:
+        # limits.outer_wheel_factor's own scalar: firmware_protocol.kinematics.outer_wheel_factor
+        w = v_loc * kinematics.outer_wheel_factor(float(seg.radius_m), base)
         k = int(np.argmax(w))
         if w[k] > wheel:
             wheel, wheel_at = float(w[k]), float(local[k])
@@ -367,7 +380,8 @@ def certify(
     braking, worst_at = check_braking(pts, speeds, clearance, robot, safety, driven)
     bound = check_braking_between_samples(tr, clearance[: tr.s.size], robot, safety)
     accel, decel = check_accel(tr, robot), check_decel(tr, robot)
-    curvature, wheel = check_curvature(tr, robot), check_wheel_speed(tr, robot)
+    arcs = list(_arc_speeds(tr))
+    curvature, wheel = check_curvature(tr, robot, arcs), check_wheel_speed(tr, robot, arcs)
     speed, rest, joins = check_speed_cap(tr, robot), check_rest(tr), check_continuity(tr)
     spacing = check_sample_spacing(tr, dt_s)
     checks = (agreement, braking, bound, accel, decel, curvature, wheel, speed, rest, joins, spacing)
