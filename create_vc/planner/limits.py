@@ -16,6 +16,7 @@ up to ``SPIN_WHEEL_SPEED_MPS`` (capped by max_speed and the firmware's wheel lim
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -98,8 +99,13 @@ def fillet_min_radius(robot: Robot) -> float:
 # ------------------------------------------------------------------------------------ turn timing
 
 
+@functools.lru_cache(maxsize=64)
 def spin_limits(robot: Robot) -> tuple[float, float]:
-    """(max angular rate rad/s, angular acceleration rad/s²) for a turn in place."""
+    """(max angular rate rad/s, angular acceleration rad/s²) for a turn in place.
+
+    Cached per Robot (a frozen dataclass): every turn timed asks, and the planner's estimate times a
+    turn for most of the thousands of polylines it ranks (issue 17).
+    """
     half_base = spec_of(robot).half_track_m
     wheel_speed = min(SPIN_WHEEL_SPEED_MPS, robot.max_speed_mps, max_wheel_speed_mps(robot))
     return wheel_speed / half_base, min(robot.accel_mps2, robot.decel_mps2) / half_base
@@ -222,17 +228,17 @@ def _segment_samples_clearance(
     shortcuts share most segments. The segments not yet known are measured in one query.
     """
     memo = memo_of(field_)
+    keys = [("leg_grid", g, max(1, math.ceil(g.length_m / grid_step_m))) for g in leg]
     known: dict[object, FloatArray] = {}
     todo: list[tuple[object, FloatArray]] = []
-    for g in leg:
-        n = max(1, math.ceil(g.length_m / grid_step_m))
-        key = ("leg_grid", g, n)
+    for g, key in zip(leg, keys, strict=True):
         if key in known:
             continue
-        if memo is not None and key in memo:
-            known[key] = memo[key]
+        hit = None if memo is None else memo.get(key)
+        if hit is not None:
+            known[key] = hit
             continue
-        pts = g.point_at(even_samples(g.length_m, n))
+        pts = g.point_at(even_samples(g.length_m, key[2]))
         todo.append((key, pts))
         known[key] = pts  # replaced by its clearance below
     if todo:
@@ -243,4 +249,4 @@ def _segment_samples_clearance(
             offset += len(pts)
             if memo is not None:
                 memo[todo_key] = known[todo_key]
-    return [known[("leg_grid", g, max(1, math.ceil(g.length_m / grid_step_m)))] for g in leg]
+    return [known[key] for key in keys]

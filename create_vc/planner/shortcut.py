@@ -314,9 +314,7 @@ def _corner_caps(
     # get a near-rest sample, which no arc cap can raise.
     arcs = [k for k in corners if k not in stop]
     if arcs:  # every sample in [lo, hi) of an arc (np.searchsorted's left side)
-        bounds = np.searchsorted(
-            s, [s_v[k] - tan[k] for k in arcs] + [s_v[k] + tan[k] for k in arcs]
-        ).tolist()
+        bounds = s.searchsorted([s_v[k] - tan[k] for k in arcs] + [s_v[k] + tan[k] for k in arcs]).tolist()
         capped = np.zeros(s.size, dtype=bool)
         for lo, hi in zip(bounds[: len(arcs)], bounds[len(arcs) :], strict=True):
             capped[lo:hi] = True
@@ -324,7 +322,7 @@ def _corner_caps(
     stops_s = 0.0
     for k in corners:
         if k in stop:
-            lim[int(np.searchsorted(s, s_v[k] - 1e-9))] = 1e-6  # a near-rest sample: the profile brakes
+            lim[int(s.searchsorted(s_v[k] - 1e-9))] = 1e-6  # a near-rest sample: the profile brakes
             stops_s += turn_duration_s(bends[k - 1], robot)
     return stops_s
 
