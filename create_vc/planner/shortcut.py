@@ -381,13 +381,15 @@ def _chord_pass(
     start_heading_rad: float | None,
     budget: _Budget,
     first: int = 0,
+    path_t: float | None = None,
 ) -> tuple[FloatArray, float]:
     """Greedy pass: from each point keep the best time-improving chord among the farthest few free ones.
 
     Chords start at point ``first`` or later, so a start run's first piece is kept. The chords a point
     may check (the first ``CHECKS_PER_POINT`` within ``MAX_CHORD_M``) are measured in one batch.
+    ``path_t``: ``quick_time`` of ``path``, if the caller has it already.
     """
-    best_t = quick_time(path, field_, robot, start_heading_rad)
+    best_t = quick_time(path, field_, robot, start_heading_rad) if path_t is None else path_t
     rows = path.tolist()
     i = first
     while i < len(path) - 2 and budget.left > 0:
@@ -479,17 +481,17 @@ def shorten_polyline(
     walls = np.asarray(workspace.wall_segments, dtype=float)
     sampled = _SampledField(robot, float(workspace.inflation_m), walls)
     dense = _densify(pts, PIECE_M)
-    path, _ = _chord_pass(dense, sampled, robot, start_heading_rad, budget)
+    dense_t = quick_time(dense, sampled, robot, start_heading_rad)
+    path, _ = _chord_pass(dense, sampled, robot, start_heading_rad, budget, path_t=dense_t)
     out = [path] if len(path) < len(dense) else []  # no chord taken: nothing new to realize
     if start_heading_rad is not None:
         # Start runs join the plain route (its points are where the start may meet it), then get their
         # own chord pass from the join on.
-        base_t = quick_time(dense, sampled, robot, start_heading_rad)
         runs = _start_runs(dense, sampled, robot, start_heading_rad, _Budget(START_BUDGET, pts))
         for t, cand in runs[:START_CANDIDATES]:
-            if t < base_t + START_ESTIMATE_SLACK_S:
+            if t < dense_t + START_ESTIMATE_SLACK_S:
                 on_route = (cand[:, None, :] == dense[None, :, :]).all(axis=2).any(axis=1)
                 first = int(np.flatnonzero(on_route)[1])  # the join point (index 0 is the start)
                 chords = _Budget(START_BUDGET, pts)
-                out.append(_chord_pass(cand, sampled, robot, start_heading_rad, chords, first)[0])
+                out.append(_chord_pass(cand, sampled, robot, start_heading_rad, chords, first, path_t=t)[0])
     return out
