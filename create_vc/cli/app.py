@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import sys
 import typing
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import typer
@@ -34,8 +34,70 @@ def usage_error_line(error: click.exceptions.UsageError) -> str:
     return f"{command}: error: {message} (see '{command} --help')"
 
 
+class _LeanCoercion:
+    """typer's coercion of one parameter's value, without pydantic for the plain cases.
+
+    typer (0.29) coerces every value through a pydantic TypeAdapter built on first use; importing
+    pydantic and building the adapters cost about 0.1 s of every ``create-vc plan`` start (issue 17).
+    The values that need no conversion come out as typer's own coercion gives them: an absent value
+    (None), a str for a ``str`` parameter, and a str that is exactly one of a ``Literal`` of strs
+    (case-sensitive, no token normalization). Everything else, errors included (so their messages
+    stay typer's), goes to typer's coercion.
+    """
+
+    def __init__(self, full: Callable[[], Any]) -> None:
+        self._full = full  # typer's own coercion object, built only when needed
+
+    def coerce(self, value: Any, param: Any, ctx: Any) -> Any:
+        multi = param.multiple or param.nargs == -1
+        if not multi:
+            if value is None:
+                return None
+            if type(value) is str:
+                plain = _plain_value(param.type_descriptor, value, ctx)
+                if plain is not None:
+                    return plain
+        return self._full().coerce(value, param=param, ctx=ctx)
+
+
+def _plain_value(desc: Any, value: str, ctx: Any) -> str | None:
+    """``value`` as typer coerces it when that is no conversion at all (see _LeanCoercion), else None."""
+    info = desc.parameter_info
+    if info.parser is not None or desc.file_annotation is not None:
+        return None
+    annotation = desc.annotation
+    if annotation is str:
+        return value
+    if typing.get_origin(annotation) is typing.Literal and info.case_sensitive and (
+        ctx is None or ctx.token_normalize_func is None
+    ):
+        for choice in typing.get_args(annotation):
+            if type(choice) is str and choice == value:
+                return choice
+    return None
+
+
+def _lean(param: Any, full: Callable[[], Any]) -> _LeanCoercion:
+    """The parameter's _LeanCoercion (made once), falling back on ``full``, typer's coercion."""
+    lean = param.__dict__.get("_lean_coercion")
+    if lean is None:
+        lean = param.__dict__["_lean_coercion"] = _LeanCoercion(full)
+    return lean
+
+
+class _LeanOption(TyperOption):
+    """An option whose plain values skip pydantic (_LeanCoercion)."""
+
+    def get_runtime_param(self) -> Any:  # typer's hook for the parameter's coercion object
+        return _lean(self, super().get_runtime_param)
+
+
 class _Argument(TyperArgument):
-    """A positional argument shown the click way: ``NAME`` (required) or ``[NAME]``, no type tag."""
+    """A positional argument shown the click way: ``NAME`` (required) or ``[NAME]``, no type tag; its
+    plain values skip pydantic (_LeanCoercion)."""
+
+    def get_runtime_param(self) -> Any:
+        return _lean(self, super().get_runtime_param)
 
     def _usage_display_name(self) -> str:
         name = self.display_name_raw
@@ -69,6 +131,25 @@ def unify_metavars(command: click.Command) -> None:
             param.metavar = _type_metavar(param)
 
 
+def lean_coercion(command: click.Command) -> None:
+    """Let the command's options coerce plain values without pydantic (_LeanCoercion), its help option
+    too (made on first use); its arguments already do (``unify_metavars`` makes them _Argument)."""
+    for param in command.params:
+        if type(param) is TyperOption:
+            param.__class__ = _LeanOption
+    if "get_help_option" in vars(command):
+        return
+    made = command.get_help_option
+
+    def get_help_option(ctx: click.Context) -> Any:
+        option = made(ctx)
+        if type(option) is TyperOption:
+            option.__class__ = _LeanOption
+        return option
+
+    setattr(command, "get_help_option", get_help_option)  # noqa: B010 - an instance's own method
+
+
 def explain_device_errors(command: click.Command) -> None:
     """Wrap a subcommand so a silent robot's DeviceError names the likely causes (create_vc.cli.no_answer)."""
     callback = command.callback
@@ -97,6 +178,7 @@ class CreateVcGroup(TyperGroup):
         super().__init__(*args, **kwargs)
         for command in self.commands.values():
             unify_metavars(command)
+            lean_coercion(command)
             explain_device_errors(command)
 
     def main(  # type: ignore[override]
@@ -107,6 +189,7 @@ class CreateVcGroup(TyperGroup):
         standalone_mode: bool = True,
         **extra: Any,
     ) -> Any:
+        lean_coercion(self)  # here: typer adds the completion options after __init__
         try:
             result = super().main(
                 args=args, prog_name=prog_name, complete_var=complete_var, standalone_mode=False, **extra

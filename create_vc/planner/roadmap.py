@@ -153,12 +153,16 @@ def saddle_index(points: FloatArray, clearance: FloatArray, tolerance_m: float =
 
 
 def _sorted_unique_segments(a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Each segment once, its lexicographically smaller end first; np.unique sorts the rows."""
+    """Each segment once, its lexicographically smaller end first, the rows sorted (np.unique(rows,
+    axis=0)'s result, by one lexsort: np.unique on rows also imports numpy.ma, 11 ms of a CLI start)."""
     swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
     first = np.where(swap[:, None], b, a)
     second = np.where(swap[:, None], a, b)
-    rows = np.unique(np.column_stack((first, second)), axis=0)
-    return rows.astype(np.int64).reshape(-1, 2, 2)
+    rows = np.column_stack((first, second)).astype(np.int64)
+    rows = rows[np.lexsort((rows[:, 3], rows[:, 2], rows[:, 1], rows[:, 0]))]
+    if len(rows) > 1:
+        rows = rows[np.concatenate(([True], np.any(rows[1:] != rows[:-1], axis=1)))]
+    return rows.reshape(-1, 2, 2)
 
 
 #: The fast path of ``_input_segments`` needs non-neighbouring wall segments this many grid steps apart.
@@ -567,6 +571,38 @@ def _parabola_pieces(focus: FloatArray, sa: FloatArray, sb: FloatArray, p0: Floa
     return pts, counts
 
 
+#: The fields ``_candidate_edges`` reads of each Boost edge, in this order.
+_EDGE_FIELDS = operator.attrgetter("start", "end", "twin", "cell", "is_primary", "is_linear")
+
+
+def _candidate_edges(edges: list[pyvoronoi.Edge]) -> tuple[NDArray[np.intp], NDArray[np.intp],
+                                                          NDArray[np.intp], NDArray[np.intp],
+                                                          NDArray[np.bool_]]:
+    """(start, end, cell, twin's cell, linear) of every finite primary edge, once per twin pair: the edge
+    of the pair with the lower index, in index order.
+
+    Boost.Polygon's diagram stores each edge next to its twin (2k and 2k + 1). When the even edges'
+    twins show exactly that (twin is an involution, so the odd edges' follow), only the even edges'
+    fields and the twins' cells of the candidates are read: half the attribute reads (25 ms of 60 at
+    10,000 obstacle vertices, issue 17). Any other layout is read in full, with the same result.
+    """
+    n_e = len(edges)
+    even = edges[::2]
+    fields = np.fromiter(itertools.chain.from_iterable(map(_EDGE_FIELDS, even)), np.intp,
+                         6 * len(even)).reshape(-1, 6)
+    if n_e % 2 == 0 and np.array_equal(fields[:, 2], np.arange(1, n_e, 2)):
+        start, end, cell = fields[:, 0], fields[:, 1], fields[:, 3]
+        cand = np.flatnonzero(fields[:, 4].astype(bool) & (start >= 0) & (end >= 0))
+        twins = map(edges.__getitem__, (2 * cand + 1).tolist())
+        twin_cell = np.fromiter(map(operator.attrgetter("cell"), twins), np.intp, cand.size)
+        return start[cand], end[cand], cell[cand], twin_cell, fields[cand, 5].astype(bool)
+    fields = np.fromiter(itertools.chain.from_iterable(map(_EDGE_FIELDS, edges)), np.intp,
+                         6 * n_e).reshape(-1, 6)
+    start, end, twin, cell = (fields[:, i] for i in range(4))
+    cand = np.flatnonzero((np.arange(n_e) < twin) & fields[:, 4].astype(bool) & (start >= 0) & (end >= 0))
+    return start[cand], end[cand], cell[cand], cell[twin[cand]], fields[cand, 5].astype(bool)
+
+
 def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArray, workspace: Workspace,
                    origin: FloatArray, factor: int, max_chord: float, sagitta: float) -> _RawEdges:
     """The finite primary GVD edges in the free space that keep off the walls, discretised, as raw edges.
@@ -578,16 +614,8 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
     wall, so it never crosses one) are dropped, and only the rest are discretised. Zero-length edges
     (cocircular sites) are contracted with a union-find over Boost vertices.
     """
-    edges = pv.GetEdges()
+    cand_start, cand_end, ca, cb, cand_linear = _candidate_edges(pv.GetEdges())
     cells = pv.GetCells()
-    n_e = len(edges)
-    # One pass over Boost's objects per kind (attrgetter + chain: 3x faster than one generator per field).
-    e_fields = np.fromiter(
-        itertools.chain.from_iterable(
-            map(operator.attrgetter("start", "end", "twin", "cell", "is_primary", "is_linear"), edges)),
-        np.intp, 6 * n_e).reshape(-1, 6)
-    e_start, e_end, e_twin, e_cell = (e_fields[:, i] for i in range(4))
-    e_primary, e_linear = e_fields[:, 4].astype(bool), e_fields[:, 5].astype(bool)
     c_fields = np.fromiter(
         itertools.chain.from_iterable(
             map(operator.attrgetter("contains_point", "site", "source_category"), cells)),
@@ -610,19 +638,19 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
             i = parent[i]
         return i
 
-    cand = np.flatnonzero((np.arange(n_e) < e_twin) & e_primary & (e_start >= 0) & (e_end >= 0))
-    p0, p1 = vertices[e_start[cand]], vertices[e_end[cand]]
+    p0, p1 = vertices[cand_start], vertices[cand_end]
     short = np.hypot(*(p1 - p0).T) < _SAME_VERTEX_M
-    for i in cand[short]:
-        parent[find(int(e_start[i]))] = find(int(e_end[i]))
-    cand, p0, p1 = cand[~short], p0[~short], p1[~short]
-    ca, cb = e_cell[cand], e_cell[e_twin[cand]]
+    for i, j in zip(cand_start[short].tolist(), cand_end[short].tolist(), strict=True):
+        parent[find(i)] = find(j)
+    long = ~short
+    cand_start, cand_end, p0, p1 = cand_start[long], cand_end[long], p0[long], p1[long]
+    ca, cb, cand_linear = ca[long], cb[long], cand_linear[long]
     d0 = _point_segment_distances(p0, site_a[ca], site_b[ca])
     d1 = _point_segment_distances(p1, site_a[ca], site_b[ca])
     keep = np.minimum(d0, d1) > zero  # else a spoke into a concave corner: its clearance reaches 0
     # One interior point per edge: the chord's middle, or on a parabolic arc its point half way along u.
     probe = 0.5 * (p0 + p1)
-    curved = ~e_linear[cand]
+    curved = ~cand_linear
     focus_cell = np.where(c_point[ca], ca, cb)
     seg_cell = np.where(c_point[ca], cb, ca)
     fa, sa, sb = site_a[focus_cell], site_a[seg_cell], site_b[seg_cell]
@@ -682,8 +710,8 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
 
     # All polylines in one array: the linear edges' rows, then the arcs'; each edge's first row and count.
     points = np.concatenate((np.column_stack((pts_all, dist_all)), np.column_stack((arc_pts, arc_d))))
-    first_row = np.zeros(cand.size, dtype=np.intp)
-    rows = np.zeros(cand.size, dtype=np.intp)
+    first_row = np.zeros(ca.size, dtype=np.intp)
+    rows = np.zeros(ca.size, dtype=np.intp)
     first_row[lin] = np.concatenate(([0], np.cumsum(lin_rows)[:-1]))
     rows[lin] = lin_rows
     first_row[arcs] = len(pts_all) + np.concatenate(([0], np.cumsum(arc_counts)[:-1]))
@@ -697,7 +725,7 @@ def _primary_edges(pv: pyvoronoi.Pyvoronoi, vertices: FloatArray, segs: FloatArr
         if np.array_equal(up, roots):
             break
         roots = up
-    return _RawEdges(roots[e_start[cand[kept]]], roots[e_end[cand[kept]]], points, first_row[kept],
+    return _RawEdges(roots[cand_start[kept]], roots[cand_end[kept]], points, first_row[kept],
                      rows[kept], curved[kept])
 
 
@@ -716,8 +744,10 @@ def _build_roadmap(workspace: Workspace, max_chord_m: float, sagitta_m: float) -
     factor = choose_scaling_factor(half_extent + 1.0)
     segments = _input_segments(workspace, origin, factor)
     pv = pyvoronoi.Pyvoronoi(factor)
-    for (x1, y1), (x2, y2) in segments.tolist():  # Python ints: the same doubles, 5x faster than numpy
-        pv.AddSegment([[x1 / factor, y1 / factor], [x2 / factor, y2 / factor]])
+    add = pv.AddSegment
+    # int64 / int is the correctly rounded quotient, as Python's x / factor: the same doubles.
+    for segment in (segments / factor).tolist():
+        add(segment)
     pv.Construct()
     boost_vertices = pv.GetVertices()
     vertices = np.fromiter(itertools.chain.from_iterable(map(operator.attrgetter("X", "Y"), boost_vertices)),
@@ -734,7 +764,6 @@ def _build_roadmap(workspace: Workspace, max_chord_m: float, sagitta_m: float) -
     n_old = int(np.searchsorted(kept, first_new))  # Boost's vertices, then the nodes split off
     nodes = np.concatenate((vertices[np.array(kept[:n_old], dtype=np.intp)].reshape(-1, 2),
                             np.array([new_xy[v] for v in kept[n_old:]], dtype=float).reshape(-1, 2))) + origin
-    node_clearance = workspace.clearance(nodes)
     # All edges at once on their concatenated polylines; each edge keeps views of its rows.
     counts = np.array([len(m.points) for m in merged], dtype=np.intp)
     starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
@@ -742,6 +771,12 @@ def _build_roadmap(workspace: Workspace, max_chord_m: float, sagitta_m: float) -
     every = np.concatenate([m.points for m in merged])
     ua = np.array([index[m.a] for m in merged], dtype=np.intp)
     vb = np.array([index[m.b] for m in merged], dtype=np.intp)
+    # Each node's distance to the (snapped) walls is known from its edges' ends: a close guess for the
+    # exact clearance query (Workspace.clearance_within: the same values as Workspace.clearance).
+    guess = np.full(len(nodes), np.inf)
+    np.minimum.at(guess, ua, every[starts, 2])
+    np.minimum.at(guess, vb, every[ends - 1, 2])
+    node_clearance = workspace.clearance_within(nodes, guess * (1.0 + 1e-6) + 4.0 / factor)
     pts_all = every[:, :2] + origin
     pts_all[starts], pts_all[ends - 1] = nodes[ua], nodes[vb]
     # On the GVD the nearest wall is the edge's own site, so the site distance is the distance to

@@ -42,3 +42,47 @@ def test_fast_path_declines_when_walls_touch(monkeypatch: pytest.MonkeyPatch) ->
     origin, factor = _inputs(ws)
     assert roadmap._snapped_if_clear(ws, origin, factor) is None
     assert np.array_equal(roadmap._input_segments(ws, origin, factor), _slow(ws, monkeypatch))
+
+
+def _edges(rows):
+    """Stand-ins for pyvoronoi's Edge objects: (start, end, twin, cell, is_primary, is_linear) per edge."""
+    from types import SimpleNamespace
+
+    return [SimpleNamespace(start=s, end=e, twin=t, cell=c, is_primary=p, is_linear=lin)
+            for s, e, t, c, p, lin in rows]
+
+
+def _expected(rows):
+    """What _candidate_edges must give, edge by edge: finite primary edges with index < twin."""
+    keep = [i for i, (s, e, t, _, p, _) in enumerate(rows) if i < t and p and s >= 0 and e >= 0]
+    return ([rows[i][0] for i in keep], [rows[i][1] for i in keep], [rows[i][3] for i in keep],
+            [rows[rows[i][2]][3] for i in keep], [rows[i][5] for i in keep])
+
+
+@pytest.mark.parametrize("paired", [True, False])
+def test_candidate_edges_reads_pairs_or_any_twin_layout(paired: bool) -> None:
+    from create_vc.planner.roadmap import _candidate_edges
+
+    rng = np.random.default_rng(3)
+    n = 40
+    order = np.arange(n) if paired else rng.permutation(n)  # twin pairs (order[2k], order[2k + 1])
+    twin = np.empty(n, dtype=int)
+    twin[order[0::2]], twin[order[1::2]] = order[1::2], order[0::2]
+    rows = [(int(rng.integers(-1, 9)), int(rng.integers(-1, 9)), int(twin[i]), int(rng.integers(0, 20)),
+             bool(rng.integers(0, 2)), bool(rng.integers(0, 2))) for i in range(n)]
+    got = _candidate_edges(_edges(rows))
+    want = _expected(rows)
+    assert len(want[0]) > 3
+    for g, w in zip(got, want, strict=True):
+        assert g.tolist() == w
+
+
+def test_sorted_unique_segments_is_np_unique_of_the_oriented_rows() -> None:
+    rng = np.random.default_rng(5)
+    for n in (0, 1, 2, 7, 60):
+        a, b = rng.integers(-3, 3, (n, 2)), rng.integers(-3, 3, (n, 2))
+        swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
+        rows = np.column_stack((np.where(swap[:, None], b, a), np.where(swap[:, None], a, b)))
+        want = np.unique(rows, axis=0).astype(np.int64).reshape(-1, 2, 2)
+        got = roadmap._sorted_unique_segments(a, b)
+        assert got.dtype == want.dtype and got.shape == want.shape and np.array_equal(got, want)
