@@ -160,8 +160,25 @@ class PathClearance:
         """Robot clearance (m) at each point (N, 2); negative where the point is not in free space."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         dist = self.distance(pts)
-        inside = self.workspace.contains_xy(pts[:, 0], pts[:, 1])
+        inside = self._inside(pts, dist)
         return np.where(inside, dist, -dist) - self._inflation
+
+    def _inside(self, pts: FloatArray, dist: FloatArray) -> NDArray[np.bool_]:
+        """``workspace.contains_xy`` of the points (N, 2), the same answers, asked only of some of them.
+
+        ``dist`` is each point's distance to the walls. The open disc of that radius around a point
+        holds no wall, so the next point, if it lies inside the disc (with a margin far above the
+        distances' rounding), is on the same side of every wall: in the free space exactly when this
+        one is (membership only changes across a wall). Along a path most points are such a
+        successor, so the free-space test is asked only of the first point of each run (issue 17).
+        """
+        if len(pts) < 2:
+            return self.workspace.contains_xy(pts[:, 0], pts[:, 1])
+        step = np.hypot(np.diff(pts[:, 0]), np.diff(pts[:, 1]))
+        new_run = np.concatenate(([True], ~(step < dist[:-1] * (1.0 - 1e-9) - 1e-12)))
+        first = np.flatnonzero(new_run)
+        asked = self.workspace.contains_xy(pts[first, 0], pts[first, 1])
+        return asked[np.cumsum(new_run) - 1]
 
     def segment_clearance(self, a: ArrayLike, b: ArrayLike) -> float:
         """Minimum clearance (m) over the straight segment ab; negative if ab leaves the free space.

@@ -126,6 +126,7 @@ def _simplify(pts: FloatArray, field_: ClearanceField, tolerance_m: float) -> Fl
     seg_floor = 0.5 * (c[:-1] + c[1:] - seg_len)  # lower bound of the clearance on each polyline piece
     keep = np.zeros(n, dtype=bool)
     keep[0] = keep[-1] = True
+    xs, ys = pts[:, 0].copy(), pts[:, 1].copy()  # contiguous: the offsets below run 2x faster
     stack = [(0, n - 1)]
     while stack:
         i, j = stack.pop()
@@ -134,13 +135,13 @@ def _simplify(pts: FloatArray, field_: ClearanceField, tolerance_m: float) -> Fl
         a, b = pts[i], pts[j]
         ab = b - a
         norm = math.hypot(ab[0], ab[1])
-        mid = pts[i + 1 : j]
         if norm < 1e-12:
-            d = np.hypot(*(mid - a).T)
+            d = np.hypot(xs[i + 1 : j] - a[0], ys[i + 1 : j] - a[1])
         else:
-            d = np.abs(ab[0] * (mid[:, 1] - a[1]) - ab[1] * (mid[:, 0] - a[0])) / norm
-        k = i + 1 + int(np.argmax(d))
-        d_max = float(np.max(d))
+            d = np.abs(ab[0] * (ys[i + 1 : j] - a[1]) - ab[1] * (xs[i + 1 : j] - a[0])) / norm
+        at = int(np.argmax(d))
+        k = i + 1 + at
+        d_max = float(d[at])  # the maximum itself (argmax: its first index; a NaN is both)
         if d_max <= tolerance_m and norm > 1e-12:
             proj = (pts[i : j + 1] - a) @ ab / norm
             monotone = bool(np.all(np.diff(proj) >= 0.0))
@@ -154,15 +155,21 @@ def _simplify(pts: FloatArray, field_: ClearanceField, tolerance_m: float) -> Fl
     return pts[keep]
 
 
-def _unit(v: FloatArray) -> FloatArray:
-    return v / math.hypot(v[0], v[1])
+def _units(prev: FloatArray, p: FloatArray, nxt: FloatArray) -> tuple[float, float, float, float]:
+    """The unit directions (x1, y1, x2, y2) into and out of vertex ``p``, in Python floats (the same
+    IEEE operations as v / hypot(v) on the numpy differences, without numpy's per-call cost)."""
+    px, py = float(p[0]), float(p[1])
+    dx1, dy1 = px - float(prev[0]), py - float(prev[1])
+    dx2, dy2 = float(nxt[0]) - px, float(nxt[1]) - py
+    h1, h2 = math.hypot(dx1, dy1), math.hypot(dx2, dy2)
+    return dx1 / h1, dy1 / h1, dx2 / h2, dy2 / h2
 
 
 def _turn(prev: FloatArray, p: FloatArray, nxt: FloatArray) -> tuple[float, float]:
     """(unsigned turning angle, sign: +1 left/CCW, −1 right) at vertex ``p``."""
-    u1, u2 = _unit(p - prev), _unit(nxt - p)
-    cross = u1[0] * u2[1] - u1[1] * u2[0]
-    dot = u1[0] * u2[0] + u1[1] * u2[1]
+    x1, y1, x2, y2 = _units(prev, p, nxt)
+    cross = x1 * y2 - y1 * x2
+    dot = x1 * x2 + y1 * y2
     return math.atan2(abs(cross), dot), (1.0 if cross >= 0.0 else -1.0)
 
 
@@ -289,15 +296,17 @@ def _fit_corners(c: _Corners, min_radius: float, field_: ClearanceField) -> None
 def _arc_at(c: _Corners, k: int) -> tuple[ArcSegment, FloatArray, FloatArray]:
     """The fillet arc at vertex k and its tangent points (A on the way in, B on the way out)."""
     prev, p, nxt = c.pts[k - 1], c.pts[k], c.pts[k + 1]
-    theta, sign = _turn(prev, p, nxt)
+    x1, y1, x2, y2 = _units(prev, p, nxt)  # Python floats: the same arithmetic as on numpy vectors
+    cross = x1 * y2 - y1 * x2
+    theta, sign = math.atan2(abs(cross), x1 * x2 + y1 * y2), (1.0 if cross >= 0.0 else -1.0)
     r = c.radius[k]
-    u1, u2 = _unit(p - prev), _unit(nxt - p)
     t_len = r * math.tan(theta / 2.0)
-    a, b = p - t_len * u1, p + t_len * u2
-    center = a + sign * r * np.array([-u1[1], u1[0]])
-    start_angle = math.atan2(a[1] - center[1], a[0] - center[0])
-    arc = ArcSegment((float(center[0]), float(center[1])), r, start_angle, sign * theta)
-    return arc, a, b
+    px, py = float(p[0]), float(p[1])
+    ax, ay = px - t_len * x1, py - t_len * y1
+    sr = sign * r
+    cx, cy = ax + sr * -y1, ay + sr * x1
+    arc = ArcSegment((cx, cy), r, math.atan2(ay - cy, ax - cx), sign * theta)
+    return arc, np.array([ax, ay]), np.array([px + t_len * x2, py + t_len * y2])
 
 
 def fillet_route(

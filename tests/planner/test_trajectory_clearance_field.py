@@ -83,3 +83,21 @@ def test_memoized_segment_clearance_is_the_fresh_value() -> None:
     # The nearest wall point is the obstacle's corner (3, 1): |(3 − 0.5)·0.1 − (1 − 0.5)·5| / |(5, 0.1)|
     # from the line (nearer than the wall y = 0, 0.5 m below a).
     assert abs(first - (2.25 / np.hypot(5.0, 0.1) - ws.inflation_m)) < 1e-9
+
+
+@settings(max_examples=40, deadline=None)
+@given(world=worlds(), seed=st.integers(0, 2**31 - 1), step=st.sampled_from([0.003, 0.02, 0.1, 0.5]))
+def test_membership_along_a_path_is_the_workspaces(world: World, seed: int, step: float) -> None:
+    """PathClearance asks the free-space test only at the start of each run of points that stay within
+    the wall-free disc of the point before: the same answers as asking every point, also on walks
+    that cross walls, run along them and leave the room."""
+    ws = Workspace(world, ROBOT)
+    fast = PathClearance(ws)
+    rng = np.random.default_rng(seed)
+    walk = np.array([0.2, 0.2]) + np.cumsum(rng.normal(0.0, step, size=(400, 2)) + step / 3, axis=0)
+    along_wall = np.column_stack((np.linspace(-0.1, 6.1, 50), np.zeros(50)))  # on the boundary
+    pts = np.vstack(([[0.1, 0.1]], walk, along_wall, walk[::-1]))  # (0.1, 0.1): free in every world
+    want = ws.contains_xy(pts[:, 0], pts[:, 1])
+    got = fast._inside(pts, fast.distance(pts))
+    assert np.array_equal(got, want)
+    assert want[0] and not want[-50 - len(walk)]  # both answers occur
