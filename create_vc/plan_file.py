@@ -12,6 +12,7 @@ start_heading, sweep} for a turn in place at rest (no length).
 from __future__ import annotations
 
 import gc
+import itertools
 import json
 import math
 import os
@@ -47,6 +48,30 @@ def _r(x: float) -> float:
 
 def _pt(p: Any) -> list[float]:
     return [_r(p[0]), _r(p[1])]
+
+
+def rounded_rows(values: NDArray[np.float64]) -> list[list[float]]:
+    """``[[_r(x) for x in row] for row in values]`` for a 2-D array, the same floats, 4x faster.
+
+    Python's round(x, 6) is the double nearest to x rounded half-even to 6 decimals, exactly.
+    rint(x·10⁶)/10⁶ is that double whenever x·10⁶ (as computed, within half an ulp) is farther than
+    10⁻⁶ plus 2 ulps from a half-integer (then rint gets the exact integer, and one correctly rounded
+    division gives the nearest double); the few others, and anything non-finite or beyond 10⁹, are
+    rounded by Python (issue 17).
+    """
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return x.tolist()  # type: ignore[no-any-return]
+    with np.errstate(invalid="ignore", over="ignore"):  # inf and NaN go to Python's round below
+        scaled = x * 10.0**_DIGITS
+        # frac − 0.5 is exact below 2**52; the window covers the product's rounding at any size.
+        near_tie = np.abs(scaled - np.floor(scaled) - 0.5) < 1e-6 + np.abs(scaled) * 2.0**-50
+        out = np.rint(scaled) / 10.0**_DIGITS + 0.0  # + 0.0: −0.0 becomes 0.0, as in _r
+    unsure = near_tie | ~(np.abs(x) < 1e9)
+    rows: list[list[float]] = out.tolist()
+    for i, j in zip(*np.nonzero(unsure), strict=True):
+        rows[i][j] = _r(float(x[i, j]))
+    return rows
 
 
 def segment_to_dict(seg: Segment) -> dict[str, object]:
@@ -89,7 +114,7 @@ def plan_to_dict(plan: Plan) -> dict[str, object]:
         "route": [_pt(p) for p in plan.route_points],
         "narrowest": {"at": _pt(plan.narrowest_point), "clearance": _r(plan.narrowest_clearance_m)},
         "segments": [segment_to_dict(g) for g in tr.segments],
-        "samples": [[round(x, _DIGITS) + 0.0 for x in row] for row in samples.tolist()],  # = _r, 3x faster
+        "samples": rounded_rows(samples),
         "certificate": _jsonable(plan.certificate.to_dict()),
         "safety": _jsonable(plan_safety(plan).to_dict()),
     }
@@ -135,6 +160,8 @@ def _indented_json(value: Any, depth: int = 0) -> str:
         if not value:
             return "[]"
         rows = _float_rows(value, depth + 1)
+        if rows is None:
+            rows = _nested_float_rows(value, depth + 1)
         if rows is not None:
             return "[" + inner + ("," + inner).join(rows) + "\n" + " " * depth + "]"
         if all(type(x) is float for x in value):
@@ -160,16 +187,46 @@ def _indented_json(value: Any, depth: int = 0) -> str:
 
 def _float_rows(value: list[Any] | tuple[Any, ...], depth: int) -> list[str] | None:
     """Each item of ``value`` rendered at ``depth`` when every item is a non-empty list of finite
-    floats (the samples, a ring's points), else None: the same text as item by item, in one pass."""
-    if not all(type(row) is list and row for row in value):
+    floats (the samples, a ring's points), else None: the same text as item by item, in one pass.
+
+    Rows of one length (all of them in a plan file) are rendered by one %-format of a template of
+    ``%r`` fields (repr of a float is float.__repr__), 2x faster than joining each row (issue 17).
+    """
+    if set(map(type, value)) != {list} or not all(value):  # (lists are true when not empty)
         return None
-    flat = [x for row in value for x in row]
-    if not all(type(x) is float for x in flat) or not all(map(math.isfinite, flat)):
+    flat = list(itertools.chain.from_iterable(value))
+    if set(map(type, flat)) != {float} or not all(map(math.isfinite, flat)):
         return None
     inner = ",\n" + " " * (depth + 1)
     head = "[\n" + " " * (depth + 1)
     tail = "\n" + " " * depth + "]"
+    width = len(value[0])
+    if set(map(len, value)) == {width}:
+        row_template = head + inner.join(["%r"] * width) + tail
+        between = ",\n" + " " * depth  # what the caller puts between rows
+        return [between.join([row_template] * len(value)) % tuple(flat)]
     return [head + inner.join(map(float.__repr__, row)) + tail for row in value]
+
+
+def _nested_float_rows(value: list[Any] | tuple[Any, ...], depth: int) -> list[str] | None:
+    """``value``'s items rendered at ``depth`` (as one string) when each is a non-empty list of rows
+    that _float_rows renders (the obstacle rings), else None: the same text, by one %-format for
+    all of them instead of one _float_rows call per ring (issue 17)."""
+    if set(map(type, value)) != {list} or not all(value):
+        return None
+    rows = list(itertools.chain.from_iterable(value))
+    if set(map(type, rows)) != {list} or not all(rows):
+        return None
+    flat = list(itertools.chain.from_iterable(rows))
+    if set(map(type, flat)) != {float} or not all(map(math.isfinite, flat)):
+        return None
+    field_sep = ",\n" + " " * (depth + 2)
+    cell = {w: "[\n" + " " * (depth + 2) + field_sep.join(["%r"] * w) + "\n" + " " * (depth + 1) + "]"
+            for w in set(map(len, rows))}
+    row_sep = ",\n" + " " * (depth + 1)
+    items = ["[\n" + " " * (depth + 1) + row_sep.join([cell[len(r)] for r in item]) + "\n" + " " * depth + "]"
+             for item in value]
+    return [(",\n" + " " * depth).join(items) % tuple(flat)]
 
 
 def _plan_json(data: dict[str, object]) -> str:
