@@ -44,6 +44,7 @@ import bisect
 import heapq
 import itertools
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Literal
@@ -269,8 +270,7 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
     near = min(64, len(points))
     head = np.argpartition(dist_all, near - 1)[:near] if near < len(points) else np.arange(len(points))
     head = head[np.lexsort((head, dist_all[head]))]
-    tried = set(head.tolist())
-    rest = (j for j in np.lexsort((np.arange(len(points)), dist_all)) if j not in tried)
+    rest = _nearest_first(dist_all, head)
     for idx in itertools.chain(head.tolist(), rest):
         dist = float(dist_all[idx])
         target = points[idx]
@@ -288,6 +288,33 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
         f"{where}: no roadmap point can be reached along a straight collision-free segment; "
         "move it into the open"
     )
+
+
+def _nearest_first(dist: FloatArray, skip: NDArray[np.intp], first_batch: int = 256) -> Iterator[int]:
+    """The indices of ``dist`` not in ``skip``, by (distance, index), sorted a batch at a time.
+
+    The same order as one lexsort of them all, which at 10,000 obstacle vertices (200,000 roadmap
+    points) costs 20 ms while the point found is usually among the next few hundred (issue 17). Each
+    batch is every remaining index up to the k-th smallest remaining distance, ties included, so the
+    batches are consecutive runs of the full order; k doubles from batch to batch.
+    """
+    left = np.ones(len(dist), dtype=bool)
+    left[skip] = False
+    k = first_batch
+    while True:
+        remaining = np.flatnonzero(left)
+        if remaining.size == 0:
+            return
+        d = dist[remaining]
+        if k < remaining.size:
+            bound = np.partition(d, k - 1)[k - 1]
+            take = remaining[d <= bound]
+        else:
+            take = remaining
+        batch = take[np.lexsort((take, dist[take]))]
+        left[batch] = False
+        yield from batch.tolist()
+        k *= 2
 
 
 def connect_endpoints(roadmap: Roadmap, workspace: Workspace, start: Pose, goal: Pose,

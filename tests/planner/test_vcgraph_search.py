@@ -185,3 +185,16 @@ def test_arc_index_is_cell_arcs_mapped_to_vertex_positions() -> None:
     assert weight == [d["weight"] for _, _, _, d in vc.cell_arcs]
     assert [cells[i] for i in first] == [(n, 0) for n in range(len(vc.cells))]
     assert any(d["kind"] == "B" for _, _, _, d in vc.cell_arcs)  # the stacks have more than one cell here
+
+
+@pytest.mark.parametrize(("n", "batch"), [(0, 4), (1, 4), (50, 3), (400, 256), (3000, 16)])
+def test_nearest_first_is_the_full_order_batch_by_batch(n: int, batch: int) -> None:
+    """Every index not skipped, by (distance, index), as one lexsort gives them (ties included)."""
+    from create_vc.planner.vcgraph import _nearest_first
+
+    rng = np.random.default_rng(n)
+    dist = np.round(rng.uniform(0.0, 5.0, n), 1)  # many ties
+    skip = rng.choice(n, size=min(n, 10), replace=False) if n else np.zeros(0, dtype=np.intp)
+    skipped = set(skip.tolist())
+    want = [j for j in np.lexsort((np.arange(n), dist)).tolist() if j not in skipped]
+    assert list(_nearest_first(dist, skip, batch)) == want
