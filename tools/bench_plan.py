@@ -16,7 +16,9 @@ those segments, and reading its edges, vertices and cells into Python (``voronoi
 time is the best of ``--repeat`` runs of ``plan_mission`` (wall and CPU time, after one warm-up);
 the exponent is the least-squares slope of log(time) against log(vertices). ``--cli`` also times
 ``create-vc plan MISSION --out PLAN.json --robot ROBOT.yaml`` end to end as a subprocess on the
-largest worlds.
+largest worlds, with Python's bytecode cache as an installed create-vc has it (pip byte-compiles at
+install; the cache goes to a temporary folder, filled by one untimed run), and where
+PYTHONDONTWRITEBYTECODE is set also as that environment runs it, compiling every module at each start.
 
 The random worlds are planned under the robot's safety model with a localization margin of zero
 (``BENCH_PROFILE``: a calibrated robot with perfect localization, passed to the command line as
@@ -35,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -199,11 +202,21 @@ def time_plan(mission: Mission, repeat: int, cost: str = "exact", safety: Safety
     return best_of(lambda: plan_mission(mission, cost, safety=safety), repeat)
 
 
-def time_cli(mission: Mission, repeat: int) -> tuple[float, float]:
-    """Best wall time and its child CPU time of ``create-vc plan MISSION --out PLAN.json --robot ROBOT.yaml``
-    (a subprocess; the profile is BENCH_PROFILE, so it plans what ``time_plan`` does)."""
-    import os
+def cli_environment(pycache: Path | None) -> dict[str, str]:
+    """The environment ``create-vc`` runs in for the benchmark: this one, and with ``pycache`` given,
+    Python's bytecode cache on (in that folder, not the source tree) even where PYTHONDONTWRITEBYTECODE
+    turns it off, as for an installed create-vc (pip byte-compiles what it installs). ``None``: as is."""
+    env = dict(os.environ)
+    if pycache is not None:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(pycache)
+    return env
 
+
+def time_cli(mission: Mission, repeat: int, cached: bool = True) -> tuple[float, float]:
+    """Best wall time and its child CPU time of ``create-vc plan MISSION --out PLAN.json --robot ROBOT.yaml``
+    (a subprocess; the profile is BENCH_PROFILE, so it plans what ``time_plan`` does). ``cached``: with
+    the bytecode cache (``cli_environment``), filled by one untimed run first."""
     import yaml
 
     exe = Path(sys.executable).with_name("create-vc")
@@ -214,12 +227,14 @@ def time_cli(mission: Mission, repeat: int) -> tuple[float, float]:
         path.write_text(yaml.safe_dump(mission_to_dict(mission)))
         robot = Path(tmp) / "robot.yaml"
         robot.write_text(yaml.safe_dump(profile_to_dict(BENCH_PROFILE)))
+        env = cli_environment(Path(tmp) / "pycache" if cached else None)
+        args = [*cmd, "plan", str(path), "--out", str(Path(tmp) / "plan.json"), "--robot", str(robot)]
+        if cached:
+            subprocess.run(args, check=True, stdout=subprocess.DEVNULL, env=env)
         for _ in range(repeat):
             before = os.times()
             t0 = time.perf_counter()
-            subprocess.run([*cmd, "plan", str(path), "--out", str(Path(tmp) / "plan.json"),
-                            "--robot", str(robot)], check=True,
-                           stdout=subprocess.DEVNULL)
+            subprocess.run(args, check=True, stdout=subprocess.DEVNULL, env=env)
             elapsed = time.perf_counter() - t0
             after = os.times()
             if elapsed < best:
@@ -307,6 +322,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"create-vc plan --out (subprocess) at {xs[-1]:.0f} vertices: {wall:.3f} s wall, "
                   f"{cpu:.3f} s CPU; x floor {wall / floor:.2f} wall, {cpu / floor_cpu:.2f} CPU "
                   f"(floor {floor:.3f} s, {floor_cpu:.3f} s CPU; goal <= 2.5)")
+            if os.environ.get("PYTHONDONTWRITEBYTECODE"):  # this run's own setting, compiling every start
+                wall, cpu = time_cli(largest, max(1, args.repeat - 1), cached=False)
+                print(f"  without the bytecode cache (PYTHONDONTWRITEBYTECODE is set here): {wall:.3f} s "
+                      f"wall, {cpu:.3f} s CPU; x floor {wall / floor:.2f} wall, {cpu / floor_cpu:.2f} CPU")
     return 0
 
 
