@@ -62,6 +62,7 @@ class PathClearance:
         self._tree = shapely.STRtree(shapely.linestrings(segs))
         self._inflation = float(workspace.inflation_m)
         self._segment_cache: dict[bytes, float] = {}
+        self._end_cache: dict[bytes, tuple[bool, float]] = {}
         #: Results of pure functions of this field's geometry, by key, shared by every trajectory built
         #: on it (issue 17: the planner realizes up to six routes and shortcuts that share most of their
         #: pieces). Users key their entries with a leading string naming the function.
@@ -197,13 +198,25 @@ class PathClearance:
             self._segment_cache[key] = value
         return value
 
+    def _end_facts(self, p: FloatArray) -> tuple[bool, float]:
+        """(in the free space, GEOS distance to the nearest wall) of a chord's end, memoized per point:
+        the smoothing and the shortcuts ask about chords from the same polyline vertices again and
+        again (issue 17: about half of the ends repeat)."""
+        key = p.tobytes()
+        facts = self._end_cache.get(key)
+        if facts is None:
+            inside = bool(self.workspace.contains_xy(p[:1], p[1:2])[0])
+            facts = self._end_cache[key] = (inside, float(self._nearest(p[None, :])[0]))
+        return facts
+
     def _segment_clearance(self, pa: FloatArray, pb: FloatArray) -> float:
         # Candidates: every wall within u = max(d(a), d(b)) of ab's bounding box. The nearest wall of
         # each end is among them, and so is every wall that comes closer to ab than min(d(a), d(b))
         # (the minimum over ab is at most that), so the minimum over them is the exact one.
         ends = np.stack([pa, pb])
-        inside = self.workspace.contains_xy(ends[:, 0], ends[:, 1])
-        u = float(np.max(self._nearest(ends))) + 1e-9
+        (in_a, near_a), (in_b, near_b) = self._end_facts(pa), self._end_facts(pb)
+        inside = np.array([in_a, in_b])
+        u = max(near_a, near_b) + 1e-9
         lo, hi = np.minimum(pa, pb) - u, np.maximum(pa, pb) + u
         cand = self._tree.query(shapely.box(lo[0], lo[1], hi[0], hi[1]))
         wa, wb = self._a[cand], self._b[cand]
@@ -220,8 +233,7 @@ class PathClearance:
             return float(c_ends[0])
         d = min(
             float(dist_ends.min()),
-            float(_point_segment_distance(wa, pa[None, :], pb[None, :]).min()),
-            float(_point_segment_distance(wb, pa[None, :], pb[None, :]).min()),
+            float(_point_segment_distance(np.concatenate((wa, wb)), pa[None, :], pb[None, :]).min()),
         )
         return d - self._inflation
 
