@@ -20,7 +20,7 @@ import shapely.validation
 import yaml
 
 from create_vc.errors import InputError
-from create_vc.files import MAX_MISSION_BYTES, parse_yaml, read_text
+from create_vc.files import MAX_MISSION_BYTES, check_structure, parse_yaml, read_text
 from firmware_protocol.robot_spec import MAX_WHEEL_SPEED_MPS
 
 Point = tuple[float, float]
@@ -427,7 +427,83 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read and validate a mission YAML file; raises InputError with a one-line message on any problem."""
     source = os.fspath(path)
     text = read_text(source, "mission file", max_bytes=MAX_MISSION_BYTES)
-    return mission_from_dict(parse_yaml(text, source, "mission file", _SAFE_LOADER), source)
+    return mission_from_dict(parse_mission_text(text, source), source)
+
+
+def parse_mission_text(text: str, source: str) -> object:
+    """The mission file's YAML data (as ``parse_yaml`` with the mission loader gives it, errors included).
+
+    A large world's obstacles in yaml.safe_dump's block layout (one plain decimal per line) are most of
+    the file and cost YAML about 0.1 s per 10,000 vertices; when ``_split_obstacles`` can read them
+    exactly, YAML only reads the rest (issue 17). Anything else, and any error, goes to YAML whole.
+    """
+    split = _split_obstacles(text)
+    if split is not None:
+        rest, obstacles = split
+        try:
+            check_structure(text, source, "mission file")
+            data = yaml.load(rest, Loader=_SAFE_LOADER)  # noqa: S506 - the safe mission loader
+        except (InputError, yaml.YAMLError, RecursionError, ValueError, OverflowError):
+            data = None
+        world = data.get("world") if isinstance(data, dict) else None
+        if isinstance(world, dict) and "obstacles" in world and world["obstacles"] is None:
+            world["obstacles"] = obstacles
+            return data
+    return parse_yaml(text, source, "mission file", _SAFE_LOADER)
+
+
+#: Characters that would let a line of a mission mean something other than its layout shows (quotes,
+#: comments, flow collections, block scalars, anchors, aliases, tags, directives, complex keys, tabs).
+_NOT_PLAIN = frozenset("\"'#[]{}|>&*!%@`?\t\r")
+#: yaml.safe_dump's lines of a block sequence of plain decimals: indentation, one or more "- ", a number.
+_BLOCK_LINES = re.compile(r"(?: *(?:- )+-?[0-9]+\.[0-9]+\n)+")
+_BLOCK_LINE = re.compile(r"( *)((?:- )+)(-?[0-9]+\.[0-9]+)\n")
+_OBSTACLES_KEY = "\n  obstacles:\n"
+
+
+def _split_obstacles(text: str) -> tuple[str, list[object]] | None:
+    """(the text with the value of ``world.obstacles`` left empty, that value) when the value is a block
+    sequence in yaml.safe_dump's layout, every line some "- " and a plain decimal, and nothing in the
+    text could make those lines mean anything else; None otherwise.
+
+    Read as YAML reads it: a line's first "- " at column c adds an item to the open sequence whose
+    "- " are at column c (closing deeper ones), each further "- " on the line opens a sequence as the
+    newest item of the one before, and the number (a plain decimal: a float, as the mission loader
+    resolves it) is the innermost's item. The key must be at column 2 under the top-level ``world:``,
+    once, its sequence's "- " at column 2, and the block must end where a key of the same or an outer
+    mapping (or the text) begins.
+    """
+    if not _NOT_PLAIN.isdisjoint(text) or re.search(r"(?m)^(?:---|\.\.\.)", text):
+        return None
+    at = text.find(_OBSTACLES_KEY)
+    if at < 0 or text.count("obstacles") != 1:  # (a second key would win in YAML)
+        return None
+    outer = re.findall(r"(?m)^\S.*$", text[: at + 1])
+    if not outer or outer[-1] != "world:":
+        return None
+    body = at + len(_OBSTACLES_KEY)
+    block = _BLOCK_LINES.match(text, body)
+    if block is None:
+        return None
+    after = text[block.end() : block.end() + 3]
+    if after and not (after[0] not in " -\n" or after[:2] == "  " and after[2:3] not in ("", " ", "-")):
+        return None  # the next line is neither a key at column 0 or 2 nor the end of the text
+    root: list[object] = []
+    stack: list[tuple[int, list[object]]] = [(2, root)]
+    for indent, dashes, number in _BLOCK_LINE.findall(block.group()):
+        column = len(indent)
+        while stack and stack[-1][0] > column:
+            stack.pop()
+        if not stack or stack[-1][0] != column:
+            return None  # a "- " at a column no open sequence has
+        target = stack[-1][1]
+        for j in range(1, len(dashes) // 2):
+            inner: list[object] = []
+            target.append(inner)
+            stack.append((column + 2 * j, inner))
+            target = inner
+        target.append(float(number))
+    return text[:body] + text[block.end() :], root
 
 
 def _pose_to_dict(pose: Pose) -> dict[str, float]:
