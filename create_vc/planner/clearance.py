@@ -59,7 +59,8 @@ class PathClearance:
         segs: FloatArray = np.asarray(workspace.wall_segments, dtype=np.float64)
         self._a: FloatArray = segs[:, 0, :]
         self._b: FloatArray = segs[:, 1, :]
-        self._tree = shapely.STRtree(shapely.linestrings(segs))
+        shared = getattr(workspace, "segment_tree", None)  # the same linestrings in the same order
+        self._tree = shared if shared is not None else shapely.STRtree(shapely.linestrings(segs))
         self._inflation = float(workspace.inflation_m)
         self._segment_cache: dict[bytes, float] = {}
         self._end_cache: dict[bytes, tuple[bool, float]] = {}

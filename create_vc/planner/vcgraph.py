@@ -541,10 +541,12 @@ def _require_connected(vc: VcGraph) -> ConnectedRoadmap:
     return con
 
 
-def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray, source: int
-                  ) -> tuple[FloatArray, NDArray[np.intp]]:
+def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray, source: int,
+                  target: int | None = None) -> tuple[FloatArray, NDArray[np.intp]]:
     """Least-weight distances from ``source`` over directed arcs src → dst, and each node's predecessor
-    (-9999 where none, as scipy.sparse.csgraph.dijkstra).
+    (-9999 where none, as scipy.sparse.csgraph.dijkstra). With ``target``, the search stops once the
+    target is settled: its distance and the predecessors along its path are then final (the path's
+    nodes were all settled before it), the other nodes' values may not be.
 
     A binary-heap Dijkstra over plain lists: scipy's costs 0.45 s to import on the command line, more
     than the searches themselves on a 10,000-vertex world (20 ms for 14,000 nodes here; issue 17). As
@@ -569,6 +571,8 @@ def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: 
         if done[a]:
             continue
         done[a] = True
+        if a == target:
+            break
         for k in range(bounds[a], bounds[a + 1]):
             b = heads[k]
             nd = d + costs[k]
@@ -582,7 +586,7 @@ def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: 
 def _sparse_dijkstra_path(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray,
                           source: int, target: int) -> list[int] | None:
     """Least-weight directed path source → target (node indices), ``dijkstra_tree``; None if none."""
-    dist, pred = dijkstra_tree(n, src, dst, weight, source)
+    dist, pred = dijkstra_tree(n, src, dst, weight, source, target)
     if not np.isfinite(dist[target]):
         return None
     path = [target]

@@ -118,6 +118,12 @@ class Workspace:
         return self._segments.copy()
 
     @property
+    def segment_tree(self) -> shapely.STRtree | None:
+        """The STRtree of ``wall_segments`` as linestrings, in that order, when the workspace has one
+        (more than _TREE_MIN_SEGMENTS segments), else None; PathClearance shares it."""
+        return self._tree
+
+    @property
     def inflation_m(self) -> float:
         """What clearance subtracts from the distance: robot radius plus safety margin."""
         return self.robot.radius_m + self.robot.safety_margin_m

@@ -198,3 +198,22 @@ def test_nearest_first_is_the_full_order_batch_by_batch(n: int, batch: int) -> N
     skipped = set(skip.tolist())
     want = [j for j in np.lexsort((np.arange(n), dist)).tolist() if j not in skipped]
     assert list(_nearest_first(dist, skip, batch)) == want
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_dijkstra_stopping_at_the_target_gives_the_full_trees_path(seed: int) -> None:
+    """dijkstra_tree(..., target): the target's distance and its predecessor chain as the full tree's."""
+    from create_vc.planner.vcgraph import dijkstra_tree
+
+    rng = np.random.default_rng(seed)
+    n, m = 60, 200
+    src, dst = rng.integers(0, n, m), rng.integers(0, n, m)
+    weight = np.round(rng.uniform(0.0, 3.0, m), 1)  # ties and zero weights
+    for target in range(1, n, 7):
+        full_d, full_p = dijkstra_tree(n, src, dst, weight, 0)
+        d, p = dijkstra_tree(n, src, dst, weight, 0, target)
+        assert d[target] == full_d[target]
+        node = target
+        while np.isfinite(full_d[target]) and node != 0:
+            assert p[node] == full_p[node]
+            node = int(full_p[node])
