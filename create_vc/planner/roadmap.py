@@ -325,7 +325,13 @@ def _merge_chains(raw: _RawEdges) -> list[_RawEdge]:
     for v in np.flatnonzero(np.asarray(is_keep, dtype=bool)).tolist():
         for ei in incident[v]:
             if not used[ei]:
-                walk(v, ei, False)
+                forward = a[ei] == v
+                w = b[ei] if forward else a[ei]
+                if is_keep[w]:  # a chain of one edge (most of them): walk's first step, inline
+                    used[ei] = True
+                    chains.append((v, w, [ei if forward else ~ei], False))
+                else:
+                    walk(v, ei, False)
     height: dict[int, float] | None = None
     while True:
         try:
@@ -479,6 +485,9 @@ def _split_at_maxima(edges: list[_RawEdge], next_id: int, prominence: float
             out.append(_RawEdge(ids[-1], ids[0], wrap, e.parabolic))
             continue
         peaks = _peaks(d, prominence) if may else []
+        if not peaks and e.a != e.b:
+            out.append(e)  # nothing to cut (most edges): the edge itself, as cut would rebuild it
+            continue
         if e.a == e.b and not peaks:
             peaks = [_halfway(e.points)]
         cut(e.points, e.a, e.b, peaks, e.parabolic)
