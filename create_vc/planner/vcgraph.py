@@ -641,8 +641,10 @@ def search_paper(vc: VcGraph) -> Route:
     steps = {(a, b) for a, b in zip(path[:-1], path[1:], strict=True) if a[0] != b[0]}
     best: dict[tuple[tuple[int, int], tuple[int, int]], tuple[float, int]] = {}
     for a, b, _, d in vc.cell_arcs:  # the cheapest of parallel Type A arcs (first one on a tie)
+        if (a, b) not in steps:  # (most arcs: tested first, their weights never read)
+            continue
         w = float(d["weight"])  # type: ignore[arg-type]
-        if (a, b) in steps and ((a, b) not in best or w < best[(a, b)][0]):
+        if (a, b) not in best or w < best[(a, b)][0]:
             best[(a, b)] = (w, int(d["edge"]))  # type: ignore[call-overload]
     node_ids = [path[0][0]]
     edge_ids: list[int] = []
@@ -658,10 +660,12 @@ def shortest_route(vc: VcGraph) -> Route:
     """The geometrically shortest route on the roadmap among edges the robot can pass."""
     con = _require_connected(vc)
     rm = vc.roadmap
-    idx = np.array([i for i, e in enumerate(rm.edges) if _passable(e)], dtype=np.intp)
-    u = np.array([rm.edges[i].u for i in idx], dtype=np.intp)
-    v = np.array([rm.edges[i].v for i in idx], dtype=np.intp)
-    length = np.array([rm.edges[i].length_m for i in idx], dtype=float)
+    passable = [(i, e.u, e.v, e.length_m) for i, e in enumerate(rm.edges) if _passable(e)]
+    il, ul, vl, lengths = ([row[k] for row in passable] for k in range(4))
+    idx = np.array(il, dtype=np.intp)
+    u = np.array(ul, dtype=np.intp)
+    v = np.array(vl, dtype=np.intp)
+    length = np.array(lengths, dtype=float)
     nodes = None
     if con.start_node == con.goal_node:
         nodes = [con.start_node]
@@ -672,8 +676,9 @@ def shortest_route(vc: VcGraph) -> Route:
         _raise_unreachable(vc)
         raise AssertionError  # unreachable: _raise_unreachable always raises
     best: dict[tuple[int, int], int] = {}
-    for j in np.argsort(length, kind="stable")[::-1]:  # the shortest parallel edge wins
-        best[(min(int(u[j]), int(v[j])), max(int(u[j]), int(v[j])))] = int(idx[j])
+    for j in np.argsort(length, kind="stable")[::-1].tolist():  # the shortest parallel edge wins
+        a, b = ul[j], vl[j]
+        best[(a, b) if a < b else (b, a)] = il[j]
     edge_ids = [best[(min(a, b), max(a, b))] for a, b in zip(nodes[:-1], nodes[1:], strict=True)]
     return _route_from_edges(vc, nodes, edge_ids)
 
