@@ -704,12 +704,13 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     s, t = con.start_node, con.goal_node
     if s == t:
         return []
-    idx = np.array([i for i, e in enumerate(rm.edges) if _passable(e)], dtype=np.intp)
+    passable = [(i, e) for i, e in enumerate(rm.edges) if _passable(e)]
+    idx = np.array([i for i, _ in passable], dtype=np.intp)
     if idx.size == 0:
         return []
-    w = np.maximum(_edge_time_estimates([rm.edges[i] for i in idx], vc.workspace), 1e-12)
-    u = np.array([rm.edges[i].u for i in idx], dtype=np.intp)
-    v = np.array([rm.edges[i].v for i in idx], dtype=np.intp)
+    w = np.maximum(_edge_time_estimates([e for _, e in passable], vc.workspace), 1e-12)
+    u = np.array([e.u for _, e in passable], dtype=np.intp)
+    v = np.array([e.v for _, e in passable], dtype=np.intp)
     lo, hi = np.minimum(u, v), np.maximum(u, v)
     order = np.lexsort((w, hi, lo))  # per node pair, the cheapest parallel edge first
     first = np.ones(order.size, dtype=bool)
@@ -721,7 +722,8 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     arc_w = np.concatenate((w[tree], w[tree]))
     ds, pred_from_s = dijkstra_tree(n, arc_src, arc_dst, arc_w, s)
     dt, pred_from_t = dijkstra_tree(n, arc_src, arc_dst, arc_w, t)
-    pair_edge = {(int(lo[j]), int(hi[j])): int(idx[j]) for j in tree}
+    pairs = zip(lo[tree].tolist(), hi[tree].tolist(), strict=True)
+    pair_edge = dict(zip(pairs, idx[tree].tolist(), strict=True))
     forward = ds[u] + w + dt[v]
     backward = ds[v] + w + dt[u]
     cost = np.minimum(forward, backward)
