@@ -44,6 +44,7 @@ import bisect
 import heapq
 import itertools
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Literal
@@ -269,8 +270,7 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
     near = min(64, len(points))
     head = np.argpartition(dist_all, near - 1)[:near] if near < len(points) else np.arange(len(points))
     head = head[np.lexsort((head, dist_all[head]))]
-    tried = set(head.tolist())
-    rest = (j for j in np.lexsort((np.arange(len(points)), dist_all)) if j not in tried)
+    rest = _nearest_first(dist_all, head)
     for idx in itertools.chain(head.tolist(), rest):
         dist = float(dist_all[idx])
         target = points[idx]
@@ -288,6 +288,33 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
         f"{where}: no roadmap point can be reached along a straight collision-free segment; "
         "move it into the open"
     )
+
+
+def _nearest_first(dist: FloatArray, skip: NDArray[np.intp], first_batch: int = 256) -> Iterator[int]:
+    """The indices of ``dist`` not in ``skip``, by (distance, index), sorted a batch at a time.
+
+    The same order as one lexsort of them all, which at 10,000 obstacle vertices (200,000 roadmap
+    points) costs 20 ms while the point found is usually among the next few hundred (issue 17). Each
+    batch is every remaining index up to the k-th smallest remaining distance, ties included, so the
+    batches are consecutive runs of the full order; k doubles from batch to batch.
+    """
+    left = np.ones(len(dist), dtype=bool)
+    left[skip] = False
+    k = first_batch
+    while True:
+        remaining = np.flatnonzero(left)
+        if remaining.size == 0:
+            return
+        d = dist[remaining]
+        if k < remaining.size:
+            bound = np.partition(d, k - 1)[k - 1]
+            take = remaining[d <= bound]
+        else:
+            take = remaining
+        batch = take[np.lexsort((take, dist[take]))]
+        left[batch] = False
+        yield from batch.tolist()
+        k *= 2
 
 
 def connect_endpoints(roadmap: Roadmap, workspace: Workspace, start: Pose, goal: Pose,
@@ -514,10 +541,12 @@ def _require_connected(vc: VcGraph) -> ConnectedRoadmap:
     return con
 
 
-def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray, source: int
-                  ) -> tuple[FloatArray, NDArray[np.intp]]:
+def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray, source: int,
+                  target: int | None = None) -> tuple[FloatArray, NDArray[np.intp]]:
     """Least-weight distances from ``source`` over directed arcs src → dst, and each node's predecessor
-    (-9999 where none, as scipy.sparse.csgraph.dijkstra).
+    (-9999 where none, as scipy.sparse.csgraph.dijkstra). With ``target``, the search stops once the
+    target is settled: its distance and the predecessors along its path are then final (the path's
+    nodes were all settled before it), the other nodes' values may not be.
 
     A binary-heap Dijkstra over plain lists: scipy's costs 0.45 s to import on the command line, more
     than the searches themselves on a 10,000-vertex world (20 ms for 14,000 nodes here; issue 17). As
@@ -542,6 +571,8 @@ def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: 
         if done[a]:
             continue
         done[a] = True
+        if a == target:
+            break
         for k in range(bounds[a], bounds[a + 1]):
             b = heads[k]
             nd = d + costs[k]
@@ -555,7 +586,7 @@ def dijkstra_tree(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: 
 def _sparse_dijkstra_path(n: int, src: NDArray[np.intp], dst: NDArray[np.intp], weight: FloatArray,
                           source: int, target: int) -> list[int] | None:
     """Least-weight directed path source → target (node indices), ``dijkstra_tree``; None if none."""
-    dist, pred = dijkstra_tree(n, src, dst, weight, source)
+    dist, pred = dijkstra_tree(n, src, dst, weight, source, target)
     if not np.isfinite(dist[target]):
         return None
     path = [target]
@@ -610,8 +641,10 @@ def search_paper(vc: VcGraph) -> Route:
     steps = {(a, b) for a, b in zip(path[:-1], path[1:], strict=True) if a[0] != b[0]}
     best: dict[tuple[tuple[int, int], tuple[int, int]], tuple[float, int]] = {}
     for a, b, _, d in vc.cell_arcs:  # the cheapest of parallel Type A arcs (first one on a tie)
+        if (a, b) not in steps:  # (most arcs: tested first, their weights never read)
+            continue
         w = float(d["weight"])  # type: ignore[arg-type]
-        if (a, b) in steps and ((a, b) not in best or w < best[(a, b)][0]):
+        if (a, b) not in best or w < best[(a, b)][0]:
             best[(a, b)] = (w, int(d["edge"]))  # type: ignore[call-overload]
     node_ids = [path[0][0]]
     edge_ids: list[int] = []
@@ -627,10 +660,12 @@ def shortest_route(vc: VcGraph) -> Route:
     """The geometrically shortest route on the roadmap among edges the robot can pass."""
     con = _require_connected(vc)
     rm = vc.roadmap
-    idx = np.array([i for i, e in enumerate(rm.edges) if _passable(e)], dtype=np.intp)
-    u = np.array([rm.edges[i].u for i in idx], dtype=np.intp)
-    v = np.array([rm.edges[i].v for i in idx], dtype=np.intp)
-    length = np.array([rm.edges[i].length_m for i in idx], dtype=float)
+    passable = [(i, e.u, e.v, e.length_m) for i, e in enumerate(rm.edges) if _passable(e)]
+    il, ul, vl, lengths = ([row[k] for row in passable] for k in range(4))
+    idx = np.array(il, dtype=np.intp)
+    u = np.array(ul, dtype=np.intp)
+    v = np.array(vl, dtype=np.intp)
+    length = np.array(lengths, dtype=float)
     nodes = None
     if con.start_node == con.goal_node:
         nodes = [con.start_node]
@@ -641,8 +676,9 @@ def shortest_route(vc: VcGraph) -> Route:
         _raise_unreachable(vc)
         raise AssertionError  # unreachable: _raise_unreachable always raises
     best: dict[tuple[int, int], int] = {}
-    for j in np.argsort(length, kind="stable")[::-1]:  # the shortest parallel edge wins
-        best[(min(int(u[j]), int(v[j])), max(int(u[j]), int(v[j])))] = int(idx[j])
+    for j in np.argsort(length, kind="stable")[::-1].tolist():  # the shortest parallel edge wins
+        a, b = ul[j], vl[j]
+        best[(a, b) if a < b else (b, a)] = il[j]
     edge_ids = [best[(min(a, b), max(a, b))] for a, b in zip(nodes[:-1], nodes[1:], strict=True)]
     return _route_from_edges(vc, nodes, edge_ids)
 
@@ -668,12 +704,13 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     s, t = con.start_node, con.goal_node
     if s == t:
         return []
-    idx = np.array([i for i, e in enumerate(rm.edges) if _passable(e)], dtype=np.intp)
+    passable = [(i, e) for i, e in enumerate(rm.edges) if _passable(e)]
+    idx = np.array([i for i, _ in passable], dtype=np.intp)
     if idx.size == 0:
         return []
-    w = np.maximum(_edge_time_estimates([rm.edges[i] for i in idx], vc.workspace), 1e-12)
-    u = np.array([rm.edges[i].u for i in idx], dtype=np.intp)
-    v = np.array([rm.edges[i].v for i in idx], dtype=np.intp)
+    w = np.maximum(_edge_time_estimates([e for _, e in passable], vc.workspace), 1e-12)
+    u = np.array([e.u for _, e in passable], dtype=np.intp)
+    v = np.array([e.v for _, e in passable], dtype=np.intp)
     lo, hi = np.minimum(u, v), np.maximum(u, v)
     order = np.lexsort((w, hi, lo))  # per node pair, the cheapest parallel edge first
     first = np.ones(order.size, dtype=bool)
@@ -685,7 +722,8 @@ def via_edge_routes(vc: VcGraph, k: int) -> list[Route]:
     arc_w = np.concatenate((w[tree], w[tree]))
     ds, pred_from_s = dijkstra_tree(n, arc_src, arc_dst, arc_w, s)
     dt, pred_from_t = dijkstra_tree(n, arc_src, arc_dst, arc_w, t)
-    pair_edge = {(int(lo[j]), int(hi[j])): int(idx[j]) for j in tree}
+    pairs = zip(lo[tree].tolist(), hi[tree].tolist(), strict=True)
+    pair_edge = dict(zip(pairs, idx[tree].tolist(), strict=True))
     forward = ds[u] + w + dt[v]
     backward = ds[v] + w + dt[u]
     cost = np.minimum(forward, backward)
