@@ -64,6 +64,10 @@ FloatArray = NDArray[np.float64]
 
 _TIE_BREAK_S_PER_M = 1e-6
 _SAME_POINT_M = 1e-6
+#: How much closer to the walls than its ends a start or goal connector may pass (m), and how many
+#: free connectors that pass closer are looked past for one that doesn't (see _connect_one).
+_CONNECTOR_DIP_M = 1e-3
+_MAX_SQUEEZED_CONNECTORS = 256
 _SPEED_FLOOR_MPS = 1e-3  # in time estimates, so an edge of (almost) zero speed costs a lot, not infinity
 
 
@@ -271,23 +275,43 @@ def _connect_one(builder: _Builder, workspace: Workspace, pose: Pose, label: str
     head = np.argpartition(dist_all, near - 1)[:near] if near < len(points) else np.arange(len(points))
     head = head[np.lexsort((head, dist_all[head]))]
     rest = _nearest_first(dist_all, head)
+    chosen: tuple[int, FloatArray, FloatArray] | None = None
+    squeezed: tuple[int, FloatArray, FloatArray] | None = None  # the nearest free one, if all squeeze
+    n_squeezed = 0
     for idx in itertools.chain(head.tolist(), rest):
         dist = float(dist_all[idx])
         target = points[idx]
         if dist > _SAME_POINT_M and not workspace.is_free_segment(p, target):
             continue
-        edge_index, k = int(edge_of[idx]), int(index_in[idx])
-        anchor = k if edge_index < 0 else builder.attach_point(edge_index, k, workspace)
         if dist <= _SAME_POINT_M:
-            return anchor, None
-        node = builder.add_node(p, workspace.clearance_at(*p))
+            edge_index, k = int(edge_of[idx]), int(index_in[idx])
+            return (k if edge_index < 0 else builder.attach_point(edge_index, k, workspace)), None
         pts = _segment_points(p, target, max_chord)
-        builder.edges.append(_make_edge(node, anchor, pts, workspace, False))
-        return node, len(builder.edges) - 1
-    raise PlanningError(
-        f"{where}: no roadmap point can be reached along a straight collision-free segment; "
-        "move it into the open"
-    )
+        c = workspace.clearance(pts)
+        # A connector that passes closer to the walls than both its ends are (skirting a corner on the
+        # way to a roadmap point beyond it) can leave the robot no room for the localization margin
+        # where a straight way out along the open side had plenty; so the nearest connector that stays
+        # as clear as its ends is taken, and the nearest free one only if none of the next few does.
+        if float(c.min()) >= min(float(c[0]), float(c[-1])) - _CONNECTOR_DIP_M:
+            chosen = (idx, pts, c)
+            break
+        if squeezed is None:
+            squeezed = (idx, pts, c)
+        n_squeezed += 1
+        if n_squeezed >= _MAX_SQUEEZED_CONNECTORS:
+            break
+    pick = chosen if chosen is not None else squeezed
+    if pick is None:
+        raise PlanningError(
+            f"{where}: no roadmap point can be reached along a straight collision-free segment; "
+            "move it into the open"
+        )
+    idx, pts, c = pick
+    edge_index, k = int(edge_of[idx]), int(index_in[idx])
+    anchor = k if edge_index < 0 else builder.attach_point(edge_index, k, workspace)
+    node = builder.add_node(p, workspace.clearance_at(*p))
+    builder.edges.append(_make_edge(node, anchor, pts, workspace, False, c))
+    return node, len(builder.edges) - 1
 
 
 def _nearest_first(dist: FloatArray, skip: NDArray[np.intp], first_batch: int = 256) -> Iterator[int]:

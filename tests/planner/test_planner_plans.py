@@ -6,7 +6,7 @@ import copy
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import HealthCheck, assume, event, example, given, settings
 
 from create_vc.errors import InputError, PlanningError
 from create_vc.mission import Mission, Pose, Robot, World, mission_from_dict
@@ -118,6 +118,15 @@ def test_random_worlds_plan_and_certify(mission: Mission) -> None:
     assert exact.trajectory.travel_time_s <= paper.trajectory.travel_time_s + 1e-9
 
 
+def _anywhere(rects: tuple[tuple[float, float, float, float], ...], start: tuple[float, float],
+              goal: tuple[float, float]) -> Mission:
+    """A 6 m x 4 m room with axis-aligned rectangles (x0, y0, x1, y1), as random_rooms_anywhere makes them."""
+    obstacles = tuple(((x0, y0), (x1, y0), (x1, y1), (x0, y1)) for x0, y0, x1, y1 in rects)
+    world = World(boundary=((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)), obstacles=obstacles)
+    return Mission(robot=ROBOT, world=world, start=Pose(*start, None), goal=Pose(*goal, None),
+                   name="random-anywhere", source="<memory>")
+
+
 CREATE1 = Robot(
     model="create1", radius_m=0.17, max_speed_mps=0.5, accel_mps2=0.2, decel_mps2=0.15, min_turn_radius_m=0.2
 )
@@ -127,6 +136,10 @@ CREATE1 = Robot(
     max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
 )
 @given(mission=random_rooms_anywhere(ROBOT, max_rects=6) | random_rooms_anywhere(CREATE1, max_rects=6))
+# Found by this test (2026-12-17): a start 7.5 cm from a wall beside an obstacle's corner was joined to the
+# roadmap by a segment skirting the corner at 1.5 mm, and no route had room for the margin.
+@example(mission=_anywhere(((0.25, 1.0, 0.63, 2.0), (3.0, 1.0, 4.0, 2.0)), (0.875, 2.0), (1.0, 1.0)))
+@example(mission=_anywhere(((0.25, 1.56, 0.63, 2.18), (2.75, 0.75, 3.75, 1.75)), (0.875, 2.062), (3.0, 2.5)))
 def test_random_start_and_goal_plan_and_pass_the_independent_check(mission: Mission) -> None:
     try:
         exact = plan_mission(mission, "exact")
