@@ -24,11 +24,13 @@ Goals (issue 18): ≥ 95 % reach the goal on both models; Create 2: ≥ 80 % of 
 before contact and every contact at ≤ 0.1 m/s; time ≤ 1.3 × the informed plan; no braking violation.
 
     .venv/bin/python tools/bench_replan.py [--rooms N] [--seed S] [--models create1,create2] [--quick]
-        [--only NAME] [--verbose] [--breakdown] [--no-informed-run]
+        [--only NAME] [--verbose] [--breakdown] [--oracle] [--no-informed-run]
 
 ``--breakdown`` adds where each run's time beyond the informed plan went (Breakdown) and the median
-shares; ``--only`` and ``--models`` run a subset of the same runs (each run's boxes come from its own
-generator, seeded by the seed, the scenario, the model and the box count).
+shares; ``--oracle`` adds each run's lower bound for a stop-and-re-plan robot (``oracle``; its docstring
+says why it is one) and the median oracle/informed plan per model; ``--only`` and ``--models`` run a
+subset of the same runs (each run's boxes come from their own generator, seeded by the seed, the
+scenario, the model and the box count).
 """
 
 from __future__ import annotations
@@ -58,11 +60,13 @@ from create_vc.executive.early_warning import EarlyWarning  # noqa: E402
 from create_vc.executive.executive import start_pose  # noqa: E402
 from create_vc.executive.replan import ReplanConfig, Replanner  # noqa: E402
 from create_vc.executive.telemetry import RunLog  # noqa: E402
-from create_vc.mission import Mission, World, load_mission, mission_to_dict  # noqa: E402
+from create_vc.mission import Mission, Pose, World, load_mission, mission_to_dict  # noqa: E402
 from create_vc.plan_file import PlanFile, plan_file_of  # noqa: E402
 from create_vc.planner import plan_mission  # noqa: E402
 from create_vc.planner.workspace import Workspace  # noqa: E402
-from create_vc.sim.world import box_polygon  # noqa: E402
+from create_vc.sim.proximity import ProximityModel  # noqa: E402
+from create_vc.sim.world import Room, box_polygon  # noqa: E402
+from firmware_protocol import Model  # noqa: E402
 from firmware_protocol.robot_spec import robot_spec  # noqa: E402
 
 Box = tuple[float, float, float, float]
@@ -85,6 +89,7 @@ class Outcome:
     informed_run_s: float | None
     brake_m: float
     reason: str
+    oracle: Oracle | None = None
 
 
 class _Events(RunLog):
@@ -154,6 +159,109 @@ def breakdown(log: _Events, informed_plan_s: float) -> Breakdown:
             recovery += legs[k + 1][0][0] - steps[-1][0]
     backed = sum(float(e["distance"]) for e in log.events if e.get("event") == "back_off")
     return Breakdown(tracking, recovery, route - informed_plan_s, turns, backed)
+
+
+@dataclass(frozen=True)
+class Oracle:
+    """A run's lower bound (see ``oracle``): its time (s, inf if no stop point plans), where it stops
+    (progress along the first plan, m), the free back-off it plans from (m), and where the path first
+    comes within sensor reach of a box and first touches one (m)."""
+
+    time_s: float
+    stop_s_m: float
+    back_off_m: float
+    sense_s_m: float
+    contact_s_m: float
+
+
+#: The oracle's free back-offs (m): none, the bump's back-off, up to the longest the Replanner makes.
+ORACLE_BACK_OFFS_M = (0.0, 0.10, 0.25, 0.40)
+
+
+def sensing_span(
+    ref: ReferencePath, model: str, radius_m: float, boxes: list[Box], step_m: float = 0.01
+) -> tuple[float, float] | None:
+    """(s_sense, s_contact) along ``ref``: the first progress where a proximity sensor of the simulator's
+    model (sim/proximity.py: its rays, cones and reach, at the sensors' places in
+    firmware_protocol/proximity.py) would return any hit on a box, or the disc touches one (the bumper,
+    which is all a Create 1 has ahead: its wall sensor looks right), and the first progress where the
+    disc touches a box. None if the path never comes within reach of a box."""
+    room = Room(None, map(box_polygon, boxes))
+    sensors = ProximityModel(Model(model), room, radius_m)
+    sense = None
+    n = max(2, int(math.ceil(ref.length_m / step_m)) + 1)
+    for i in range(n):
+        s = ref.length_m * i / (n - 1)
+        x, y, heading, _ = ref.at(s)
+        touching = room.nearest(x, y)[0] <= radius_m
+        if sense is None and (touching or any(math.isfinite(r) for r in sensors.ranges(x, y, heading))):
+            sense = s
+        if touching:
+            return (s if sense is None else sense), s
+    return None if sense is None else (sense, ref.length_m)
+
+
+def oracle(
+    mission: Mission, plan: PlanFile, informed_mission: Mission, boxes: list[Box], stops: int = 4
+) -> Oracle:
+    """A lower bound on the travel time of a robot that stops and re-plans (issue 18's design: stop, back
+    off, re-plan from the pose and heading, at rest, with the same planner) on this run.
+
+    The robot drives ``plan`` (the plan that knew no box) until it first *could* sense a box: the first
+    progress s_sense where any box comes within the simulator's sensor reach (sensing_span: the light
+    bumps' 0.30 m, the Create 1 wall sensor's 0.15 m to its right, else the bumper's contact). Then, for
+    stop points s between s_sense and the first contact s_contact (``stops`` of them, evenly spaced) and
+    each free back-off b in ORACLE_BACK_OFFS_M, it costs plan_time(s), the first plan's own time to s,
+    plus the time of the plan from the pose backed b straight off the path's pose at s, at rest, with
+    that heading, on the map holding ALL the boxes exactly, planned by the Replanner's own planner call
+    and safety model (its margin m carried on from the s + b driven); the oracle is the least of these.
+
+    Why it is (approximately) a lower bound on what the real run can do:
+
+    - the real robot cannot reach s sooner than the plan (it flies the plan's maximal profile at best),
+      and it cannot stop for a box before it senses one (the sensors' full reach is used, beyond the
+      early warning's threshold), nor later than its first contact;
+    - here recovery is free: no braking from the plan's speed at s, no spin-down, no back-off time, no
+      confirmed stops, no crawl under the warning cap, no turn spent outside the plan;
+    - it knows every box at once and exactly: no second stop, no repeated sightings of one box, and
+      no conservative shape (a real shape is the box plus what was not seen, so only larger);
+    - the margin m is carried on from s + b only, while a real run has driven at least that far.
+
+    Approximately, because: the planner is not globally optimal (a larger map or margin can by chance
+    give a faster plan; a real start a little off the path could, by chance, plan faster); the stop
+    points and back-offs are sampled, not a continuum; a real stop lies where the controller left the
+    robot, not on the path; and a run whose robot passes a box without stopping (the box only grazing
+    the route) is bounded too loosely in the other direction, since the oracle stops anyway.
+    """
+    ref = ReferencePath.from_plan(plan)
+    radius = mission.robot.radius_m
+    span = sensing_span(ref, mission.robot.model, radius, boxes)
+    if span is None:
+        return Oracle(ref.travel_time_s, ref.length_m, 0.0, ref.length_m, ref.length_m)
+    s_sense, s_contact = span
+    planner = Replanner(informed_mission, plan)
+    best = Oracle(math.inf, s_sense, 0.0, s_sense, s_contact)
+    for k in range(stops):
+        s = s_sense + (s_contact - s_sense) * k / max(stops - 1, 1)
+        x, y, heading, _ = ref.at(s)
+        for back in ORACLE_BACK_OFFS_M:
+            planner.backed_m = s + back  # the margin m(s + b) carried on (Replanner.safety)
+            start = Pose(x - back * math.cos(heading), y - back * math.sin(heading), _heading(heading))
+            try:
+                leg = planner._plan(planner.known_mission(start))
+            except CreateVcError:
+                continue
+            total = ref.plan_time_at(s) + leg.ref.travel_time_s
+            if total < best.time_s:
+                best = Oracle(total, s, back, s_sense, s_contact)
+    return best
+
+
+def _heading(heading_rad: float) -> float:
+    """The start heading as Replanner.recover passes it: whole degrees when near 0 (the mission check
+    reads tiny values in degrees as radians typed by mistake)."""
+    deg = math.degrees(heading_rad)
+    return math.radians(round(deg)) if abs(deg) <= 2.0 * math.pi else heading_rad
 
 
 def planned(mission: Mission) -> PlanFile:
@@ -314,6 +422,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", default="", help="only the scenarios whose name contains this")
     parser.add_argument("--no-informed-run", action="store_true", help="compare with the informed plan only")
     parser.add_argument("--breakdown", action="store_true", help="where each run's extra time went")
+    parser.add_argument("--oracle", action="store_true", help="each run's stop-and-re-plan lower bound")
     args = parser.parse_args(argv)
     parts: list[tuple[str, bool, Breakdown, float]] = []
     outcomes: list[Outcome] = []
@@ -352,6 +461,8 @@ def main(argv: list[str] | None = None) -> int:
                 o = judge(
                     name, mission, model, boxes, result, sim, log.events, informed.travel_time_s, informed_run
                 )
+                if args.oracle:
+                    o.oracle = oracle(mission, plan, informed_mission, boxes)
                 if args.breakdown:
                     parts.append(
                         (model, o.reached, breakdown(log, informed.travel_time_s), o.informed_plan_s)
@@ -364,6 +475,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"seen {o.seen_first}/{o.met}  contacts {len(o.contact_speeds)} (max {vmax:.3f} m/s)  "
                     f"replans {o.replans}  time {o.time_s:6.1f} s / informed plan {o.informed_plan_s:6.1f} s "
                     f"= {ratio:.2f}  brake {o.brake_m * 1000:+.1f} mm  cpu {cpu:.1f} s"
+                    + (f"  oracle {_oracle_text(o)}" if o.oracle is not None else "")
                     + ("" if o.reached else f"  ({o.reason})")
                     + (f"\n    boxes {[tuple(round(v, 3) for v in b) for b in boxes]}" * args.verbose)
                     + (f"\n    {_describe(parts[-1][2])}" if args.breakdown else ""),
@@ -395,6 +507,17 @@ def main(argv: list[str] | None = None) -> int:
             f"                        {run_median:.2f}              "
             f"{max(o.brake_m for o in rows) * 1000:+.1f} mm"
         )
+    if args.oracle:
+        print()
+        print("oracle (stop-and-re-plan lower bound, see oracle()) over the informed plan, all runs:")
+        for model in args.models.split(","):
+            bounds = [o.oracle.time_s / o.informed_plan_s for o in outcomes if o.model == model and o.oracle]
+            finite = [b for b in bounds if math.isfinite(b)]
+            if finite:
+                print(
+                    f"{model}  median {statistics.median(finite):.2f}  min {min(finite):.2f}  "
+                    f"max {max(finite):.2f}  ({len(finite)} of {len(bounds)} runs planned from a stop)"
+                )
     if parts:
         print()
         print("time beyond the informed plan, median share of its time over the runs that reached the goal:")
@@ -407,6 +530,15 @@ def main(argv: list[str] | None = None) -> int:
                 }
                 print(f"{model}  " + "  ".join(f"{n[:-2]} {v:.2f}" for n, v in shares.items()))
     return 0
+
+
+def _oracle_text(o: Outcome) -> str:
+    b = o.oracle
+    assert b is not None
+    return (
+        f"{b.time_s:6.1f} s = {b.time_s / o.informed_plan_s:.2f} (sense s={b.sense_s_m:.2f} m, "
+        f"contact {b.contact_s_m:.2f} m, stop {b.stop_s_m:.2f} m, back {b.back_off_m:.2f} m)"
+    )
 
 
 def _describe(b: Breakdown) -> str:
