@@ -8,8 +8,11 @@ re-plans are left, ``Replanner.recover``:
    sensors that fired from the rim out to their assumed range, pushed ``depth_m`` further along each
    sensor's axis (the far side of a box is not seen), as one convex hull; for a bump, the ring sector
    of the bumper the switches say was pressed (both: ±30° around the heading, one: 10°–80° on its side),
-   from the rim out to ``depth_m`` beyond it. The robot's own disc, where it stood and where it backs off
-   to, is cut out (it was there, so it is free), and the shape is clipped to the room;
+   from the rim out to ``depth_m`` beyond it. A shape that touches or comes within ``merge_gap_m`` of
+   one added before replaces it by the convex hull of both (the boxes are convex: ``Replanner._merge``),
+   so a detour does not meet the rest of a box seen at one corner a second and third time. The robot's
+   own disc, where it stood and where it backs off to, is cut out (it was there, so it is free), and the
+   shape is clipped to the room;
 3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel: at least
    ``back_off_m`` after a bump (the body touched the obstacle) or ``sighting_back_off_m`` after a stop
    for a sighting (the robot stands short of it), further (up to ``back_off_max_m``) while the new start
@@ -64,6 +67,8 @@ XY = tuple[float, float]
 REPLANNABLE = ("bump", "obstacle")
 #: Half the width of the core an eroded shape keeps (see _eroded).
 CORE_HALF_WIDTH_M = 0.02
+#: A merged shape's hull may reach this far into the robot's disc where it stopped (see Replanner._merge).
+MERGE_RIM_DEPTH_M = 0.03
 #: A stop that is this long after the last light-bump sighting does not use it for the shape (s).
 SIGHTING_MAX_AGE_S = 1.0
 
@@ -81,6 +86,10 @@ class ReplanConfig:
     min_back_speed_mps: float = 0.02  # the creep floor, so the back-off finishes (cf. governor creep)
     rear_clearance_m: float = 0.02
     depth_m: float = 0.2  # how far beyond what was seen the obstacle is assumed to reach
+    #: A new shape this close to (or touching) one added before is merged with it into their convex hull
+    #: (see Replanner._merge); 0 turns merging off. Far below the robot's diameter, so no gap a robot
+    #: could pass is closed.
+    merge_gap_m: float = 0.05
     #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
     #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
     sighting_widen_m: float = 0.0
@@ -169,6 +178,8 @@ class Replanner:
     added: list[list[XY]] = field(default_factory=list)  # the shapes as seen (odometry frame)
     #: The same shapes as the planner and the monitor get them: eroded by the frame credit (see _eroded).
     planned_shapes: list[list[XY]] = field(default_factory=list)
+    #: Each shape in ``added``: the margin m it was seen with (its erosion's credit).
+    credits_m: list[float] = field(default_factory=list)
     count: int = 0
     backed_m: float = 0.0  # distance backed off so far
     _interrupted: Callable[[], str | None] | None = None
@@ -220,15 +231,18 @@ class Replanner:
         # Back off on the map with the new shape, but with the robot's own disc cut out of it.
         radius = self.mission.robot.radius_m
         freed = None
-        if shape is not None:
-            freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
-        trial = self._with(freed)
         margin = self._margin_now()
+        absorbed: list[int] = []
+        credit = margin
+        if shape is not None:
+            shape, absorbed, credit = self._merge(shape, margin, stop_pose)  # type: ignore[arg-type]
+            freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
+        trial = self._with(freed, skip=absorbed)
         distance = self._clear_rear(
             stop_pose,  # type: ignore[arg-type]
             trial,
             margin,
-            self._with(freed, planned=True, credit_m=margin),
+            self._with(freed, planned=True, credit_m=min(margin, credit), skip=absorbed),
             cfg.back_off_m if reason.code == "bump" else cfg.sighting_back_off_m,
         )
         fault = self._back_off(create, stop_pose, distance, expected_mode)  # type: ignore[arg-type]
@@ -242,7 +256,7 @@ class Replanner:
             freed = freed.difference(
                 Point(start_pose[0], start_pose[1]).buffer(radius + cfg.free_margin_m, 64)
             )
-        added = self._add(freed, self._margin_now())
+        added = self._add(freed, min(self._margin_now(), credit), absorbed)
         self.count += 1
         t0 = time.perf_counter()
         heading_deg = math.degrees(start_pose[2])
@@ -255,12 +269,32 @@ class Replanner:
         except CreateVcError as error:
             text = " ".join(str(error).split())
             self._event(
-                now, reason, stop_pose, start_pose, distance, added, None, time.perf_counter() - t0, text
+                now,
+                reason,
+                stop_pose,
+                start_pose,
+                distance,
+                added,
+                None,
+                time.perf_counter() - t0,
+                text,
+                len(absorbed),
             )
             return StopReason(
                 "no_way", f"{reason.detail}; no way to the goal left after re-plan {self.count}: {text}"
             )
-        self._event(now, reason, stop_pose, start_pose, distance, added, leg, time.perf_counter() - t0, None)
+        self._event(
+            now,
+            reason,
+            stop_pose,
+            start_pose,
+            distance,
+            added,
+            leg,
+            time.perf_counter() - t0,
+            None,
+            len(absorbed),
+        )
         if self.warning is not None:
             self.warning.known = KnownMap(self.mission, self.added)
             self.warning.last = None
@@ -281,24 +315,86 @@ class Replanner:
             return None
         return unary_union(parts).convex_hull
 
-    def _with(self, shape: Any, planned: bool = False, credit_m: float = 0.0) -> Mission:
-        """The known map plus the shapes added and ``shape``: as seen, or (``planned``) as the planner
-        will get them, eroded by ``credit_m`` (see _eroded)."""
+    def _merge(
+        self, shape: Any, margin_m: float, pose: tuple[float, float, float]
+    ) -> tuple[Any, list[int], float]:
+        """``shape`` merged with the shapes added before that it touches or comes within merge_gap_m
+        of: (their convex hull, the indices in ``added`` it replaces, the least margin they were seen
+        with, which its erosion then uses, so the merged shape is eroded no more than any of its parts).
+
+        Why the hull: the unmapped obstacles are boxes, so convex. Two shapes this close that are parts
+        of one box: every segment between two points of that box lies in it, so the hull of what was
+        seen of it is box, and the gap between the two shapes, which the planner would otherwise route
+        into and meet the box a third time, is filled with what is really there. Parts of two boxes:
+        the gap between them is under merge_gap_m, far narrower than the robot, so the hull closes no
+        passage it could drive (the hull's extra area is pockets whose only way out is that gap).
+        Each shape reaches beyond the box (the unseen depth, the cones' width), so the hull may also
+        cover floor the robot stands on: a box never does, so where the hull's extra area reaches more
+        than MERGE_RIM_DEPTH_M into the robot's disc at the stop (a sighting's cones start on its rim,
+        so the hull may graze it; the disc is cut out afterwards), or into the goal's, the shapes are
+        kept apart."""
+        gap = self.config.merge_gap_m
+        if gap <= 0.0 or not self.added:
+            return shape, [], margin_m
+        hull = shape
+        absorbed: list[int] = []
+        grew = True
+        while grew:  # merge transitively: the hull can come close to a shape the new one did not
+            grew = False
+            for i, piece in enumerate(self.added):
+                if i not in absorbed and hull.distance(Polygon(piece)) <= gap:
+                    absorbed.append(i)
+                    hull = unary_union([hull, Polygon(piece)]).convex_hull
+                    grew = True
+        if not absorbed:
+            return shape, [], margin_m
+        union = unary_union([shape, *(Polygon(self.added[i]) for i in absorbed)])
+        extra = hull.difference(union)
+        radius = self.mission.robot.radius_m
+        goal = self.mission.goal
+        keep_clear = [
+            Point(pose[0], pose[1]).buffer(radius - MERGE_RIM_DEPTH_M, 32),
+            Point(goal.x_m, goal.y_m).buffer(radius, 32),
+        ]
+        if any(extra.intersects(disc) for disc in keep_clear):
+            return shape, [], margin_m
+        return hull, absorbed, min([margin_m, *(self.credits_m[i] for i in absorbed)])
+
+    def _with(
+        self, shape: Any, planned: bool = False, credit_m: float = 0.0, skip: Sequence[int] = ()
+    ) -> Mission:
+        """The known map plus the shapes added (but those at the indices in ``skip``, which ``shape``
+        replaces) and ``shape``: as seen, or (``planned``) as the planner will get them, eroded by
+        ``credit_m`` (see _eroded)."""
         extra = _pieces(shape, self.mission)
         if planned:
             extra = [e for piece in extra for e in _eroded(piece, credit_m, self.mission)]
-        shapes = self.planned_shapes if planned else self.added
+            shapes = [
+                e
+                for i, piece in enumerate(self.added)
+                if i not in skip
+                for e in _eroded(piece, self.credits_m[i], self.mission)
+            ]
+        else:
+            shapes = [piece for i, piece in enumerate(self.added) if i not in skip]
         world = World(
             self.mission.world.boundary,
             (*self.mission.world.obstacles, *map(tuple, shapes), *map(tuple, extra)),
         )
         return replace(self.mission, world=world)
 
-    def _add(self, shape: Any, credit_m: float) -> list[list[XY]]:
+    def _add(self, shape: Any, credit_m: float, replaces: Sequence[int] = ()) -> list[list[XY]]:
+        """Add ``shape`` (its pieces in the room), seen with margin ``credit_m``, in place of the shapes
+        at the indices ``replaces`` (which it was merged from); the planned shapes follow."""
         pieces = _pieces(shape, self.mission)
-        self.added.extend(pieces)
-        for piece in pieces:
-            self.planned_shapes.extend(_eroded(piece, credit_m, self.mission))
+        kept = [i for i in range(len(self.added)) if i not in replaces]
+        self.added = [self.added[i] for i in kept] + pieces
+        self.credits_m = [self.credits_m[i] for i in kept] + [credit_m] * len(pieces)
+        self.planned_shapes = [
+            e
+            for piece, c in zip(self.added, self.credits_m, strict=True)
+            for e in _eroded(piece, c, self.mission)
+        ]
         return pieces
 
     def _driven_m(self) -> float:
@@ -441,6 +537,7 @@ class Replanner:
         leg: Leg | None,
         plan_cpu_s: float,
         failure: str | None,
+        merged: int = 0,
     ) -> None:
         seen: dict[str, Any] = {"stop": reason.code, "detail": reason.detail}
         w = self.warning
@@ -453,6 +550,7 @@ class Replanner:
             "pose": list(stop_pose),
             "seen": seen,
             "obstacles": [[list(p) for p in poly] for poly in added],
+            "merged": merged,  # shapes added before that the new one replaced (merged into its hull)
             "planned_obstacles": [[list(p) for p in poly] for poly in self.planned_shapes],
             "back_off": back_off_m,
             "start": list(start_pose),

@@ -352,3 +352,54 @@ def test_a_sighting_shape_reaches_depth_m_along_the_axis_and_widen_m_to_its_side
     deep, beside = Polygon_point(1.17 + 0.16 + 0.19, 1.2), Polygon_point(1.17 + 0.16, 1.2 + 0.028 + 0.07)
     assert plain.contains(deep) and not plain.contains(beside)
     assert wide.contains(deep) and wide.contains(beside)
+
+
+def _shoelace(points: list[tuple[float, float]]) -> float:
+    """The area of a simple polygon from its vertices in order (computed here, not by shapely)."""
+    return (
+        abs(
+            sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(points, points[1:] + points[:1], strict=True))
+        )
+        / 2.0
+    )
+
+
+def test_a_shape_touching_one_added_before_replaces_both_by_their_convex_hull(tmp_path: Path) -> None:
+    from shapely.geometry import Polygon, box
+
+    mission = load_mission(corridor(tmp_path, "create2"))
+    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "corridor"), mission=mission))
+    first = box(2.0, 1.3, 2.2, 1.5)
+    replanner._add(first, 0.04)
+    robot = (1.6, 1.0, 0.0)  # the robot's disc stays 0.2 m clear of both squares
+    # A second square 2 cm to the right and 10 cm up: merged, in place of the first, with the least margin.
+    second = box(2.22, 1.4, 2.4, 1.6)
+    hull, absorbed, credit = replanner._merge(second, 0.07, robot)
+    assert absorbed == [0] and credit == pytest.approx(0.04)
+    corners = [(2.0, 1.3), (2.2, 1.3), (2.4, 1.4), (2.4, 1.6), (2.22, 1.6), (2.0, 1.5)]  # the hull, by hand
+    assert hull.area == pytest.approx(_shoelace(corners), abs=1e-9)
+    assert hull.area > first.area + second.area  # the gap between them is filled
+    replanner._add(hull, credit, absorbed)
+    assert len(replanner.added) == 1 and replanner.credits_m == [pytest.approx(0.04)]
+    assert Polygon(replanner.added[0]).area == pytest.approx(hull.area, abs=1e-4)
+    # The planned shape is the hull eroded by that margin (÷√2, see _eroded): smaller, inside it.
+    planned = Polygon(replanner.planned_shapes[0])
+    assert planned.area < hull.area and hull.buffer(1e-6).contains(planned)
+    # 10 cm away: a separate shape, nothing merged.
+    far = box(2.5, 1.3, 2.7, 1.5)
+    assert replanner._merge(far, 0.07, robot)[1] == []
+
+
+def test_shapes_are_not_merged_where_their_hull_would_cover_the_robot(tmp_path: Path) -> None:
+    from shapely.geometry import box
+
+    mission = load_mission(corridor(tmp_path, "create2"))
+    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "corridor"), mission=mission))
+    # Two thin shapes meeting at a corner, an L around the robot standing in its inside corner: their
+    # hull would cover the robot's centre, which no box can do.
+    replanner._add(box(2.2, 1.0, 2.25, 1.6), 0.04)
+    robot = (2.0, 1.2, 0.0)
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), 0.04, robot)[1] == []
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), 0.04, (1.6, 0.8, 0.0))[1] == [0]
+    replanner.config = ReplanConfig(merge_gap_m=0.0)  # off: never merged
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), 0.04, (1.6, 0.8, 0.0))[1] == []
