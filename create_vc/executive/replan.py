@@ -87,9 +87,9 @@ class ReplanConfig:
     rear_clearance_m: float = 0.02
     depth_m: float = 0.2  # how far beyond what was seen the obstacle is assumed to reach
     #: A new shape this close to (or touching) one added before is merged with it into their convex hull
-    #: (see Replanner._merge); 0 turns merging off. Far below the robot's diameter, so no gap a robot
-    #: could pass is closed.
-    merge_gap_m: float = 0.05
+    #: (see Replanner._merge); 0 turns merging off. Under half the robot's diameter (0.34 m), so no gap
+    #: a robot could pass is closed, with room for the shapes' own pose error.
+    merge_gap_m: float = 0.15
     #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
     #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
     sighting_widen_m: float = 0.0
@@ -233,9 +233,9 @@ class Replanner:
         freed = None
         margin = self._margin_now()
         absorbed: list[int] = []
-        credit = margin
+        credit = math.inf  # the least margin the shapes merged into the new one were seen with
         if shape is not None:
-            shape, absorbed, credit = self._merge(shape, margin, stop_pose)  # type: ignore[arg-type]
+            shape, absorbed, credit = self._merge(shape, stop_pose)  # type: ignore[arg-type]
             freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
         trial = self._with(freed, skip=absorbed)
         distance = self._clear_rear(
@@ -256,7 +256,7 @@ class Replanner:
             freed = freed.difference(
                 Point(start_pose[0], start_pose[1]).buffer(radius + cfg.free_margin_m, 64)
             )
-        added = self._add(freed, min(self._margin_now(), credit), absorbed)
+        added = self._add(freed, min(self._margin_now(), credit), absorbed)  # the margin now, unmerged
         self.count += 1
         t0 = time.perf_counter()
         heading_deg = math.degrees(start_pose[2])
@@ -315,12 +315,11 @@ class Replanner:
             return None
         return unary_union(parts).convex_hull
 
-    def _merge(
-        self, shape: Any, margin_m: float, pose: tuple[float, float, float]
-    ) -> tuple[Any, list[int], float]:
+    def _merge(self, shape: Any, pose: tuple[float, float, float]) -> tuple[Any, list[int], float]:
         """``shape`` merged with the shapes added before that it touches or comes within merge_gap_m
-        of: (their convex hull, the indices in ``added`` it replaces, the least margin they were seen
-        with, which its erosion then uses, so the merged shape is eroded no more than any of its parts).
+        of: (their convex hull, the indices in ``added`` it replaces, the least margin those were seen
+        with, inf if none). The merged shape's erosion uses the least of that and the margin now, so it
+        is eroded no more than any of its parts.
 
         Why the hull: the unmapped obstacles are boxes, so convex. Two shapes this close that are parts
         of one box: every segment between two points of that box lies in it, so the hull of what was
@@ -329,13 +328,15 @@ class Replanner:
         the gap between them is under merge_gap_m, far narrower than the robot, so the hull closes no
         passage it could drive (the hull's extra area is pockets whose only way out is that gap).
         Each shape reaches beyond the box (the unseen depth, the cones' width), so the hull may also
-        cover floor the robot stands on: a box never does, so where the hull's extra area reaches more
-        than MERGE_RIM_DEPTH_M into the robot's disc at the stop (a sighting's cones start on its rim,
-        so the hull may graze it; the disc is cut out afterwards), or into the goal's, the shapes are
-        kept apart."""
+        cover floor the robot stands on. Where the hull's extra area reaches more than MERGE_RIM_DEPTH_M
+        into the robot's disc at the stop (a sighting's cones and a bumper's sector start on its rim, so
+        a hull may graze it; the disc is cut out afterwards), or into the goal's disc, the shapes are
+        kept apart: the robot's disc is cut out of every shape, and a hull reaching further round it
+        leaves no start the straight back-off can clear (measured: city_blocks, Create 1, 3 boxes,
+        "no route leaves room for the localization margin" at the new start with half the radius)."""
         gap = self.config.merge_gap_m
         if gap <= 0.0 or not self.added:
-            return shape, [], margin_m
+            return shape, [], math.inf
         hull = shape
         absorbed: list[int] = []
         grew = True
@@ -347,7 +348,7 @@ class Replanner:
                     hull = unary_union([hull, Polygon(piece)]).convex_hull
                     grew = True
         if not absorbed:
-            return shape, [], margin_m
+            return shape, [], math.inf
         union = unary_union([shape, *(Polygon(self.added[i]) for i in absorbed)])
         extra = hull.difference(union)
         radius = self.mission.robot.radius_m
@@ -357,8 +358,8 @@ class Replanner:
             Point(goal.x_m, goal.y_m).buffer(radius, 32),
         ]
         if any(extra.intersects(disc) for disc in keep_clear):
-            return shape, [], margin_m
-        return hull, absorbed, min([margin_m, *(self.credits_m[i] for i in absorbed)])
+            return shape, [], math.inf
+        return hull, absorbed, min(self.credits_m[i] for i in absorbed)
 
     def _with(
         self, shape: Any, planned: bool = False, credit_m: float = 0.0, skip: Sequence[int] = ()

@@ -372,9 +372,9 @@ def test_a_shape_touching_one_added_before_replaces_both_by_their_convex_hull(tm
     first = box(2.0, 1.3, 2.2, 1.5)
     replanner._add(first, 0.04)
     robot = (1.6, 1.0, 0.0)  # the robot's disc stays 0.2 m clear of both squares
-    # A second square 2 cm to the right and 10 cm up: merged, in place of the first, with the least margin.
+    # A second square 2 cm to the right and 10 cm up: merged, in place of the first, with its margin.
     second = box(2.22, 1.4, 2.4, 1.6)
-    hull, absorbed, credit = replanner._merge(second, 0.07, robot)
+    hull, absorbed, credit = replanner._merge(second, robot)
     assert absorbed == [0] and credit == pytest.approx(0.04)
     corners = [(2.0, 1.3), (2.2, 1.3), (2.4, 1.4), (2.4, 1.6), (2.22, 1.6), (2.0, 1.5)]  # the hull, by hand
     assert hull.area == pytest.approx(_shoelace(corners), abs=1e-9)
@@ -385,9 +385,9 @@ def test_a_shape_touching_one_added_before_replaces_both_by_their_convex_hull(tm
     # The planned shape is the hull eroded by that margin (÷√2, see _eroded): smaller, inside it.
     planned = Polygon(replanner.planned_shapes[0])
     assert planned.area < hull.area and hull.buffer(1e-6).contains(planned)
-    # 10 cm away: a separate shape, nothing merged.
-    far = box(2.5, 1.3, 2.7, 1.5)
-    assert replanner._merge(far, 0.07, robot)[1] == []
+    # 20 cm away (beyond merge_gap_m, 15 cm): a separate shape, nothing merged.
+    far = box(2.6, 1.3, 2.8, 1.5)
+    assert replanner._merge(far, robot) == (far, [], math.inf)
 
 
 def test_shapes_are_not_merged_where_their_hull_would_cover_the_robot(tmp_path: Path) -> None:
@@ -399,7 +399,7 @@ def test_shapes_are_not_merged_where_their_hull_would_cover_the_robot(tmp_path: 
     # hull would cover the robot's centre, which no box can do.
     replanner._add(box(2.2, 1.0, 2.25, 1.6), 0.04)
     robot = (2.0, 1.2, 0.0)
-    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), 0.04, robot)[1] == []
-    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), 0.04, (1.6, 0.8, 0.0))[1] == [0]
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), robot)[1] == []
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), (1.6, 0.8, 0.0))[1] == [0]
     replanner.config = ReplanConfig(merge_gap_m=0.0)  # off: never merged
-    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), 0.04, (1.6, 0.8, 0.0))[1] == []
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), (1.6, 0.8, 0.0))[1] == []
