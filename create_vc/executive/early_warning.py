@@ -51,6 +51,7 @@ from typing import Any, Protocol
 
 from shapely.geometry import LineString, MultiLineString, Polygon
 from shapely.geometry import Point as Point_
+from shapely.ops import unary_union
 
 from create_vc.executive.controller import Command, StepResult
 from create_vc.executive.monitor import StopReason
@@ -121,17 +122,27 @@ class EventLog(Protocol):
 
 
 class KnownMap:
-    """The edges the plan knows (walls, the mission's obstacles, obstacles re-planning added)."""
+    """The edges the plan knows (walls, the mission's obstacles, obstacles re-planning added), and the
+    obstacles' areas."""
 
     def __init__(self, mission: Mission, extra: Sequence[Sequence[Point]] = ()) -> None:
         rings = [[*mission.world.boundary, mission.world.boundary[0]]]
         for polygon in (*mission.world.obstacles, *extra):
             rings.append([*polygon, polygon[0]])
         self.edges = MultiLineString([[(float(x), float(y)) for x, y in ring] for ring in rings])
+        areas = [Polygon(p) for p in (*mission.world.obstacles, *extra) if len(p) >= 3]
+        self.areas = unary_union([a if a.is_valid else a.buffer(0) for a in areas]) if areas else None
 
     def explains(self, cone: Sequence[Point], tolerance_m: float) -> bool:
-        """True if a known edge comes within ``tolerance_m`` of the cone."""
-        return bool(Polygon(cone).buffer(tolerance_m).intersects(self.edges))
+        """True if a known edge comes within ``tolerance_m`` of the cone, or the cone lies in a known
+        obstacle. The second matters for the shapes re-planning added: they reach beyond the box they
+        stand for (replan.py), so the robot's rim may drive into one's outer band, and a cone wholly
+        inside it crosses no edge; it sees what the map already holds (issue 18: on room-6, Create 1,
+        2 boxes, such a wall-sensor sighting of a mapped box cost a sixth re-plan)."""
+        region = Polygon(cone).buffer(tolerance_m)
+        if region.intersects(self.edges):
+            return True
+        return self.areas is not None and bool(region.intersects(self.areas))
 
 
 def _cone(origin: Point, look_rad: float, half_width_rad: float, reach_m: float) -> tuple[Point, ...]:

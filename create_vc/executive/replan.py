@@ -87,9 +87,9 @@ class ReplanConfig:
     rear_clearance_m: float = 0.02
     depth_m: float = 0.2  # how far beyond what was seen the obstacle is assumed to reach
     #: A new shape this close to (or touching) one added before is merged with it into their convex hull
-    #: (see Replanner._merge); 0 turns merging off. Under half the robot's diameter (0.34 m), so no gap
-    #: a robot could pass is closed, with room for the shapes' own pose error.
-    merge_gap_m: float = 0.15
+    #: (see Replanner._merge); 0 turns merging off. Far below the robot's diameter (0.34 m), so no gap
+    #: a robot could pass is closed.
+    merge_gap_m: float = 0.05
     #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
     #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
     sighting_widen_m: float = 0.0

@@ -385,7 +385,7 @@ def test_a_shape_touching_one_added_before_replaces_both_by_their_convex_hull(tm
     # The planned shape is the hull eroded by that margin (÷√2, see _eroded): smaller, inside it.
     planned = Polygon(replanner.planned_shapes[0])
     assert planned.area < hull.area and hull.buffer(1e-6).contains(planned)
-    # 20 cm away (beyond merge_gap_m, 15 cm): a separate shape, nothing merged.
+    # 20 cm away (beyond merge_gap_m, 5 cm): a separate shape, nothing merged.
     far = box(2.6, 1.3, 2.8, 1.5)
     assert replanner._merge(far, robot) == (far, [], math.inf)
 
