@@ -82,7 +82,14 @@ class Run:
 
 
 def drive(
-    path: Path, model: str, *, replan: bool, sim_opts: str = "", boxes=(BOX,), interrupt_backing=False
+    path: Path,
+    model: str,
+    *,
+    replan: bool,
+    sim_opts: str = "",
+    boxes=(BOX,),
+    interrupt_backing=False,
+    config: ReplanConfig | None = None,
 ) -> Run:
     mission = load_mission(path)
     plan = replace(plan_file_of(plan_mission(mission), str(path)), mission=mission)
@@ -106,7 +113,7 @@ def drive(
 
     with Log(None) as log:
         watch = EarlyWarning.for_mission(mission, model, log=log)
-        replanner = Replanner(mission, plan, watch, ReplanConfig(), log) if replan else None
+        replanner = Replanner(mission, plan, watch, config or ReplanConfig(), log) if replan else None
         result = execute(
             create,
             ref,
@@ -121,7 +128,7 @@ def drive(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model", ["create1", "create2"])
+@pytest.mark.parametrize("model", ["create1"])  # Create 2: test_a_box_seen_again_is_merged_into_one_shape...
 def test_an_unmapped_box_on_the_route_is_driven_around_with_replan(tmp_path: Path, model: str) -> None:
     run = drive(corridor(tmp_path, model), model, replan=True)
     assert run.result.exit_code == 0, run.result.message()
@@ -136,11 +143,7 @@ def test_an_unmapped_box_on_the_route_is_driven_around_with_replan(tmp_path: Pat
     added = Polygon(first["obstacles"][0])
     assert added.intersects(box(*BOX))
     assert run.worst_known_braking_violation() <= 0.01
-    if model == "create2":  # the light bumps stop it before the box, or it touches at ≤ 0.1 m/s
-        assert first["seen"]["stop"] == "obstacle"
-        assert all(v <= 0.1 + 1e-6 for v in run.contact_speeds())
-    else:  # Create 1 has no sensor ahead: the bumper finds the box
-        assert first["seen"]["stop"] == "bump"
+    assert first["seen"]["stop"] == "bump"  # Create 1 has no sensor ahead: the bumper finds the box
 
 
 def test_without_replan_an_unmapped_box_stops_the_run_before_contact_on_create2(tmp_path: Path) -> None:
@@ -403,3 +406,82 @@ def test_shapes_are_not_merged_where_their_hull_would_cover_the_robot(tmp_path: 
     assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), (1.6, 0.8, 0.0))[1] == [0]
     replanner.config = ReplanConfig(merge_gap_m=0.0)  # off: never merged
     assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), (1.6, 0.8, 0.0))[1] == []
+
+
+#: A box the route meets at its corner, among three obstacles: a cut-out of tools/bench_replan.py's
+#: room-1 (tools/bench_plan.random_mission(16, seed=1)) around its first box, from 1 m before it.
+ROOM1_OBSTACLES = [
+    [[2.5341, 0.9872], [2.6539, 1.2247], [2.5352, 1.3746], [2.2406, 1.2432], [2.3002, 1.0242]],
+    [
+        [1.0099, 1.3198],
+        [1.034, 1.1023],
+        [1.1978, 1.0339],
+        [1.3617, 1.1497],
+        [1.3066, 1.3803],
+        [1.1603, 1.423],
+    ],
+    [
+        [1.1575, 2.1567],
+        [1.374, 2.2119],
+        [1.4917, 2.4227],
+        [1.3121, 2.7195],
+        [1.1122, 2.7294],
+        [0.9485, 2.6032],
+        [0.9508, 2.2892],
+    ],
+]
+ROOM1_BOX = (1.887, 1.819, 2.234, 2.166)
+START, GOAL = (1.7829343256609724, 0.845093587447167), 2.5707248102211633
+
+
+def room1_cut(tmp_path: Path) -> Path:
+    mission = {
+        "name": "room-1 cut",
+        "robot": {
+            "model": "create2",
+            "radius": 0.17,
+            "max_speed": 0.5,
+            "accel": 0.1,
+            "decel": 0.1,
+            "min_turn_radius": 0.3,
+        },
+        "world": {"boundary": [[0, 0], [3.6, 0], [3.6, 3.6], [0, 3.6]], "obstacles": ROOM1_OBSTACLES},
+        "start": {"x": START[0], "y": START[1], "heading": 82},
+        "goal": {"x": GOAL, "y": GOAL},
+    }
+    path = tmp_path / "room1-cut.yaml"
+    path.write_text(yaml.safe_dump(mission))
+    return path
+
+
+@pytest.mark.slow
+def test_a_box_seen_again_is_merged_into_one_shape_and_not_met_a_third_time(tmp_path: Path) -> None:
+    from shapely.geometry import Polygon, box
+
+    path = room1_cut(tmp_path)
+    runs = {
+        gap: drive(path, "create2", replan=True, boxes=(ROOM1_BOX,), config=ReplanConfig(merge_gap_m=gap))
+        for gap in (0.0, ReplanConfig().merge_gap_m)
+    }
+    counts = {}
+    for gap, run in runs.items():
+        assert run.result.exit_code == 0 and run.goal_error() < 0.05, run.result.message()
+        assert run.contact_speeds() == [] and run.worst_known_braking_violation() <= 0.01
+        events = [e for e in run.events if e.get("event") == "replan"]
+        # Every stop was for this one box: each shape added overlaps it (the simulator's truth).
+        assert all(Polygon(e["obstacles"][0]).intersects(box(*ROOM1_BOX)) for e in events)
+        counts[gap] = len(events)
+        # The light bumps stopped it each time (no contact), and each new plan was made and logged.
+        assert all(
+            e["seen"]["stop"] == "obstacle" and e["plan_time"] > 0 and len(e["samples"]) > 10 for e in events
+        )
+        if gap > 0.0:  # the second sighting touches the first (corner) shape: one hull in its place
+            assert events[1]["merged"] == 1
+            first, second = Polygon(events[0]["obstacles"][0]), Polygon(events[1]["obstacles"][0])
+            assert (
+                second.area > first.area and second.buffer(0.02).intersection(first).area > 0.9 * first.area
+            )
+    # Unmerged, the detour round the thin corner shape meets the box a third time; merged, it does not.
+    # The counts depend on the exact start (the runs are deterministic but chaotic: over 9 starts within
+    # 1 cm and 1 degree of this one, merged re-planned no more often than unmerged in all, less in 4).
+    assert counts[0.0] == 3 and counts[ReplanConfig().merge_gap_m] == 2
