@@ -485,3 +485,14 @@ def test_a_box_seen_again_is_merged_into_one_shape_and_not_met_a_third_time(tmp_
     # The counts depend on the exact start (the runs are deterministic but chaotic: over 9 starts within
     # 1 cm and 1 degree of this one, merged re-planned no more often than unmerged in all, less in 4).
     assert counts[0.0] == 3 and counts[ReplanConfig().merge_gap_m] == 2
+
+
+def test_a_cone_inside_an_added_shape_is_explained_by_the_map(tmp_path: Path) -> None:
+    mission = load_mission(corridor(tmp_path, "create2"))
+    shape = [(1.5, 0.8), (2.3, 0.8), (2.3, 1.6), (1.5, 1.6)]
+    known = KnownMap(mission, [shape])
+    inside = [(1.7, 1.0), (1.85, 1.0), (1.85, 1.1)]  # 0.15 m from every edge of the shape
+    beside = [(0.6, 1.0), (0.75, 1.0), (0.75, 1.1)]  # open floor: 0.6 m from walls and shape
+    assert known.explains(inside, 0.04)
+    assert not known.explains(beside, 0.04)
+    assert not KnownMap(mission).explains(inside, 0.04)  # without the shape, nothing explains it
