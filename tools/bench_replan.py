@@ -223,15 +223,17 @@ def oracle(
       early warning's threshold), nor later than its first contact;
     - here recovery is free: no braking from the plan's speed at s, no spin-down, no back-off time, no
       confirmed stops, no crawl under the warning cap, no turn spent outside the plan;
-    - it knows every box at once and exactly: no second stop, no repeated sightings of one box, and
-      no conservative shape (a real shape is the box plus what was not seen, so only larger);
+    - it knows every box at once and exactly: no second stop, no repeated sightings of one box;
     - the margin m is carried on from s + b only, while a real run has driven at least that far.
 
-    Approximately, because: the planner is not globally optimal (a larger map or margin can by chance
-    give a faster plan; a real start a little off the path could, by chance, plan faster); the stop
-    points and back-offs are sampled, not a continuum; a real stop lies where the controller left the
-    robot, not on the path; and a run whose robot passes a box without stopping (the box only grazing
-    the route) is bounded too loosely in the other direction, since the oracle stops anyway.
+    Approximately, because: a real run plans around the shapes it added, which stand for what it saw
+    and may leave out part of the box (that is why a detour can meet a box again), so one leg can be
+    planned closer to the box, and faster, than the oracle's round the whole box (measured: city_blocks,
+    Create 2, 1 box, a run of 76.1 s against a bound of 77.4 s, the one run of 60 below its bound); the
+    planner is not globally optimal (a larger map or margin can by chance give a faster plan, and so can
+    a real start a little off the path); the stop points and back-offs are sampled, not a continuum;
+    and a run whose robot passes a box without stopping (one only grazing the route) is bounded too
+    high, since the oracle stops anyway.
     """
     ref = ReferencePath.from_plan(plan)
     radius = mission.robot.radius_m
