@@ -58,7 +58,7 @@ from create_vc.errors import CreateVcError  # noqa: E402
 from create_vc.executive import ReferencePath, execute  # noqa: E402
 from create_vc.executive.early_warning import EarlyWarning  # noqa: E402
 from create_vc.executive.executive import start_pose  # noqa: E402
-from create_vc.executive.replan import ReplanConfig, Replanner  # noqa: E402
+from create_vc.executive.replan import ReplanConfig, Replanner, start_heading_rad  # noqa: E402
 from create_vc.executive.telemetry import RunLog  # noqa: E402
 from create_vc.mission import Mission, Pose, World, load_mission, mission_to_dict  # noqa: E402
 from create_vc.plan_file import PlanFile, plan_file_of  # noqa: E402
@@ -248,7 +248,9 @@ def oracle(
         x, y, heading, _ = ref.at(s)
         for back in ORACLE_BACK_OFFS_M:
             planner.backed_m = s + back  # the margin m(s + b) carried on (Replanner.safety)
-            start = Pose(x - back * math.cos(heading), y - back * math.sin(heading), _heading(heading))
+            start = Pose(
+                x - back * math.cos(heading), y - back * math.sin(heading), start_heading_rad(heading)
+            )
             try:
                 leg = planner._plan(planner.known_mission(start))
             except CreateVcError:
@@ -257,13 +259,6 @@ def oracle(
             if total < best.time_s:
                 best = Oracle(total, s, back, s_sense, s_contact)
     return best
-
-
-def _heading(heading_rad: float) -> float:
-    """The start heading as Replanner.recover passes it: whole degrees when near 0 (the mission check
-    reads tiny values in degrees as radians typed by mistake)."""
-    deg = math.degrees(heading_rad)
-    return math.radians(round(deg)) if abs(deg) <= 2.0 * math.pi else heading_rad
 
 
 def planned(mission: Mission) -> PlanFile:

@@ -259,10 +259,7 @@ class Replanner:
         added = self._add(freed, min(self._margin_now(), credit), absorbed)  # the margin now, unmerged
         self.count += 1
         t0 = time.perf_counter()
-        heading_deg = math.degrees(start_pose[2])
-        if abs(heading_deg) <= 2.0 * math.pi:  # whole degrees near 0, which the mission check won't
-            heading_deg = round(heading_deg)  # take for radians typed by mistake (mission.looks_like_radians)
-        start = Pose(start_pose[0], start_pose[1], math.radians(heading_deg))
+        start = Pose(start_pose[0], start_pose[1], start_heading_rad(start_pose[2]))
         mission = self.known_mission(start)
         try:
             leg = self._plan(mission)
@@ -564,6 +561,24 @@ class Replanner:
         else:
             fields["failure"] = failure
         self._write("event", **fields)
+
+
+def start_heading_rad(heading_rad: float) -> float:
+    """The heading a re-planned leg starts with: as is, or, within ±2π degrees of 0, whole degrees whose
+    radians convert back (mission_to_dict) to exactly that whole number, which the mission check won't
+    take for radians typed by mistake (mission.looks_like_radians). math.radians(3) does not: its
+    degrees come back as 2.9999999999999996 (and -6, -3, 6 likewise), and each re-plan warned."""
+    heading_deg = math.degrees(heading_rad)
+    if abs(heading_deg) > 2.0 * math.pi:
+        return heading_rad
+    whole = round(heading_deg)
+    candidate = math.radians(whole)
+    for _ in range(4):  # the nearest doubles either side: one of them converts back exactly
+        for option in (candidate, math.nextafter(candidate, math.inf), math.nextafter(candidate, -math.inf)):
+            if math.degrees(option) == whole:
+                return option
+        candidate = math.nextafter(candidate, math.inf if math.degrees(candidate) < whole else -math.inf)
+    return math.radians(whole)
 
 
 def _eroded(piece: list[XY], credit_m: float, mission: Mission) -> list[list[XY]]:

@@ -496,3 +496,14 @@ def test_a_cone_inside_an_added_shape_is_explained_by_the_map(tmp_path: Path) ->
     assert known.explains(inside, 0.04)
     assert not known.explains(beside, 0.04)
     assert not KnownMap(mission).explains(inside, 0.04)  # without the shape, nothing explains it
+
+
+@pytest.mark.parametrize("whole_deg", [-6, -3, -1, 0, 2, 3, 6])
+def test_a_new_start_heading_near_0_is_whole_degrees_that_convert_back_exactly(whole_deg: int) -> None:
+    from create_vc.executive.replan import start_heading_rad
+    from create_vc.mission import looks_like_radians
+
+    heading = start_heading_rad(math.radians(whole_deg + 0.2))
+    assert math.degrees(heading) == whole_deg and not looks_like_radians(math.degrees(heading))
+    assert abs(heading - math.radians(whole_deg)) < 1e-15
+    assert start_heading_rad(0.5) == 0.5  # beyond ±2π degrees: as it is
