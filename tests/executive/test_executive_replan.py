@@ -82,7 +82,14 @@ class Run:
 
 
 def drive(
-    path: Path, model: str, *, replan: bool, sim_opts: str = "", boxes=(BOX,), interrupt_backing=False
+    path: Path,
+    model: str,
+    *,
+    replan: bool,
+    sim_opts: str = "",
+    boxes=(BOX,),
+    interrupt_backing=False,
+    config: ReplanConfig | None = None,
 ) -> Run:
     mission = load_mission(path)
     plan = replace(plan_file_of(plan_mission(mission), str(path)), mission=mission)
@@ -106,7 +113,7 @@ def drive(
 
     with Log(None) as log:
         watch = EarlyWarning.for_mission(mission, model, log=log)
-        replanner = Replanner(mission, plan, watch, ReplanConfig(), log) if replan else None
+        replanner = Replanner(mission, plan, watch, config or ReplanConfig(), log) if replan else None
         result = execute(
             create,
             ref,
@@ -121,7 +128,7 @@ def drive(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model", ["create1", "create2"])
+@pytest.mark.parametrize("model", ["create1"])  # Create 2: test_a_box_seen_again_is_merged_into_one_shape...
 def test_an_unmapped_box_on_the_route_is_driven_around_with_replan(tmp_path: Path, model: str) -> None:
     run = drive(corridor(tmp_path, model), model, replan=True)
     assert run.result.exit_code == 0, run.result.message()
@@ -136,11 +143,7 @@ def test_an_unmapped_box_on_the_route_is_driven_around_with_replan(tmp_path: Pat
     added = Polygon(first["obstacles"][0])
     assert added.intersects(box(*BOX))
     assert run.worst_known_braking_violation() <= 0.01
-    if model == "create2":  # the light bumps stop it before the box, or it touches at ≤ 0.1 m/s
-        assert first["seen"]["stop"] == "obstacle"
-        assert all(v <= 0.1 + 1e-6 for v in run.contact_speeds())
-    else:  # Create 1 has no sensor ahead: the bumper finds the box
-        assert first["seen"]["stop"] == "bump"
+    assert first["seen"]["stop"] == "bump"  # Create 1 has no sensor ahead: the bumper finds the box
 
 
 def test_without_replan_an_unmapped_box_stops_the_run_before_contact_on_create2(tmp_path: Path) -> None:
@@ -352,3 +355,155 @@ def test_a_sighting_shape_reaches_depth_m_along_the_axis_and_widen_m_to_its_side
     deep, beside = Polygon_point(1.17 + 0.16 + 0.19, 1.2), Polygon_point(1.17 + 0.16, 1.2 + 0.028 + 0.07)
     assert plain.contains(deep) and not plain.contains(beside)
     assert wide.contains(deep) and wide.contains(beside)
+
+
+def _shoelace(points: list[tuple[float, float]]) -> float:
+    """The area of a simple polygon from its vertices in order (computed here, not by shapely)."""
+    return (
+        abs(
+            sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(points, points[1:] + points[:1], strict=True))
+        )
+        / 2.0
+    )
+
+
+def test_a_shape_touching_one_added_before_replaces_both_by_their_convex_hull(tmp_path: Path) -> None:
+    from shapely.geometry import Polygon, box
+
+    mission = load_mission(corridor(tmp_path, "create2"))
+    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "corridor"), mission=mission))
+    first = box(2.0, 1.3, 2.2, 1.5)
+    replanner._add(first, 0.04)
+    robot = (1.6, 1.0, 0.0)  # the robot's disc stays 0.2 m clear of both squares
+    # A second square 2 cm to the right and 10 cm up: merged, in place of the first, with its margin.
+    second = box(2.22, 1.4, 2.4, 1.6)
+    hull, absorbed, credit = replanner._merge(second, robot)
+    assert absorbed == [0] and credit == pytest.approx(0.04)
+    corners = [(2.0, 1.3), (2.2, 1.3), (2.4, 1.4), (2.4, 1.6), (2.22, 1.6), (2.0, 1.5)]  # the hull, by hand
+    assert hull.area == pytest.approx(_shoelace(corners), abs=1e-9)
+    assert hull.area > first.area + second.area  # the gap between them is filled
+    replanner._add(hull, credit, absorbed)
+    assert len(replanner.added) == 1 and replanner.credits_m == [pytest.approx(0.04)]
+    assert Polygon(replanner.added[0]).area == pytest.approx(hull.area, abs=1e-4)
+    # The planned shape is the hull eroded by that margin (÷√2, see _eroded): smaller, inside it.
+    planned = Polygon(replanner.planned_shapes[0])
+    assert planned.area < hull.area and hull.buffer(1e-6).contains(planned)
+    # 20 cm away (beyond merge_gap_m, 5 cm): a separate shape, nothing merged.
+    far = box(2.6, 1.3, 2.8, 1.5)
+    assert replanner._merge(far, robot) == (far, [], math.inf)
+
+
+def test_shapes_are_not_merged_where_their_hull_would_cover_the_robot(tmp_path: Path) -> None:
+    from shapely.geometry import box
+
+    mission = load_mission(corridor(tmp_path, "create2"))
+    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "corridor"), mission=mission))
+    # Two thin shapes meeting at a corner, an L around the robot standing in its inside corner: their
+    # hull would cover the robot's centre, which no box can do.
+    replanner._add(box(2.2, 1.0, 2.25, 1.6), 0.04)
+    robot = (2.0, 1.2, 0.0)
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), robot)[1] == []
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), (1.6, 0.8, 0.0))[1] == [0]
+    replanner.config = ReplanConfig(merge_gap_m=0.0)  # off: never merged
+    assert replanner._merge(box(1.6, 1.55, 2.2, 1.6), (1.6, 0.8, 0.0))[1] == []
+
+
+#: A box the route meets at its corner, among three obstacles: a cut-out of tools/bench_replan.py's
+#: room-1 (tools/bench_plan.random_mission(16, seed=1)) around its first box, from 1 m before it.
+ROOM1_OBSTACLES = [
+    [[2.5341, 0.9872], [2.6539, 1.2247], [2.5352, 1.3746], [2.2406, 1.2432], [2.3002, 1.0242]],
+    [
+        [1.0099, 1.3198],
+        [1.034, 1.1023],
+        [1.1978, 1.0339],
+        [1.3617, 1.1497],
+        [1.3066, 1.3803],
+        [1.1603, 1.423],
+    ],
+    [
+        [1.1575, 2.1567],
+        [1.374, 2.2119],
+        [1.4917, 2.4227],
+        [1.3121, 2.7195],
+        [1.1122, 2.7294],
+        [0.9485, 2.6032],
+        [0.9508, 2.2892],
+    ],
+]
+ROOM1_BOX = (1.887, 1.819, 2.234, 2.166)
+START, GOAL = (1.7829343256609724, 0.845093587447167), 2.5707248102211633
+
+
+def room1_cut(tmp_path: Path) -> Path:
+    mission = {
+        "name": "room-1 cut",
+        "robot": {
+            "model": "create2",
+            "radius": 0.17,
+            "max_speed": 0.5,
+            "accel": 0.1,
+            "decel": 0.1,
+            "min_turn_radius": 0.3,
+        },
+        "world": {"boundary": [[0, 0], [3.6, 0], [3.6, 3.6], [0, 3.6]], "obstacles": ROOM1_OBSTACLES},
+        "start": {"x": START[0], "y": START[1], "heading": 82},
+        "goal": {"x": GOAL, "y": GOAL},
+    }
+    path = tmp_path / "room1-cut.yaml"
+    path.write_text(yaml.safe_dump(mission))
+    return path
+
+
+@pytest.mark.slow
+def test_a_box_seen_again_is_merged_into_one_shape_and_not_met_a_third_time(tmp_path: Path) -> None:
+    from shapely.geometry import Polygon, box
+
+    path = room1_cut(tmp_path)
+    runs = {
+        gap: drive(path, "create2", replan=True, boxes=(ROOM1_BOX,), config=ReplanConfig(merge_gap_m=gap))
+        for gap in (0.0, ReplanConfig().merge_gap_m)
+    }
+    counts = {}
+    for gap, run in runs.items():
+        assert run.result.exit_code == 0 and run.goal_error() < 0.05, run.result.message()
+        assert run.contact_speeds() == [] and run.worst_known_braking_violation() <= 0.01
+        events = [e for e in run.events if e.get("event") == "replan"]
+        # Every stop was for this one box: each shape added overlaps it (the simulator's truth).
+        assert all(Polygon(e["obstacles"][0]).intersects(box(*ROOM1_BOX)) for e in events)
+        counts[gap] = len(events)
+        # The light bumps stopped it each time (no contact), and each new plan was made and logged.
+        assert all(
+            e["seen"]["stop"] == "obstacle" and e["plan_time"] > 0 and len(e["samples"]) > 10 for e in events
+        )
+        if gap > 0.0:  # the second sighting touches the first (corner) shape: one hull in its place
+            assert events[1]["merged"] == 1
+            first, second = Polygon(events[0]["obstacles"][0]), Polygon(events[1]["obstacles"][0])
+            assert (
+                second.area > first.area and second.buffer(0.02).intersection(first).area > 0.9 * first.area
+            )
+    # Unmerged, the detour round the thin corner shape meets the box a third time; merged, it does not.
+    # The counts depend on the exact start (the runs are deterministic but chaotic: over 9 starts within
+    # 1 cm and 1 degree of this one, merged re-planned no more often than unmerged in all, less in 4).
+    assert counts[0.0] == 3 and counts[ReplanConfig().merge_gap_m] == 2
+
+
+def test_a_cone_inside_an_added_shape_is_explained_by_the_map(tmp_path: Path) -> None:
+    mission = load_mission(corridor(tmp_path, "create2"))
+    shape = [(1.5, 0.8), (2.3, 0.8), (2.3, 1.6), (1.5, 1.6)]
+    known = KnownMap(mission, [shape])
+    inside = [(1.7, 1.0), (1.85, 1.0), (1.85, 1.1)]  # 0.15 m from every edge of the shape
+    beside = [(0.6, 1.0), (0.75, 1.0), (0.75, 1.1)]  # open floor: 0.6 m from walls and shape
+    assert known.explains(inside, 0.04)
+    assert not known.explains(beside, 0.04)
+    assert not KnownMap(mission).explains(inside, 0.04)  # without the shape, nothing explains it
+
+
+@pytest.mark.parametrize("whole_deg", [-6, -3, -1, 0, 2, 3, 6])
+def test_a_new_start_heading_near_0_is_whole_degrees_that_convert_back_exactly(whole_deg: int) -> None:
+    from create_vc.executive.replan import start_heading_rad
+    from create_vc.mission import looks_like_radians
+
+    heading = start_heading_rad(math.radians(whole_deg + 0.2))
+    assert math.degrees(heading) == whole_deg and not looks_like_radians(math.degrees(heading))
+    assert abs(heading - math.radians(whole_deg)) < 1e-15
+    assert start_heading_rad(0.5) == 0.5  # beyond ±2π degrees: as it is
