@@ -137,7 +137,10 @@ def margin_shortfall(tr: Trajectory, model: SafetyModel) -> MarginShortfall:
     s, c = tr.s, tr.clearance
     c_int = 0.5 * (c[:-1] + c[1:] - np.diff(s)) - CLEARANCE_SLACK_M
     room = c_int - float(model.braking_distance(1e-12))
-    m = model.localization_margin(s[1:])
+    # The limit curve takes interval k's clearance at nodes k and k+1, with m at s[k+1] and s[k+2]
+    # (limits.node_margin_s): the larger, m(s[k+2]), is what interval k must make room for. Taking
+    # m(s[k+1]) here called a route whose limit drops to 0 one node on roomy enough (factor ≥ 1).
+    m = model.localization_margin(np.concatenate((s[2:], s[-1:])))
     ratio = np.where(m > 0.0, room / np.maximum(m, 1e-300), np.inf)
     k = int(np.argmin(ratio))
     x, y, _ = tr.pose_at_s([s[k + 1]])[0]

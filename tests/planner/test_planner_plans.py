@@ -140,6 +140,9 @@ CREATE1 = Robot(
 # roadmap by a segment skirting the corner at 1.5 mm, and no route had room for the margin.
 @example(mission=_anywhere(((0.25, 1.0, 0.63, 2.0), (3.0, 1.0, 4.0, 2.0)), (0.875, 2.0), (1.0, 1.0)))
 @example(mission=_anywhere(((0.25, 1.56, 0.63, 2.18), (2.75, 0.75, 3.75, 1.75)), (0.875, 2.062), (3.0, 2.5)))
+# And a start 1.3 cm from the wall, closer than the margin allows moving: the error must say so (the
+# margin check paired each interval with the smaller of the two margins its limit nodes use).
+@example(mission=_anywhere(((1.0, 2.0, 2.0, 3.0),), (5.75, 0.183), (1.0, 1.0)))
 def test_random_start_and_goal_plan_and_pass_the_independent_check(mission: Mission) -> None:
     try:
         exact = plan_mission(mission, "exact")
