@@ -40,7 +40,10 @@ agrees with (to 0.3 unit) teaches only the clamp's correction; a gain is used on
 1 by 3 standard deviations, so perfect wheels stay exact. When the gains change, the last ~20 angle
 intervals are re-estimated with them (each still within its report) and the difference is applied as a
 turn at the current pose: the turn hidden before the mismatch was known is recovered, without moving the
-pose at once.
+pose at once. A read whose interval holds a contact (a bump, wheel drop or cliff in the stream, via
+odometry_feed.py), a stop the firmware made itself, or a step command that leaves the model on the
+motors' accel limit (``STEP_COMMAND_MPS``) still corrects the pose but is no gain sample
+(:meth:`Odometry.slipped`; issue 18).
 
 Bounds and limits: an interval's estimate is within one unit of the truth (1 mm, 1 degree; two if a 0
 report meets a prediction of the wrong sign) whatever the prediction, so an unlearned drift costs at
@@ -98,6 +101,10 @@ GAIN_BAND = (0.8, 1.25)
 #: change, the ramp's shape), measured on the simulator as up to ~0.1 unit on a straight read.
 SLAB_TOLERANCE_UNITS = 0.15
 SLAB_TOLERANCE_FRACTION = 0.005
+#: A wheel model this far (m/s) from its command is accelerating or braking at the motors' limit (a step
+#: command: a stop from speed, a start from rest): the read over it is no sample of the gains (see
+#: :meth:`Odometry.slipped`). The executive's own ramps keep the model within ~2 mm/s of the command.
+STEP_COMMAND_MPS = 0.05
 #: This many "drop" slabs contradicting the older ones (gain_set.py) mean the model is wrong: fall back.
 SLABS_SKIPPED_FALLBACK = 3
 
@@ -222,6 +229,9 @@ class Odometry:
         # Recent closed angle intervals ("drop" only): [report, left_cmd_m, right_cmd_m, estimate_deg],
         # re-estimated when the gains change (see _revise_headings).
         self._angle_history: deque[list[float]] = deque(maxlen=ANGLE_HISTORY)
+        # Per channel (0 distance, 1 angle): the open interval holds a contact or a firmware stop
+        # (:meth:`slipped`), so its read corrects the pose but teaches the gains nothing.
+        self._slipped = [False, False]
 
     # --- state -------------------------------------------------------------------------------------
 
@@ -275,6 +285,27 @@ class Odometry:
         else:
             self._queued.append((self._model_time_s + self.command_delay_s, command))
 
+    def slipped(self, channels: tuple[int, ...] = (0, 1)) -> None:
+        """The robot met something the wheel model does not know: a bump, a wheel drop or a cliff seen in
+        the stream, or a stop the firmware made itself (Passive: its own deceleration, not the ramp's).
+
+        The reads that close the open intervals still correct the pose, but are no sample of the wheel
+        gains. The model predicts the motors' accel-limited response to the commands; against a hard stop
+        or a contact the wheels slip, skid or are held, so a read over such an interval differs from the
+        prediction for reasons that are not the gains. Issue 18: a distance read spanning a bump's hard
+        stop (130 mm against 131.87 predicted) taught gains (0.9974, 0.9971) to perfect wheels, 1.6 degrees
+        of hidden heading over the next 15 m and a +60 mm braking violation (city_blocks, Create 1).
+        ``channels``: 0 distance, 1 angle (default both).
+        """
+        for channel in channels:
+            self._slipped[channel] = True
+
+    @property
+    def wheels_moving(self) -> bool:
+        """Whether the wheel model has a wheel turning or commanded to turn (now or queued)."""
+        commands = [c for _, c in self._queued] + ([self._command] if self._command is not None else [])
+        return any(self._model_mps) or any(any(c) for c in commands)
+
     @property
     def commanded(self) -> bool:
         """True once a command was given (the Create 1 prediction has an input)."""
@@ -287,6 +318,7 @@ class Odometry:
             channel = packet - 19
             self._open[channel] = len(self._steps)
             self._remainder[channel] = 0.0
+            self._slipped[channel] = False
         self._trim()
         return self._pose
 
@@ -400,6 +432,7 @@ class Odometry:
         """Reconcile one channel's interval with its report, spread the correction, fold it into the fit."""
         steps = self._steps[self._open[channel] :]
         self._open[channel] = len(self._steps)
+        learn, self._slipped[channel] = not self._slipped[channel], False
         if not steps:
             return
         predicted = sum(step[1 + channel] for step in steps if not step[5])
@@ -429,6 +462,8 @@ class Odometry:
         else:  # angle (rad) = (gR r - gL l) / wheel base
             row, y = (-left / self.counter_base_m, right / self.counter_base_m), math.radians(observed)
             sigma = _SIGMA_RAD
+        if not learn:  # a contact or a firmware stop in the interval: no gain sample (see slipped())
+            return
         if channel == 1 and self.truncation == "drop":
             self._angle_history.append([float(report), left, right, estimate])
         before = tuple(self._gain)
@@ -524,6 +559,12 @@ class Odometry:
             piece = piece_end - self._model_time_s
             if piece > 0.0 and self._command is not None:
                 step = self.wheel_accel_mps2 * piece
+                # A step command on the ramp: its onset, known to a few ms, rules the read. The distance
+                # sees the wheels' mean lag, the angle half their difference's (a straight stop shifts
+                # both wheels alike and turns nothing).
+                (cl, cr), (ml, mr) = self._command, self._model_mps
+                lags = (abs(cl + cr - ml - mr) / 2.0, abs(cr - cl - mr + ml) / 2.0)
+                self.slipped(tuple(c for c in (0, 1) if lags[c] > STEP_COMMAND_MPS))
                 for wheel in (0, 1):
                     before = self._model_mps[wheel]
                     after = before + max(-step, min(step, self._command[wheel] - before))
