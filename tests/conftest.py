@@ -2,14 +2,24 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import settings
 
 from create_vc.mission import Robot
 from tests.support.missions import PAPER_ROBOT, one_box_mission, write_mission_file
+
+# The suite is repeatable: every run of a property test tries the same examples (derandomize), so a
+# failure on CI fails the same way here and a passing tree stays passing. New examples are explored on
+# purpose, by tools/explore_properties.py (random seeds) or HYPOTHESIS_PROFILE=explore; what they find
+# becomes an @example of its test. The per-test @settings below inherit this profile.
+settings.register_profile("repeatable", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 @pytest.fixture()
