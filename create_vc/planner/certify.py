@@ -146,12 +146,22 @@ def measured_clearance(
     margin = model.braking_margin(clearance, np.zeros_like(speeds) if driven is None else driven, speeds)
     worst_few = np.argsort(margin)[: REFERENCE_CHECKS // 2]
     spread = np.linspace(0, len(pts) - 1, REFERENCE_CHECKS // 2).astype(int)
-    check = np.unique(np.concatenate((worst_few, spread)))
+    check = sorted_unique(np.concatenate((worst_few, spread)))
     reference = np.asarray(workspace.clearance(pts[check]), dtype=float)
     gap = float(np.max(np.abs(reference - clearance[check])))
     clearance[check] = np.minimum(clearance[check], reference)
     message = f"the fast and the reference clearance disagree by {gap:.2e} m" if gap > 1e-9 else None
     return clearance, Check(gap, violations=_found(message))
+
+
+def sorted_unique(values: NDArray[np.intp]) -> NDArray[np.intp]:
+    """The distinct values, ascending: 1-D ``np.unique(values)``'s array, by a sort and a comparison of
+    neighbours, because numpy 2's ``np.unique`` imports numpy.ma (about 10 ms of every ``create-vc
+    plan``, issue 17)."""
+    ordered = np.sort(values)
+    if ordered.size < 2:
+        return ordered
+    return ordered[np.concatenate(([True], ordered[1:] != ordered[:-1]))]
 
 
 def check_braking(
