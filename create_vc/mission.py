@@ -459,6 +459,15 @@ _NOT_PLAIN = frozenset("\"'#[]{}|>&*!%@`?\t\r")
 _BLOCK_LINES = re.compile(r"(?: *(?:- )+-?[0-9]+\.[0-9]+\n)+")
 _BLOCK_LINE = re.compile(r"( *)((?:- )+)(-?[0-9]+\.[0-9]+)\n")
 _OBSTACLES_KEY = "\n  obstacles:\n"
+#: The same characters as one regular-expression class (one C scan of the text, not a set lookup per
+#: character).
+_NOT_PLAIN_CHAR = re.compile("[" + re.escape("".join(sorted(_NOT_PLAIN))) + "]")
+_DECIMAL = r"-?[0-9]+\.[0-9]+"
+#: The usual obstacles block: polygons of [x, y] pairs, each polygon's first vertex on a "  - - - x"
+#: line, the others on "    - - x" lines, every y on a "      - y" line.
+_RINGS_OF_PAIRS = re.compile(
+    rf"(?:  - - - {_DECIMAL}\n      - {_DECIMAL}\n(?:    - - {_DECIMAL}\n      - {_DECIMAL}\n)*)+"
+)
 
 
 def _split_obstacles(text: str) -> tuple[str, list[object]] | None:
@@ -473,7 +482,8 @@ def _split_obstacles(text: str) -> tuple[str, list[object]] | None:
     once, its sequence's "- " at column 2, and the block must end where a key of the same or an outer
     mapping (or the text) begins.
     """
-    if not _NOT_PLAIN.isdisjoint(text) or re.search(r"(?m)^(?:---|\.\.\.)", text):
+    if _NOT_PLAIN_CHAR.search(text) is not None or text.startswith(("---", "...")) or "\n---" in text \
+            or "\n..." in text:  # a document marker at the start of a line
         return None
     at = text.find(_OBSTACLES_KEY)
     if at < 0 or text.count("obstacles") != 1:  # (a second key would win in YAML)
@@ -482,12 +492,18 @@ def _split_obstacles(text: str) -> tuple[str, list[object]] | None:
     if not outer or outer[-1] != "world:":
         return None
     body = at + len(_OBSTACLES_KEY)
-    block = _BLOCK_LINES.match(text, body)
+    # The usual layout first: the block _BLOCK_LINES would find when no block line follows it.
+    block = _RINGS_OF_PAIRS.match(text, body)
+    usual = block is not None and _BLOCK_LINES.match(text, block.end()) is None
+    if not usual:
+        block = _BLOCK_LINES.match(text, body)
     if block is None:
         return None
     after = text[block.end() : block.end() + 3]
     if after and not (after[0] not in " -\n" or after[:2] == "  " and after[2:3] not in ("", " ", "-")):
         return None  # the next line is neither a key at column 0 or 2 nor the end of the text
+    if usual:
+        return text[:body] + text[block.end() :], _rings_of_pairs(block.group())
     root: list[object] = []
     stack: list[tuple[int, list[object]]] = [(2, root)]
     for indent, dashes, number in _BLOCK_LINE.findall(block.group()):
@@ -504,6 +520,27 @@ def _split_obstacles(text: str) -> tuple[str, list[object]] | None:
             target = inner
         target.append(float(number))
     return text[:body] + text[block.end() :], root
+
+
+def _rings_of_pairs(block: str) -> list[object]:
+    """The lines ``block`` of _split_obstacles, exactly polygons of [x, y] pairs in yaml.safe_dump's
+    layout (a whole match of _RINGS_OF_PAIRS), read as _split_obstacles' line loop reads them.
+
+    In that layout "  - - - " starts a polygon and occurs nowhere else (the other lines start with four
+    or six spaces, and a third "-" after "  - - " is a number's sign, followed by a digit, not a space),
+    and each vertex takes two lines, so the numbers taken in order, paired and cut at the polygon starts
+    are the loop's lists, with the same float() of the same strings.
+    """
+    # Without its "- " markers the block is its numbers and whitespace ("- -1.5": the sign stays).
+    values = list(map(float, block.replace("- ", "").split()))
+    pairs = [[x, y] for x, y in zip(values[0::2], values[1::2], strict=True)]
+    rings: list[object] = []
+    start = 0
+    for polygon in block.split("  - - - ")[1:]:
+        end = start + polygon.count("\n") // 2
+        rings.append(pairs[start:end])
+        start = end
+    return rings
 
 
 def _pose_to_dict(pose: Pose) -> dict[str, float]:

@@ -5,10 +5,19 @@ from __future__ import annotations
 
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from create_vc.errors import InputError
 from create_vc.files import parse_yaml
-from create_vc.mission import _SAFE_LOADER, _split_obstacles, mission_to_dict, parse_mission_text
+from create_vc.mission import (
+    _RINGS_OF_PAIRS,
+    _SAFE_LOADER,
+    _rings_of_pairs,
+    _split_obstacles,
+    mission_to_dict,
+    parse_mission_text,
+)
 from tools.bench_plan import hall_mission, random_mission
 
 
@@ -65,3 +74,23 @@ def test_anything_else_is_yamls(name: str) -> None:
     text = VARIANTS[name]
     assert text != BASE
     assert _fast(text) == _yaml(text)
+
+
+# The usual layout's direct read (_rings_of_pairs), against YAML on the whole text.
+_coordinate = st.floats(min_value=-1e4, max_value=1e4, allow_nan=False).map(lambda v: float(round(v, 4)))
+_rings = st.lists(st.lists(st.tuples(_coordinate, _coordinate).map(list), min_size=1, max_size=8),
+                  min_size=1, max_size=12)
+
+
+@given(_rings, st.sampled_from(["", "  - - - 1.5\n", "  - - 2.5\n", "    - - - 3.5\n", "  x: 1\n", "z: 2\n"]))
+@settings(max_examples=60, deadline=None)
+def test_rings_of_pairs_are_yamls(rings: list[list[list[float]]], tail: str) -> None:
+    data = mission_to_dict(random_mission(30, 1))
+    data["world"]["obstacles"] = rings  # type: ignore[index]
+    text = yaml.safe_dump(data) + tail
+    at = text.index(FIRST) + len("  obstacles:\n")
+    block = _RINGS_OF_PAIRS.match(text, at)
+    assert block is not None and _rings_of_pairs(block.group()) == rings
+    assert repr(_rings_of_pairs(block.group())) == repr(rings)
+    got, want = _fast(text), _yaml(text)
+    assert got == want and repr(got) == repr(want)
