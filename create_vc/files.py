@@ -31,6 +31,10 @@ MAX_NUMBER_DIGITS = 400
 
 _JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"')
 _LONG_NUMBER = re.compile(rb"[0-9]{%d,}" % (MAX_NUMBER_DIGITS + 1))
+#: bytes.translate table: every digit to b"0", every other byte to b" ", so a run of more than
+#: MAX_NUMBER_DIGITS digits is a substring test (a C search), not a regex tried at every digit (issue 17).
+_DIGITS_AS_ZERO = bytes(0x30 if 0x30 <= code <= 0x39 else 0x20 for code in range(256))
+_TOO_MANY_DIGITS = b"0" * (MAX_NUMBER_DIGITS + 1)
 
 
 def read_text(path: str | os.PathLike[str], what: str, max_bytes: int | None = None) -> str:
@@ -64,6 +68,8 @@ def nesting_depth(data: bytes) -> int:
     import numpy as np
 
     bare = _JSON_STRING.sub(b'""', data)
+    if b"[" not in bare and b"{" not in bare:  # no opening bracket: every running depth is <= 0
+        return 0
     codes = np.frombuffer(bare, dtype=np.uint8)
     step = (np.isin(codes, (ord("["), ord("{"))).astype(np.int32)) - np.isin(codes, (ord("]"), ord("}")))
     return int(np.max(np.cumsum(step), initial=0))
@@ -77,7 +83,9 @@ def check_structure(text: str, source: str, what: str) -> None:
     depth = nesting_depth(data)
     if depth > MAX_NESTING:
         raise InputError(f"{source}: nested {depth} levels deep; a {what} needs at most {MAX_NESTING}")
-    long_number = _LONG_NUMBER.search(_JSON_STRING.sub(b'""', data))
+    bare = _JSON_STRING.sub(b'""', data)
+    too_long = _TOO_MANY_DIGITS in bare.translate(_DIGITS_AS_ZERO)
+    long_number = _LONG_NUMBER.search(bare) if too_long else None  # (where it is, for the message)
     if long_number is not None:
         line = data.count(b"\n", 0, long_number.start()) + 1
         raise InputError(
