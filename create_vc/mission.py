@@ -7,7 +7,9 @@ every problem as one line naming the file and the field path.
 from __future__ import annotations
 
 import difflib
+import itertools
 import math
+import operator
 import os
 import re
 import sys
@@ -165,18 +167,19 @@ class FieldChecker:
         """The vertices of a polygon: at least 3 distinct ones, repeats dropped (shape not checked)."""
         if not isinstance(value, (list, tuple)):
             raise self.fail(path, f"expected a list of [x, y] points, got {value_kind(value)}")
-        if all(type(p) is list and len(p) == 2 and type(p[0]) is float and type(p[1]) is float for p in value
-               ) and all(math.isfinite(x) and math.isfinite(y) for x, y in value):
-            # Every vertex a pair of finite floats (what number() and point() accept and return
-            # unchanged): built directly, without two checks and three path strings per vertex.
-            points = [(x, y) for x, y in value]
+        if set(map(type, value)) == {list} and set(map(len, value)) == {2} and set(
+                map(type, itertools.chain.from_iterable(value))) == {float} and all(
+                map(math.isfinite, itertools.chain.from_iterable(value))):
+            # Every vertex a list of two finite floats (what number() and point() accept and return
+            # unchanged): built directly, without two checks and three path strings per vertex, and
+            # tested by C-level maps rather than a generator step per vertex (issue 17).
+            points: list[Point] = list(map(tuple, value))
         else:
             points = [self.point(p, f"{path}[{i}]") for i, p in enumerate(value)]
         # A repeated closing vertex and repeated consecutive vertices carry no information: drop them.
-        ring: list[Point] = []
-        for p in points:
-            if not ring or p != ring[-1]:
-                ring.append(p)
+        # (The last vertex kept always equals the one before the current, so each vertex is compared
+        # with its predecessor in the list.)
+        ring = points[:1] + list(itertools.compress(points[1:], map(operator.ne, points[1:], points)))
         if len(ring) > 1 and ring[0] == ring[-1]:
             ring.pop()
         if len(ring) < 3:
