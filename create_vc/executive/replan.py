@@ -261,37 +261,18 @@ class Replanner:
         t0 = time.perf_counter()
         start = Pose(start_pose[0], start_pose[1], start_heading_rad(start_pose[2]))
         mission = self.known_mission(start)
+        leg: Leg | None = None
+        failure: str | None = None
         try:
             leg = self._plan(mission)
         except CreateVcError as error:
-            text = " ".join(str(error).split())
-            self._event(
-                now,
-                reason,
-                stop_pose,
-                start_pose,
-                distance,
-                added,
-                None,
-                time.perf_counter() - t0,
-                text,
-                len(absorbed),
-            )
+            failure = " ".join(str(error).split())
+        cpu_s = time.perf_counter() - t0
+        self._event(now, reason, stop_pose, start_pose, distance, added, leg, cpu_s, failure, len(absorbed))
+        if leg is None:
             return StopReason(
-                "no_way", f"{reason.detail}; no way to the goal left after re-plan {self.count}: {text}"
+                "no_way", f"{reason.detail}; no way to the goal left after re-plan {self.count}: {failure}"
             )
-        self._event(
-            now,
-            reason,
-            stop_pose,
-            start_pose,
-            distance,
-            added,
-            leg,
-            time.perf_counter() - t0,
-            None,
-            len(absorbed),
-        )
         if self.warning is not None:
             self.warning.known = KnownMap(self.mission, self.added)
             self.warning.last = None
