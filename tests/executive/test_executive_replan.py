@@ -29,6 +29,7 @@ from create_vc.plan_file import plan_file_of
 from create_vc.planner import plan_mission
 from create_vc.planner.workspace import Workspace
 from firmware_protocol.robot_spec import robot_spec
+from tests.support.missions import robot_dict
 
 BOX = (1.85, 1.05, 2.15, 1.35)  # 0.3 m square on the route y = 1.2
 
@@ -437,14 +438,7 @@ START, GOAL = (1.7829343256609724, 0.845093587447167), 2.5707248102211633
 def room1_cut(tmp_path: Path) -> Path:
     mission = {
         "name": "room-1 cut",
-        "robot": {
-            "model": "create2",
-            "radius": 0.17,
-            "max_speed": 0.5,
-            "accel": 0.1,
-            "decel": 0.1,
-            "min_turn_radius": 0.3,
-        },
+        "robot": robot_dict("create2"),
         "world": {"boundary": [[0, 0], [3.6, 0], [3.6, 3.6], [0, 3.6]], "obstacles": ROOM1_OBSTACLES},
         "start": {"x": START[0], "y": START[1], "heading": 82},
         "goal": {"x": GOAL, "y": GOAL},
