@@ -10,6 +10,16 @@ from firmware_protocol.sensors import BumpsWheelDrops
 _CLIFF_IDS = (9, 10, 11, 12)
 
 
+def shows_contact(values: dict[int, int]) -> bool:
+    """Whether one frame's values show a bump, a wheel drop or a cliff (OI packets 7 and 9-12)."""
+    bumps = BumpsWheelDrops.from_raw(values.get(7, 0))
+    return bumps.any_bump or bumps.any_drop or _shows_cliff(values)
+
+
+def _shows_cliff(values: dict[int, int]) -> bool:
+    return any(values.get(pid, 0) for pid in _CLIFF_IDS)
+
+
 @dataclass(frozen=True)
 class SensorFrame:
     """One valid stream frame: packet id -> value, stamped with the clock time it was parsed.
@@ -38,7 +48,7 @@ class SensorFrame:
     @property
     def cliff(self) -> bool:
         """True if any of the cliff sensors 9..12 in the frame sees a cliff."""
-        return any(self.values.get(pid, 0) for pid in _CLIFF_IDS)
+        return _shows_cliff(self.values)
 
     @property
     def wheel_drop(self) -> bool:

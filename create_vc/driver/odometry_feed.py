@@ -10,20 +10,13 @@ the clock's time, so a lost frame loses no time from the prediction the next rea
 from __future__ import annotations
 
 from create_vc.driver.clock import Clock
+from create_vc.driver.frames import shows_contact
 from create_vc.driver.modes import ModeReader
 from create_vc.driver.odometry import Odometry
 from firmware_protocol.models import Mode
 
 #: Create 1's distance and angle counters (packets 19, 20): every read resets them on the robot.
 ODOMETRY_IDS = (19, 20)
-#: Packet 7's bumps and wheel drops (bits 0-4, the caster on Create 1 only) and the cliff sensors 9-12.
-_CONTACT_BITS = 0x1F
-_CLIFF_IDS = (9, 10, 11, 12)
-
-
-def contact(values: dict[int, int]) -> bool:
-    """Whether a frame shows a bump, a wheel drop or a cliff (OI spec packets 7 and 9-12)."""
-    return bool(values.get(7, 0) & _CONTACT_BITS) or any(values.get(pid, 0) for pid in _CLIFF_IDS)
 
 
 class OdometryFeed:
@@ -64,7 +57,7 @@ class OdometryFeed:
                 if self.odometry.wheels_moving:  # at the firmware's deceleration, not the wheel model's
                     self.odometry.slipped()
                 self.odometry.command(0.0, 0.0, immediate=True)
-        if stream_frame and contact(values):
+        if stream_frame and shows_contact(values):
             # A checksummed frame shows a contact: the open Create 1 intervals teach the gains nothing
             # (Odometry.slipped; a one-shot reply has no checksum, so it is no grounds for this).
             self.odometry.slipped()
