@@ -460,7 +460,6 @@ def parse_mission_text(text: str, source: str) -> object:
 _NOT_PLAIN = frozenset("\"'#[]{}|>&*!%@`?\t\r")
 #: yaml.safe_dump's lines of a block sequence of plain decimals: indentation, one or more "- ", a number.
 _BLOCK_LINES = re.compile(r"(?: *(?:- )+-?[0-9]+\.[0-9]+\n)+")
-_BLOCK_LINE = re.compile(r"( *)((?:- )+)(-?[0-9]+\.[0-9]+)\n")
 _OBSTACLES_KEY = "\n  obstacles:\n"
 #: The same characters as one regular-expression class (one C scan of the text, not a set lookup per
 #: character).
@@ -475,15 +474,12 @@ _RINGS_OF_PAIRS = re.compile(
 
 def _split_obstacles(text: str) -> tuple[str, list[object]] | None:
     """(the text with the value of ``world.obstacles`` left empty, that value) when the value is a block
-    sequence in yaml.safe_dump's layout, every line some "- " and a plain decimal, and nothing in the
-    text could make those lines mean anything else; None otherwise.
+    of polygons of [x, y] pairs of plain decimals in yaml.safe_dump's layout (_RINGS_OF_PAIRS), and
+    nothing in the text could make those lines mean anything else; None otherwise (YAML reads it all).
 
-    Read as YAML reads it: a line's first "- " at column c adds an item to the open sequence whose
-    "- " are at column c (closing deeper ones), each further "- " on the line opens a sequence as the
-    newest item of the one before, and the number (a plain decimal: a float, as the mission loader
-    resolves it) is the innermost's item. The key must be at column 2 under the top-level ``world:``,
-    once, its sequence's "- " at column 2, and the block must end where a key of the same or an outer
-    mapping (or the text) begins.
+    The key must be at column 2 under the top-level ``world:``, once, and the block must end where a key
+    of the same or an outer mapping (or the text) begins; a further block line after it (some other
+    nesting) sends the text to YAML.
     """
     if _NOT_PLAIN_CHAR.search(text) is not None or text.startswith(("---", "...")) or "\n---" in text \
             or "\n..." in text:  # a document marker at the start of a line
@@ -495,44 +491,23 @@ def _split_obstacles(text: str) -> tuple[str, list[object]] | None:
     if not outer or outer[-1] != "world:":
         return None
     body = at + len(_OBSTACLES_KEY)
-    # The usual layout first: the block _BLOCK_LINES would find when no block line follows it.
     block = _RINGS_OF_PAIRS.match(text, body)
-    usual = block is not None and _BLOCK_LINES.match(text, block.end()) is None
-    if not usual:
-        block = _BLOCK_LINES.match(text, body)
-    if block is None:
+    if block is None or _BLOCK_LINES.match(text, block.end()) is not None:
         return None
     after = text[block.end() : block.end() + 3]
     if after and not (after[0] not in " -\n" or after[:2] == "  " and after[2:3] not in ("", " ", "-")):
         return None  # the next line is neither a key at column 0 or 2 nor the end of the text
-    if usual:
-        return text[:body] + text[block.end() :], _rings_of_pairs(block.group())
-    root: list[object] = []
-    stack: list[tuple[int, list[object]]] = [(2, root)]
-    for indent, dashes, number in _BLOCK_LINE.findall(block.group()):
-        column = len(indent)
-        while stack and stack[-1][0] > column:
-            stack.pop()
-        if not stack or stack[-1][0] != column:
-            return None  # a "- " at a column no open sequence has
-        target = stack[-1][1]
-        for j in range(1, len(dashes) // 2):
-            inner: list[object] = []
-            target.append(inner)
-            stack.append((column + 2 * j, inner))
-            target = inner
-        target.append(float(number))
-    return text[:body] + text[block.end() :], root
+    return text[:body] + text[block.end() :], _rings_of_pairs(block.group())
 
 
 def _rings_of_pairs(block: str) -> list[object]:
     """The lines ``block`` of _split_obstacles, exactly polygons of [x, y] pairs in yaml.safe_dump's
-    layout (a whole match of _RINGS_OF_PAIRS), read as _split_obstacles' line loop reads them.
+    layout (a whole match of _RINGS_OF_PAIRS), read as YAML reads them.
 
     In that layout "  - - - " starts a polygon and occurs nowhere else (the other lines start with four
     or six spaces, and a third "-" after "  - - " is a number's sign, followed by a digit, not a space),
     and each vertex takes two lines, so the numbers taken in order, paired and cut at the polygon starts
-    are the loop's lists, with the same float() of the same strings.
+    are YAML's lists, with the float() of the same strings that YAML's float resolver takes.
     """
     # Without its "- " markers the block is its numbers and whitespace ("- -1.5": the sign stays).
     values = list(map(float, block.replace("- ", "").split()))
