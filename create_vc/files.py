@@ -65,9 +65,13 @@ def read_text(path: str | os.PathLike[str], what: str, max_bytes: int | None = N
 
 def nesting_depth(data: bytes) -> int:
     """The deepest nesting of [ ] and { } in JSON (or flow YAML) text, strings skipped; linear time."""
+    return _bracket_depth(_JSON_STRING.sub(b'""', data))
+
+
+def _bracket_depth(bare: bytes) -> int:
+    """nesting_depth of text whose strings are already emptied."""
     import numpy as np
 
-    bare = _JSON_STRING.sub(b'""', data)
     if b"[" not in bare and b"{" not in bare:  # no opening bracket: every running depth is <= 0
         return 0
     codes = np.frombuffer(bare, dtype=np.uint8)
@@ -80,10 +84,10 @@ def check_structure(text: str, source: str, what: str) -> None:
     before any parser sees it (deep nesting exhausts the parsers' recursion; a 5000-digit integer
     makes Python's int conversion fail)."""
     data = text.encode("utf-8", "surrogatepass")
-    depth = nesting_depth(data)
+    bare = _JSON_STRING.sub(b'""', data)  # strings skipped by both checks
+    depth = _bracket_depth(bare)
     if depth > MAX_NESTING:
         raise InputError(f"{source}: nested {depth} levels deep; a {what} needs at most {MAX_NESTING}")
-    bare = _JSON_STRING.sub(b'""', data)
     too_long = _TOO_MANY_DIGITS in bare.translate(_DIGITS_AS_ZERO)
     long_number = _LONG_NUMBER.search(bare) if too_long else None  # (where it is, for the message)
     if long_number is not None:
