@@ -27,7 +27,7 @@ from create_vc.mission import Mission
 from create_vc.planner.certify import Certificate, certify
 from create_vc.planner.clearance import PathClearance
 from create_vc.planner.field import ClearanceField
-from create_vc.planner.limits import CLEARANCE_SLACK_M
+from create_vc.planner.limits import CLEARANCE_SLACK_M, node_margin_s
 from create_vc.planner.roadmap import Roadmap, build_roadmap, paused_gc
 from create_vc.planner.shortcut import shorten_polyline
 from create_vc.planner.trajectory import Trajectory, build_trajectory, estimate_travel_time
@@ -137,10 +137,10 @@ def margin_shortfall(tr: Trajectory, model: SafetyModel) -> MarginShortfall:
     s, c = tr.s, tr.clearance
     c_int = 0.5 * (c[:-1] + c[1:] - np.diff(s)) - CLEARANCE_SLACK_M
     room = c_int - float(model.braking_distance(1e-12))
-    # The limit curve takes interval k's clearance at nodes k and k+1, with m at s[k+1] and s[k+2]
-    # (limits.node_margin_s): the larger, m(s[k+2]), is what interval k must make room for. Taking
-    # m(s[k+1]) here called a route whose limit drops to 0 one node on roomy enough (factor ≥ 1).
-    m = model.localization_margin(np.concatenate((s[2:], s[-1:])))
+    # The limit curve takes interval k's clearance at nodes k and k+1, with m where node_margin_s puts
+    # it for each: the later node's (node k+1) is the larger, so it is what interval k must make room
+    # for. Taking m(s[k+1]) here called a route whose limit drops to 0 one node on roomy enough.
+    m = model.localization_margin(node_margin_s(s)[1:])
     ratio = np.where(m > 0.0, room / np.maximum(m, 1e-300), np.inf)
     k = int(np.argmin(ratio))
     x, y, _ = tr.pose_at_s([s[k + 1]])[0]
