@@ -90,6 +90,7 @@ class Outcome:
     brake_m: float
     reason: str
     oracle: Oracle | None = None
+    sequential: Oracle | None = None
 
 
 class _Events(RunLog):
@@ -261,6 +262,81 @@ def oracle(
     return best
 
 
+def sequential_oracle(
+    mission: Mission,
+    plan: PlanFile,
+    boxes: list[Box],
+    stops: int = 2,
+    back_offs: tuple[float, ...] = ORACLE_BACK_OFFS_M,
+) -> Oracle:
+    """A tighter estimate than ``oracle`` of the best a stop-and-re-plan robot can do: it learns the boxes
+    one at a time, as the issue's design does (a robot cannot map a box before its sensors reach it).
+
+    Leg by leg: the robot drives the leg's plan until the first box not yet known comes within the
+    simulator's sensor reach (sensing_span, as in ``oracle``); it stops there or later, up to that box's
+    first contact (``stops`` points, evenly spaced), backs off b in ``back_offs`` for free, learns that
+    box (and any other its sensors reach at the same point) *exactly*, and re-plans at rest from the
+    backed pose with the path's heading on the known map plus the boxes learned, under the Replanner's
+    own planner call and safety model, with the margin m carried on from all the distance driven; of the
+    stop points and back-offs it keeps the one whose new leg ends soonest (greedy: one choice per stop,
+    not a search over the whole sequence). The time counts each leg's own plan time to its stop point
+    plus the last leg's plan time; stopping, waiting and backing off are free, as in ``oracle``.
+
+    Like ``oracle`` it is an estimate from below, not a proof: it maps each box exactly at first
+    sight (a real run maps less, or more, than the box), and the greedy choice and the sampled stop
+    points can miss a better sequence. Against ``oracle`` it adds what knowing every box at the first
+    stop hides: one stop, restart and start turn per box the route meets, and the route to the
+    next box planned without knowing it."""
+    ref = ReferencePath.from_plan(plan)
+    radius = mission.robot.radius_m
+    known: list[Box] = []
+    elapsed = 0.0
+    driven = 0.0
+    first: tuple[float, float] | None = None
+    backs = 0.0
+    last_stop = ref.length_m
+    for _ in range(len(boxes) + 1):
+        unknown = [b for b in boxes if b not in known]
+        spans = [(sensing_span(ref, mission.robot.model, radius, [b], 0.01), b) for b in unknown]
+        met = [(span, b) for span, b in spans if span is not None and span[0] < ref.length_m - 1e-6]
+        if not met:
+            return Oracle(
+                elapsed + ref.travel_time_s, last_stop, backs, *(first or (ref.length_m, ref.length_m))
+            )
+        (s_sense, s_contact), _ = min(met, key=lambda item: item[0][0])
+        if first is None:
+            first = (s_sense, s_contact)
+        learned = [b for span, b in met if span[0] <= s_sense + 1e-9]
+        world = World(mission.world.boundary, (*mission.world.obstacles, *map(box_polygon, known + learned)))
+        planner = Replanner(replace(mission, world=world), plan)
+        best: tuple[float, float, float, Any] | None = None
+        for k in range(stops):
+            s = s_sense + (s_contact - s_sense) * k / max(stops - 1, 1)
+            x, y, heading, _ = ref.at(s)
+            for back in back_offs:
+                planner.backed_m = driven + s + back  # the margin m carried on (Replanner.safety)
+                start = Pose(
+                    x - back * math.cos(heading), y - back * math.sin(heading), start_heading_rad(heading)
+                )
+                try:
+                    leg = planner._plan(planner.known_mission(start))
+                except CreateVcError:
+                    continue
+                total = ref.plan_time_at(s) + leg.ref.travel_time_s
+                if best is None or total < best[0]:
+                    best = (total, s, back, leg)
+        if best is None:
+            return Oracle(math.inf, s_sense, 0.0, *first)
+        _, s, back, leg = best
+        elapsed += ref.plan_time_at(s)
+        driven += s + back
+        backs += back
+        last_stop = s
+        known += learned
+        ref = leg.ref
+    return Oracle(elapsed + ref.travel_time_s, last_stop, backs, *(first or (0.0, 0.0)))
+
+
 def planned(mission: Mission) -> PlanFile:
     return replace(plan_file_of(plan_mission(mission), mission.source), mission=mission)
 
@@ -420,6 +496,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-informed-run", action="store_true", help="compare with the informed plan only")
     parser.add_argument("--breakdown", action="store_true", help="where each run's extra time went")
     parser.add_argument("--oracle", action="store_true", help="each run's stop-and-re-plan lower bound")
+    parser.add_argument(
+        "--sequential", action="store_true", help="each run's bound learning one box per stop (slower)"
+    )
     args = parser.parse_args(argv)
     parts: list[tuple[str, bool, Breakdown, float]] = []
     outcomes: list[Outcome] = []
@@ -460,6 +539,8 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 if args.oracle:
                     o.oracle = oracle(mission, plan, informed_mission, boxes)
+                if args.sequential:
+                    o.sequential = sequential_oracle(mission, plan, boxes)
                 if args.breakdown:
                     parts.append(
                         (model, o.reached, breakdown(log, informed.travel_time_s), o.informed_plan_s)
@@ -473,6 +554,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"replans {o.replans}  time {o.time_s:6.1f} s / informed plan {o.informed_plan_s:6.1f} s "
                     f"= {ratio:.2f}  brake {o.brake_m * 1000:+.1f} mm  cpu {cpu:.1f} s"
                     + (f"  oracle {_oracle_text(o)}" if o.oracle is not None else "")
+                    + (f"  sequential {_bound_text(o.sequential, o)}" if o.sequential is not None else "")
                     + ("" if o.reached else f"  ({o.reason})")
                     + (f"\n    boxes {[tuple(round(v, 3) for v in b) for b in boxes]}" * args.verbose)
                     + (f"\n    {_describe(parts[-1][2])}" if args.breakdown else ""),
@@ -515,6 +597,19 @@ def main(argv: list[str] | None = None) -> int:
                     f"{model}  median {statistics.median(finite):.2f}  min {min(finite):.2f}  "
                     f"max {max(finite):.2f}  ({len(finite)} of {len(bounds)} runs planned from a stop)"
                 )
+    if args.sequential:
+        print()
+        print("sequential oracle (one box learned per stop, see sequential_oracle()) over the informed plan:")
+        for model in args.models.split(","):
+            bounds = [
+                o.sequential.time_s / o.informed_plan_s for o in outcomes if o.model == model and o.sequential
+            ]
+            finite = [b for b in bounds if math.isfinite(b)]
+            if finite:
+                print(
+                    f"{model}  median {statistics.median(finite):.2f}  min {min(finite):.2f}  "
+                    f"max {max(finite):.2f}  ({len(finite)} of {len(bounds)} runs reach the goal)"
+                )
     if parts:
         print()
         print("time beyond the informed plan, median share of its time over the runs that reached the goal:")
@@ -536,6 +631,10 @@ def _oracle_text(o: Outcome) -> str:
         f"{b.time_s:6.1f} s = {b.time_s / o.informed_plan_s:.2f} (sense s={b.sense_s_m:.2f} m, "
         f"contact {b.contact_s_m:.2f} m, stop {b.stop_s_m:.2f} m, back {b.back_off_m:.2f} m)"
     )
+
+
+def _bound_text(b: Oracle, o: Outcome) -> str:
+    return f"{b.time_s:6.1f} s = {b.time_s / o.informed_plan_s:.2f} (back {b.back_off_m:.2f} m)"
 
 
 def _describe(b: Breakdown) -> str:
