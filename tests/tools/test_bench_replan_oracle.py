@@ -20,7 +20,7 @@ from create_vc.sim.proximity import LIGHT_REACH_M
 from create_vc.sim.world import box_polygon
 from firmware_protocol.proximity import LIGHT_BUMPS
 from firmware_protocol.robot_spec import robot_spec
-from tools.bench_replan import oracle, sensing_span
+from tools.bench_replan import oracle, sensing_span, sequential_oracle
 
 ROOM = ((0.0, 0.0), (5.0, 0.0), (5.0, 2.0), (0.0, 2.0))
 #: A box whose near face is at x = 2.5 m, across the path y = 1.
@@ -101,3 +101,30 @@ def test_a_box_beyond_every_sensor_bounds_the_run_by_the_first_plan_itself() -> 
     far = (2.0, 1.75, 2.2, 1.95)  # the path passes 0.58 m from its nearest edge
     bound = oracle(mission, plan, _mission("create2", (box_polygon(far),)), [far])
     assert bound.time_s == pytest.approx(ReferencePath.from_plan(plan).travel_time_s)
+
+
+def test_the_sequential_estimate_with_one_box_is_the_oracle_over_the_same_stop_points() -> None:
+    mission = _mission("create2")
+    plan = _plan(mission)
+    informed_mission = _mission("create2", (box_polygon(BOX),))
+    bound = oracle(mission, plan, informed_mission, [BOX])
+    one_by_one = sequential_oracle(mission, plan, [BOX], stops=4)
+    assert one_by_one.time_s == pytest.approx(bound.time_s, abs=1e-9)
+    assert one_by_one.stop_s_m == pytest.approx(bound.stop_s_m)
+
+
+def test_the_sequential_estimate_stops_again_for_a_box_it_did_not_know_and_no_sooner() -> None:
+    mission = _mission("create1")
+    plan = _plan(mission)
+    far = (3.3, 0.8, 3.5, 1.2)  # behind BOX on the straight path: a Create 1 meets it only on the next leg
+    both = sequential_oracle(mission, plan, [BOX, far], stops=1, back_offs=(0.1,))
+    first = sequential_oracle(mission, plan, [BOX], stops=1, back_offs=(0.1,))
+    # The first stop is at the first box's contact either way; the second box costs a second stop.
+    assert (
+        both.sense_s_m
+        == pytest.approx(first.sense_s_m)
+        == pytest.approx(BOX[0] - mission.robot.radius_m - 0.5, abs=0.011)
+    )
+    assert first.back_off_m == pytest.approx(0.1)  # one stop
+    assert both.back_off_m == pytest.approx(0.2)  # two: the detour round BOX meets the second box
+    assert math.isfinite(both.time_s) and both.time_s > first.time_s + 1.0
