@@ -24,11 +24,13 @@ Goals (issue 18): ≥ 95 % reach the goal on both models; Create 2: ≥ 80 % of 
 before contact and every contact at ≤ 0.1 m/s; time ≤ 1.3 × the informed plan; no braking violation.
 
     .venv/bin/python tools/bench_replan.py [--rooms N] [--seed S] [--models create1,create2] [--quick]
-        [--only NAME] [--verbose] [--breakdown] [--oracle] [--no-informed-run]
+        [--only NAME] [--verbose] [--breakdown] [--oracle] [--sequential] [--no-informed-run]
 
 ``--breakdown`` adds where each run's time beyond the informed plan went (Breakdown) and the median
 shares; ``--oracle`` adds each run's lower bound for a stop-and-re-plan robot (``oracle``; its docstring
-says why it is one) and the median oracle/informed plan per model; ``--only`` and ``--models`` run a
+says why it is one) and the median oracle/informed plan per model; ``--sequential`` adds the same
+estimate for a robot that learns the boxes one at a time, as a stop-and-re-plan robot does
+(``sequential_oracle``: one stop, restart and start turn per box met; about twice the run time); ``--only`` and ``--models`` run a
 subset of the same runs (each run's boxes come from their own generator, seeded by the seed, the
 scenario, the model and the box count).
 """
