@@ -30,9 +30,9 @@ before contact and every contact at ≤ 0.1 m/s; time ≤ 1.3 × the informed pl
 shares; ``--oracle`` adds each run's lower bound for a stop-and-re-plan robot (``oracle``; its docstring
 says why it is one) and the median oracle/informed plan per model; ``--sequential`` adds the same
 estimate for a robot that learns the boxes one at a time, as a stop-and-re-plan robot does
-(``sequential_oracle``: one stop, restart and start turn per box met; about twice the run time); ``--only`` and ``--models`` run a
-subset of the same runs (each run's boxes come from their own generator, seeded by the seed, the
-scenario, the model and the box count).
+(``sequential_oracle``: one stop, restart and start turn per box met; about twice the run time);
+``--only`` and ``--models`` run a subset of the same runs (each run's boxes come from their own
+generator, seeded by the seed, the scenario, the model and the box count).
 """
 
 from __future__ import annotations
