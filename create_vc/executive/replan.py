@@ -13,15 +13,22 @@ re-plans are left, ``Replanner.recover``:
    so a detour does not meet the rest of a box seen at one corner a second and third time. The robot's
    own disc, where it stood and where it backs off to, is cut out (it was there, so it is free), and the
    shape is clipped to the room;
-3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel: at least
-   ``back_off_m`` after a bump (the body touched the obstacle) or ``sighting_back_off_m`` after a stop
-   for a sighting (the robot stands short of it), further (up to ``back_off_max_m``) while the new start
-   would lie within the localization margin m(s) (plus ``start_clearance_m``) of an obstacle on the map
-   the new leg is planned on (the shapes eroded as below), and only as far as the known map and the
-   shapes as seen leave the rear clear (the clearance never falls below ``rear_clearance_m`` while
-   closing in); it stops for a cliff, a wheel drop or a wrong mode (the bumper is still pressed at
-   first, so bumps are ignored while backing). At the mission's 0.1 m/s² a back-off is accel-bound:
-   0.05 m takes about 1.4 s, 0.15 m about 2.5 s (tools/bench_replan.py's time breakdown);
+3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel (the ramp down is
+   rate-limited like the ramp up): at least ``back_off_m`` after a bump or ``sighting_back_off_m`` after
+   a stop for a sighting (0.05 m each), further (up to ``back_off_max_m``) while the new start would
+   lie within the localization margin m(s) (plus ``start_clearance_m``) of an obstacle on the map the
+   new leg is planned on (the shapes eroded as below), and only as far as the known map and the shapes
+   as seen leave the rear clear (the clearance never falls below ``rear_clearance_m`` while closing
+   in). After a bump it also goes on until a checksummed frame shows the bumper released, creeping
+   past the planned distance if need be but never past where the rear is clear (still pressed there,
+   the run ends: a leg started against the obstacle would stop for it at once). Neither OI spec gives
+   the bumper's travel; the simulator's switch opens within 1 mm, and 0.10 m after a bump (the old
+   figure) bought nothing the start clearance does not already ask for (issue 18's recov report). It
+   stops for a cliff, a wheel drop or a wrong mode (the bumper is still pressed at first, so bumps are
+   ignored while backing). At the mission's 0.1 m/s² a back-off is accel-bound: 0.06 m takes about
+   1.4 s, 0.25 m about 3.6 s (tools/bench_replan.py's time breakdown). Its length is mostly the start
+   clearance's: on the bench, start_clearance_m 0.02 instead of 0.05 backed off less but lost more on
+   the new legs (their routes and starts near the shape) than it saved;
 4. re-plans from the pose reached, at rest and with its heading, with the same planner and cost, on the
    known map plus every shape added so far, under the first plan's safety model with its margin m(s)
    carried on from the distance driven so far (``Replanner.safety``), which the monitor then enforces.
@@ -71,6 +78,8 @@ CORE_HALF_WIDTH_M = 0.02
 MERGE_RIM_DEPTH_M = 0.03
 #: A stop that is this long after the last light-bump sighting does not use it for the shape (s).
 SIGHTING_MAX_AGE_S = 1.0
+#: The back-off's search step along the line straight back (m).
+REAR_STEP_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -78,7 +87,7 @@ class ReplanConfig:
     """How re-planning backs off and how big the shape it adds is."""
 
     max_replans: int = 5
-    back_off_m: float = 0.10  # after a bump: the body touched it (and the bumper must release)
+    back_off_m: float = 0.05  # after a bump, and on until the bumper is seen released (see step 3)
     sighting_back_off_m: float = 0.05  # after a stop for a sighting: the robot stands short of it
     back_off_max_m: float = 0.4  # backing further, while the new leg's start would be within the margin
     start_clearance_m: float = 0.05  # clearance wanted at the new start beyond the monitor's margin
@@ -238,14 +247,17 @@ class Replanner:
             shape, absorbed, credit = self._merge(shape, stop_pose)  # type: ignore[arg-type]
             freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
         trial = self._with(freed, skip=absorbed)
+        room = self._rear_room(stop_pose, trial)  # type: ignore[arg-type]
         distance = self._clear_rear(
             stop_pose,  # type: ignore[arg-type]
             trial,
             margin,
             self._with(freed, planned=True, credit_m=min(margin, credit), skip=absorbed),
             cfg.back_off_m if reason.code == "bump" else cfg.sighting_back_off_m,
+            room,
         )
-        fault = self._back_off(create, stop_pose, distance, expected_mode)  # type: ignore[arg-type]
+        released_by = room if reason.code == "bump" else None  # after a bump: until the bumper releases
+        fault = self._back_off(create, stop_pose, distance, expected_mode, released_by)  # type: ignore[arg-type]
         if fault is not None:
             return fault
         why = interrupted() if interrupted is not None else None
@@ -388,6 +400,25 @@ class Replanner:
         """The safety model the first plan was certified under (the paper's for a plan without one)."""
         return self.plan.safety or SafetyModel.paper(self.mission.robot)
 
+    def _rear_room(self, pose: tuple[float, float, float], mission: Mission) -> float:
+        """How far (up to back_off_max_m, in 1 cm steps) the rear stays known clear on ``mission``'s map
+        when backing straight off from ``pose``: to the last step before the clearance, below
+        ``rear_clearance_m``, starts closing in on something."""
+        from create_vc.planner.workspace import Workspace
+
+        clearance_at = Workspace.from_mission(mission).clearance_at
+        x, y, heading = pose
+        cfg = self.config
+        ok = 0.0
+        previous = clearance_at(x, y)
+        for i in range(1, int(round(cfg.back_off_max_m / REAR_STEP_M)) + 1):
+            d = REAR_STEP_M * i
+            c = clearance_at(x - d * math.cos(heading), y - d * math.sin(heading))
+            if c < cfg.rear_clearance_m and c < previous:  # closing in on something known: not clear
+                break
+            ok, previous = d, c
+        return ok
+
     def _clear_rear(
         self,
         pose: tuple[float, float, float],
@@ -395,35 +426,41 @@ class Replanner:
         margin_m: float,
         planned: Mission,
         least_m: float,
+        room_m: float | None = None,
     ) -> float:
         """How far to back straight off: at least ``least_m``, further (up to back_off_max_m) until the
         clearance on the map the new leg is planned and monitored on (``planned``: the shapes eroded)
         exceeds the monitor's margin by ``start_clearance_m``, so the new leg can start; never beyond
-        where the rear stops being known clear on ``mission``'s map (the shapes as seen, not eroded)."""
+        where the rear stops being known clear on ``mission``'s map (the shapes as seen, not eroded):
+        ``room_m``, _rear_room's answer, computed here if not given."""
         from create_vc.planner.workspace import Workspace
 
-        clearance_at = Workspace.from_mission(mission).clearance_at
+        room = self._rear_room(pose, mission) if room_m is None else room_m
         start_clearance_at = Workspace.from_mission(planned).clearance_at
         x, y, heading = pose
         cfg = self.config
-        ok = 0.0
-        step = 0.01
-        previous = clearance_at(x, y)
-        for i in range(1, int(round(cfg.back_off_max_m / step)) + 1):
-            d = step * i
+        for i in range(1, int(round(room / REAR_STEP_M)) + 1):
+            d = REAR_STEP_M * i
             px, py = x - d * math.cos(heading), y - d * math.sin(heading)
-            c = clearance_at(px, py)
-            if c < cfg.rear_clearance_m and c < previous:  # closing in on something known: not clear
-                break
-            ok, previous = d, c
             if d >= least_m - 1e-9 and start_clearance_at(px, py) >= margin_m + cfg.start_clearance_m:
-                break
-        return ok
+                return d
+        return room
 
     def _back_off(
-        self, create: Any, pose: tuple[float, float, float], distance_m: float, expected_mode: Any
+        self,
+        create: Any,
+        pose: tuple[float, float, float],
+        distance_m: float,
+        expected_mode: Any,
+        release_within_m: float | None = None,
     ) -> StopReason | None:
-        """Drive straight back ``distance_m`` (a trapezoid within accel/decel), watching cliffs and drops."""
+        """Drive straight back ``distance_m`` (a trapezoid within accel/decel), watching cliffs and drops.
+
+        With ``release_within_m`` (after a bump), the back-off also needs a checksummed frame showing the
+        bumper released: until one does it creeps on past ``distance_m`` at ``min_back_speed_mps``, but
+        no further than ``release_within_m`` (where the rear stops being known clear); still pressed
+        there, it stops and the run ends (a leg started against the obstacle would stop for the bump
+        at once)."""
         cfg = self.config
         x0, y0, heading = pose
         robot = self.mission.robot
@@ -432,7 +469,9 @@ class Replanner:
         began = float(create.clock.now())
         last = began
         travelled = 0.0
-        while distance_m > 0.003:
+        planned_m = distance_m
+        released = release_within_m is None
+        while distance_m > 0.003 or not released:
             frame: SensorFrame = create.read_frame()
             why = self._interrupted() if self._interrupted is not None else None
             if why is not None:
@@ -440,6 +479,9 @@ class Replanner:
                 self._write("event", t=frame.time_s, event="stop", code="interrupted", detail=why)
                 return StopReason("interrupted", why)
             if not frame.queried:
+                # Safety decisions from checksummed frames only (DESIGN): a Query List reply never
+                # counts as the bumper's release.
+                released = released or (7 in frame.values and not frame.values[7] & 0x03)
                 values = dict(frame.values)
                 values[7] = values.get(7, 0) & ~0x03  # the bumper is still pressed at first: backing off
                 fault = frame_fault(replace(frame, values=values), expected_mode)
@@ -453,7 +495,20 @@ class Replanner:
             dt = max(frame.time_s - last, 1e-3)
             last = frame.time_s
             if remaining <= 0.003:
-                break
+                if released:
+                    break
+                assert release_within_m is not None
+                if travelled >= release_within_m - 0.003:
+                    create.stop()
+                    self.backed_m += max(travelled, 0.0)
+                    if confirm_stop(create) is None:
+                        return StopReason("unconfirmed", "the stop after backing off was not confirmed")
+                    return StopReason(
+                        "bump", f"the bumper was still pressed after backing off {travelled:.2f} m"
+                    )
+                # Creep on to the release (the floor speed: no decel is needed from it, cf. the floor).
+                distance_m = min(travelled + 0.005, release_within_m)
+                remaining = distance_m - travelled
             if frame.time_s - began > cfg.back_off_timeout_s:
                 create.stop()
                 return StopReason(
@@ -461,12 +516,14 @@ class Replanner:
                 )
             target = min(cfg.back_off_speed_mps, math.sqrt(2.0 * limits.decel_mps2 * remaining))
             target = max(target, cfg.min_back_speed_mps)
-            speed = rate_limited(speed, target, dt, limits) if speed < target else target
+            # Down as well as up within the limits: the target from the measured remaining distance can
+            # fall faster than decel (the pose lags the command), and taking it as is broke the rule.
+            speed = rate_limited(speed, target, dt, limits)
             create.drive(-speed, math.inf)
         create.stop()
         self.backed_m += max(travelled, 0.0)
         self._write(
-            "event", t=float(create.clock.now()), event="back_off", distance=travelled, planned=distance_m
+            "event", t=float(create.clock.now()), event="back_off", distance=travelled, planned=planned_m
         )
         if confirm_stop(create) is None:
             return StopReason("unconfirmed", "the stop after backing off was not confirmed")

@@ -331,7 +331,7 @@ def test_back_off_is_short_after_a_sighting_and_stops_short_of_what_is_behind(tm
     cfg = replanner.config
     pose = (1.0, 1.2, 0.0)  # 1.03 m of open floor behind the robot's rim (walls 1.03 m to each side)
     assert replanner._clear_rear(pose, mission, 0.05, mission, cfg.sighting_back_off_m) == pytest.approx(0.05)
-    assert replanner._clear_rear(pose, mission, 0.05, mission, cfg.back_off_m) == pytest.approx(0.10)
+    assert replanner._clear_rear(pose, mission, 0.05, mission, 0.10) == pytest.approx(0.10)  # least_m kept
     # A box 8 cm behind the rim: backing closes in on it; it stops while the rim keeps 2 cm (one 1 cm
     # step of the search) and before the wanted start clearance (margin + 5 cm) is reached.
     behind = ((0.60, 1.0), (0.75, 1.0), (0.75, 1.4), (0.60, 1.4))
