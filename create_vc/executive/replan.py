@@ -22,8 +22,9 @@ re-plans are left, ``Replanner.recover``:
    in). After a bump it also goes on until a checksummed frame shows the bumper released, creeping
    past the planned distance if need be but never past where the rear is clear (still pressed there,
    the run ends: a leg started against the obstacle would stop for it at once). Neither OI spec gives
-   the bumper's travel; the simulator's switch opens within 1 mm, and 0.10 m after a bump (the old
-   figure) bought nothing the start clearance does not already ask for (issue 18's recov report). It
+   the bumper's travel; the simulator's switch opens within 1 mm. The old 0.10 m after a bump was more
+   than the start clearance asks for in about one bump in three (tools/bench_replan.py, Create 1: the
+   bump back-offs fell from 0.112 to 0.090 m on average, the recovery from 2.5 to 2.2 s a bump). It
    stops for a cliff, a wheel drop or a wrong mode (the bumper is still pressed at first, so bumps are
    ignored while backing). At the mission's 0.1 m/s² a back-off is accel-bound: 0.06 m takes about
    1.4 s, 0.25 m about 3.6 s (tools/bench_replan.py's time breakdown). Its length is mostly the start
@@ -501,6 +502,14 @@ class Replanner:
                 if travelled >= release_within_m - 0.003:
                     create.stop()
                     self.backed_m += max(travelled, 0.0)
+                    self._write(
+                        "event",
+                        t=float(create.clock.now()),
+                        event="back_off",
+                        distance=travelled,
+                        planned=planned_m,
+                        released=False,
+                    )
                     if confirm_stop(create) is None:
                         return StopReason("unconfirmed", "the stop after backing off was not confirmed")
                     return StopReason(

@@ -132,5 +132,7 @@ def test_a_back_off_keeps_accel_and_decel_and_ends_where_planned(tmp_path, monke
     assert 0.095 <= POSE[0] - truth.x_m <= 0.105 and abs(truth.y_m - POSE[1]) < 0.002  # straight back
     assert sim.physics.target_left == sim.physics.target_right == 0.0
     _assert_within_accel(sent)
+    # Ramped down to about the creep floor before the stop (not a hard stop from speed).
+    assert abs(sent[-1][1]) <= replanner.config.min_back_speed_mps + 0.01
     # Accel-bound (0.10 m at 0.1 m/s² up and down peaks at 0.1 m/s): the back_off_speed cap is reached.
     assert min(v for _, v in sent) == pytest.approx(-replanner.config.back_off_speed_mps)
