@@ -13,23 +13,25 @@ re-plans are left, ``Replanner.recover``:
    so a detour does not meet the rest of a box seen at one corner a second and third time. The robot's
    own disc, where it stood and where it backs off to, is cut out (it was there, so it is free), and the
    shape is clipped to the room;
-3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel (the ramp down is
-   rate-limited like the ramp up): at least ``back_off_m`` after a bump or ``sighting_back_off_m`` after
-   a stop for a sighting (0.05 m each), further (up to ``back_off_max_m``) while the new start would
-   lie within the localization margin m(s) (plus ``start_clearance_m``) of an obstacle on the map the
-   new leg is planned on (the shapes eroded as below), and only as far as the known map and the shapes
-   as seen leave the rear clear (the clearance never falls below ``rear_clearance_m`` while closing
-   in). After a bump it also goes on until a checksummed frame shows the bumper released, creeping
-   past the planned distance if need be but never past where the rear is clear (still pressed there,
-   the run ends: a leg started against the obstacle would stop for it at once). Neither OI spec gives
-   the bumper's travel; the simulator's switch opens within 1 mm. The old 0.10 m after a bump was more
-   than the start clearance asks for in about one bump in three (tools/bench_replan.py, Create 1: the
-   bump back-offs fell from 0.112 to 0.090 m on average, the recovery from 2.5 to 2.2 s a bump). It
+3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel: at least
+   ``back_off_m`` after a bump or ``sighting_back_off_m`` after a stop for a sighting (0.05 m each; the
+   ramp down is rate-limited like the ramp up), further (up to ``back_off_max_m``) while the new start
+   would lie within the localization margin m(s) (plus ``start_clearance_m``) of an obstacle on the map
+   the new leg is planned on (the shapes eroded as below), and only as far as the known map and the
+   shapes as seen leave the rear clear (the clearance never falls below ``rear_clearance_m`` while
+   closing in). After a bump it also goes on until a checksummed frame shows the bumper released,
+   creeping past the planned distance if need be but never past where the rear is clear (still pressed
+   there, the run ends: a leg started against the obstacle would stop for it at once). Neither OI spec
+   gives the bumper's travel; the simulator's switch opens within 1 mm. The old 0.10 m after a bump was
+   more than the start clearance asks for in about one bump in three (tools/bench_replan.py, Create 1:
+   the bump back-offs fell from 0.112 to 0.090 m on average, the recovery from 2.5 to 2.2 s a bump). It
    stops for a cliff, a wheel drop or a wrong mode (the bumper is still pressed at first, so bumps are
    ignored while backing). At the mission's 0.1 m/s² a back-off is accel-bound: 0.06 m takes about
    1.4 s, 0.25 m about 3.6 s (tools/bench_replan.py's time breakdown). Its length is mostly the start
-   clearance's: on the bench, start_clearance_m 0.02 instead of 0.05 backed off less but lost more on
-   the new legs (their routes and starts near the shape) than it saved;
+   clearance's, which pays: on the bench, start_clearance_m 0.02 backed off less but lost more on the
+   new legs (their routes and starts near the shape) than it saved, and 0.08 reached the goal less
+   often (Create 1: 25 of 30 runs against 26; Create 2: 28 against 29) and took longer in sum over the
+   runs both reached (+4 % and +1.5 %);
 4. re-plans from the pose reached, at rest and with its heading, with the same planner and cost, on the
    known map plus every shape added so far, under the first plan's safety model with its margin m(s)
    carried on from the distance driven so far (``Replanner.safety``), which the monitor then enforces.
