@@ -93,6 +93,15 @@ class ReplanConfig:
     #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
     #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
     sighting_widen_m: float = 0.0
+    #: The size prior: the greatest extent (the largest distance between two of its points) assumed of
+    #: an unmapped obstacle, a convex thing left on the floor (see prior_bump_shape); 0 turns it off.
+    #: Half a metre: what issue 18 names (a bag, a box, a chair's base) is about that across or less,
+    #: about 1.5 robot diameters; larger things are furniture, which belongs on the map. It was not
+    #: fitted to tools/bench_replan.py, whose boxes (0.2-0.35 m squares, diagonals up to 0.49 m) lie
+    #: within it.
+    prior_size_m: float = 0.5
+    #: Whether a light-bump or wall-sensor sighting gets the prior too (prior_sighting_shape).
+    prior_sightings: bool = True
     back_off_timeout_s: float = 10.0
     both_span_deg: tuple[float, float] = (-30.0, 30.0)
     side_span_deg: tuple[float, float] = (10.0, 80.0)
@@ -122,13 +131,7 @@ def bump_shape(
 ) -> Polygon:
     """The ring sector of the bumper pressed (from the bump's detail text), rim to ``depth_m`` beyond."""
     x, y, heading = pose
-    if "left and right" in detail:
-        lo, hi = config.both_span_deg
-    elif "left" in detail:
-        lo, hi = config.side_span_deg
-    else:
-        lo, hi = -config.side_span_deg[1], -config.side_span_deg[0]
-    bearings = [math.radians(lo + (hi - lo) * i / 8) for i in range(9)]
+    bearings = _pressed_bearings(detail, config)
     outer = [
         (
             x + (radius_m + config.depth_m) * math.cos(heading + b),
@@ -141,6 +144,103 @@ def bump_shape(
         for b in reversed(bearings)
     ]
     return Polygon(outer + inner).buffer(0)
+
+
+def _pressed_bearings(detail: str, config: ReplanConfig) -> list[float]:
+    """Nine bearings (rad, from the heading) across the part of the bumper the bump's detail names."""
+    if "left and right" in detail:
+        lo, hi = config.both_span_deg
+    elif "left" in detail:
+        lo, hi = config.side_span_deg
+    else:
+        lo, hi = -config.side_span_deg[1], -config.side_span_deg[0]
+    return [math.radians(lo + (hi - lo) * i / 8) for i in range(9)]
+
+
+#: The segments of a half-disc's arc in _half_disc (its polygon reaches 1/cos(90°/16) = 1.005 × out).
+HALF_DISC_SEGMENTS = 16
+
+
+def _half_disc(centre: XY, normal_rad: float, radius_m: float) -> Polygon:
+    """The points within ``radius_m`` of ``centre`` on the side its normal points to, as a polygon
+    that covers it (its edges are tangent to the arc, so its corners reach a little beyond)."""
+    step = math.pi / HALF_DISC_SEGMENTS
+    reach = radius_m / math.cos(step / 2.0)
+    cx, cy = centre
+    arc = [
+        (
+            cx + reach * math.cos(normal_rad - math.pi / 2 + i * step),
+            cy + reach * math.sin(normal_rad - math.pi / 2 + i * step),
+        )
+        for i in range(HALF_DISC_SEGMENTS + 1)
+    ]
+    return Polygon([*arc, centre])
+
+
+def _ahead_of(pose: Sequence[float], rear_m: float, reach_m: float) -> Polygon:
+    """The floor ahead of the line across the heading ``rear_m`` in front of the pose, to ``reach_m``."""
+    x, y, heading = pose[0], pose[1], pose[2]
+    ux, uy = math.cos(heading), math.sin(heading)
+    side = (-uy * reach_m, ux * reach_m)
+    near = (x + rear_m * ux, y + rear_m * uy)
+    far = (x + (rear_m + reach_m) * ux, y + (rear_m + reach_m) * uy)
+    return Polygon(
+        [
+            (near[0] - side[0], near[1] - side[1]),
+            (far[0] - side[0], far[1] - side[1]),
+            (far[0] + side[0], far[1] + side[1]),
+            (near[0] + side[0], near[1] + side[1]),
+        ]
+    )
+
+
+def prior_bump_shape(
+    pose: tuple[float, float, float], detail: str, radius_m: float, config: ReplanConfig
+) -> Polygon:
+    """Where a convex obstacle of extent up to ``prior_size_m`` pressing the bumper there may lie.
+
+    A convex thing touching the robot's disc at a rim point c lies beyond the disc's tangent at c
+    (it does not overlap the disc) and within ``prior_size_m`` of c (its extent): in the half-disc of
+    that radius on c's tangent. c is somewhere on the part of the bumper pressed (bump_shape's
+    bearings), so the shape is the union of those half-discs over it, kept ahead of the rearmost
+    pressed point (the far side of the bumper: a thing that also reaches back beside the robot is
+    left to the detour to find, as before, since a straight back-off leaves no start clear of it),
+    and with bump_shape (the sector as felt) in it. Not convex: it wraps round the bumper."""
+    x, y, heading = pose
+    prior = config.prior_size_m
+    bearings = _pressed_bearings(detail, config)
+    halves = [
+        _half_disc(
+            (x + radius_m * math.cos(heading + b), y + radius_m * math.sin(heading + b)), heading + b, prior
+        )
+        for b in bearings
+    ]
+    rear = radius_m * min(math.cos(b) for b in bearings)
+    region = unary_union(halves).intersection(_ahead_of(pose, rear, radius_m + 2.0 * prior))
+    return unary_union([region, bump_shape(pose, detail, radius_m, config)])
+
+
+def prior_sighting_shape(warning: EarlyWarning, config: ReplanConfig) -> Polygon | None:
+    """Where a convex obstacle of extent up to ``prior_size_m`` seen in the last sightings' cones may
+    lie: each cone widened by the half-disc of that radius facing along the sensor's axis (the far side,
+    as the sensor looks: a cone only says a part of it is there), as one convex hull, kept ahead of the
+    rearmost cone point, and with sighting_shape (the cones as seen) in it."""
+    detection = warning.last
+    seen = sighting_shape(warning, config.depth_m, config.sighting_widen_m)
+    if detection is None or seen is None:
+        return None
+    halves = []
+    heading = detection.pose[2]
+    rear = math.inf
+    for s in detection.sightings:
+        axis = math.atan2(s.far[1] - s.near[1], s.far[0] - s.near[0])
+        for px, py in s.cone:
+            halves.append(_half_disc((px, py), axis, config.prior_size_m))
+            dx, dy = px - detection.pose[0], py - detection.pose[1]
+            rear = min(rear, dx * math.cos(heading) + dy * math.sin(heading))
+    hull = unary_union(halves).convex_hull
+    region = hull.intersection(_ahead_of(detection.pose, rear, 4.0 * config.prior_size_m + 1.0))
+    return unary_union([region, seen])  # type: ignore[no-any-return]
 
 
 def sighting_shape(warning: EarlyWarning, depth_m: float, widen_m: float = 0.0) -> Polygon | None:
@@ -232,6 +332,8 @@ class Replanner:
         radius = self.mission.robot.radius_m
         freed = None
         margin = self._margin_now()
+        seen = shape
+        shape, kind = self._prior_or_seen(reason, stop_pose, now, seen, margin)  # type: ignore[arg-type]
         absorbed: list[int] = []
         credit = math.inf  # the least margin the shapes merged into the new one were seen with
         if shape is not None:
@@ -256,19 +358,28 @@ class Replanner:
             freed = freed.difference(
                 Point(start_pose[0], start_pose[1]).buffer(radius + cfg.free_margin_m, 64)
             )
+        before = (list(self.added), list(self.credits_m), list(self.planned_shapes))
         added = self._add(freed, min(self._margin_now(), credit), absorbed)  # the margin now, unmerged
         self.count += 1
         t0 = time.perf_counter()
         start = Pose(start_pose[0], start_pose[1], start_heading_rad(start_pose[2]))
-        mission = self.known_mission(start)
         leg: Leg | None = None
         failure: str | None = None
-        try:
-            leg = self._plan(mission)
-        except CreateVcError as error:
-            failure = " ".join(str(error).split())
+        for attempt in ("prior", "seen") if kind == "prior" else ("seen",):
+            if attempt == "seen" and kind == "prior":  # the prior closed every way: the shape as seen
+                self.added, self.credits_m, self.planned_shapes = before
+                added, absorbed = self._add_seen(seen, stop_pose, start_pose)  # type: ignore[arg-type]
+                kind = "seen"
+            mission = self.known_mission(start)
+            try:
+                leg = self._plan(mission)
+                break
+            except CreateVcError as error:
+                failure = " ".join(str(error).split())
         cpu_s = time.perf_counter() - t0
-        self._event(now, reason, stop_pose, start_pose, distance, added, leg, cpu_s, failure, len(absorbed))
+        self._event(
+            now, reason, stop_pose, start_pose, distance, added, leg, cpu_s, failure, len(absorbed), kind
+        )
         if leg is None:
             return StopReason(
                 "no_way", f"{reason.detail}; no way to the goal left after re-plan {self.count}: {failure}"
@@ -292,6 +403,56 @@ class Replanner:
         if not parts:
             return None
         return unary_union(parts).convex_hull
+
+    def _prior_shape(
+        self, reason: StopReason, pose: tuple[float, float, float], now: float, seen: Any
+    ) -> Any:
+        """The size prior's shape for this stop (prior_bump_shape, prior_sighting_shape), with the shape
+        as seen (``seen``, from _shape) in it; None when the prior is off or has nothing to add. The
+        goal's disc is cut out of the prior's part (the mission puts the robot there: a guess of how
+        far a thing reaches gives way to it; the shape as seen never does)."""
+        cfg = self.config
+        if cfg.prior_size_m <= 0.0 or seen is None:
+            return None
+        radius = self.mission.robot.radius_m
+        parts = []
+        if reason.code == "bump":
+            parts.append(prior_bump_shape(pose, reason.detail, radius, cfg))
+        w = self.warning
+        recent = w is not None and w.last is not None and now - w.last.time_s <= SIGHTING_MAX_AGE_S
+        if cfg.prior_sightings and recent and w is not None:
+            sighted = prior_sighting_shape(w, cfg)
+            if sighted is not None:
+                parts.append(sighted)
+        if not parts:
+            return None
+        goal = self.mission.goal
+        goal_disc = Point(goal.x_m, goal.y_m).buffer(radius + cfg.free_margin_m, 64)
+        region = unary_union(parts).difference(goal_disc)
+        return unary_union([region, seen])
+
+    def _prior_or_seen(
+        self, reason: StopReason, pose: tuple[float, float, float], now: float, seen: Any, margin_m: float
+    ) -> tuple[Any, str]:
+        """The shape to back off and plan with, and which it is: the size prior's, when a straight
+        back-off from ``pose`` on the map with it (merged as recover merges it) reaches a start with the
+        room the new leg needs (the monitor's margin plus start_clearance_m on the planned map, as
+        _clear_rear asks), else the shape as seen."""
+        prior = self._prior_shape(reason, pose, now, seen)
+        if prior is None:
+            return seen, "seen"
+        from create_vc.planner.workspace import Workspace
+
+        cfg = self.config
+        shape, absorbed, credit = self._merge(prior, pose)
+        disc = Point(pose[0], pose[1]).buffer(self.mission.robot.radius_m + cfg.stop_free_m, 64)
+        freed = shape.difference(disc)
+        planned = self._with(freed, planned=True, credit_m=min(margin_m, credit), skip=absorbed)
+        least = cfg.back_off_m if reason.code == "bump" else cfg.sighting_back_off_m
+        distance = self._clear_rear(pose, self._with(freed, skip=absorbed), margin_m, planned, least)
+        x, y = pose[0] - distance * math.cos(pose[2]), pose[1] - distance * math.sin(pose[2])
+        room = Workspace.from_mission(planned).clearance_at(x, y) >= margin_m + cfg.start_clearance_m
+        return (prior, "prior") if room else (seen, "seen")
 
     def _merge(self, shape: Any, pose: tuple[float, float, float]) -> tuple[Any, list[int], float]:
         """``shape`` merged with the shapes added before that it touches or comes within merge_gap_m
@@ -338,6 +499,20 @@ class Replanner:
         if any(extra.intersects(disc) for disc in keep_clear):
             return shape, [], math.inf
         return hull, absorbed, min(self.credits_m[i] for i in absorbed)
+
+    def _add_seen(
+        self, seen: Any, stop_pose: tuple[float, float, float], start_pose: tuple[float, float, float]
+    ) -> tuple[list[list[XY]], list[int]]:
+        """Add the shape as seen (the fallback from the prior's), merged and with the robot's discs at
+        the stop and at the new start cut out as recover does: (the pieces added, the indices merged)."""
+        if seen is None:
+            return [], []
+        cfg = self.config
+        radius = self.mission.robot.radius_m
+        shape, absorbed, credit = self._merge(seen, stop_pose)
+        freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
+        freed = freed.difference(Point(start_pose[0], start_pose[1]).buffer(radius + cfg.free_margin_m, 64))
+        return self._add(freed, min(self._margin_now(), credit), absorbed), absorbed
 
     def _with(
         self, shape: Any, planned: bool = False, credit_m: float = 0.0, skip: Sequence[int] = ()
@@ -517,6 +692,7 @@ class Replanner:
         plan_cpu_s: float,
         failure: str | None,
         merged: int = 0,
+        kind: str = "seen",
     ) -> None:
         seen: dict[str, Any] = {"stop": reason.code, "detail": reason.detail}
         w = self.warning
@@ -530,6 +706,7 @@ class Replanner:
             "seen": seen,
             "obstacles": [[list(p) for p in poly] for poly in added],
             "merged": merged,  # shapes added before that the new one replaced (merged into its hull)
+            "shape": kind,  # "prior": the size prior's shape; "seen": the shape as seen (see _prior_or_seen)
             "planned_obstacles": [[list(p) for p in poly] for poly in self.planned_shapes],
             "back_off": back_off_m,
             "start": list(start_pose),
