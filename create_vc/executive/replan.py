@@ -44,7 +44,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from shapely.geometry import MultiPolygon, Point, Polygon
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import polylabel, unary_union
 
@@ -102,6 +102,12 @@ class ReplanConfig:
     prior_size_m: float = 0.5
     #: Whether a light-bump or wall-sensor sighting gets the prior too (prior_sighting_shape).
     prior_sightings: bool = True
+    #: The thing assumed centred on the contact's normal (a disc of diameter prior_size_m tangent to the
+    #: bumper) rather than anywhere within prior_size_m of the contact (see prior_bump_shape).
+    prior_centred: bool = False
+    #: The prior's shape is kept only if the plan on it takes at most this much longer than the plan on
+    #: the shape as seen (inf: always kept when a way is found).
+    prior_allowance_s: float = 10.0
     back_off_timeout_s: float = 10.0
     both_span_deg: tuple[float, float] = (-30.0, 30.0)
     side_span_deg: tuple[float, float] = (10.0, 80.0)
@@ -146,19 +152,21 @@ def bump_shape(
     return Polygon(outer + inner).buffer(0)
 
 
-def _pressed_bearings(detail: str, config: ReplanConfig) -> list[float]:
-    """Nine bearings (rad, from the heading) across the part of the bumper the bump's detail names."""
+def _pressed_bearings(detail: str, config: ReplanConfig, count: int = 9) -> list[float]:
+    """``count`` bearings (rad, from the heading) across the part of the bumper the bump's detail names."""
     if "left and right" in detail:
         lo, hi = config.both_span_deg
     elif "left" in detail:
         lo, hi = config.side_span_deg
     else:
         lo, hi = -config.side_span_deg[1], -config.side_span_deg[0]
-    return [math.radians(lo + (hi - lo) * i / 8) for i in range(9)]
+    return [math.radians(lo + (hi - lo) * i / (count - 1)) for i in range(count)]
 
 
 #: The segments of a half-disc's arc in _half_disc (its polygon reaches 1/cos(90°/16) = 1.005 × out).
 HALF_DISC_SEGMENTS = 16
+#: The contact points prior_bump_shape takes across the pressed part of the bumper.
+PRIOR_BEARINGS = 17
 
 
 def _half_disc(centre: XY, normal_rad: float, radius_m: float) -> Polygon:
@@ -205,18 +213,35 @@ def prior_bump_shape(
     bearings), so the shape is the union of those half-discs over it, kept ahead of the rearmost
     pressed point (the far side of the bumper: a thing that also reaches back beside the robot is
     left to the detour to find, as before, since a straight back-off leaves no start clear of it),
-    and with bump_shape (the sector as felt) in it. Not convex: it wraps round the bumper."""
+    and with bump_shape (the sector as felt) in it. Not convex: it wraps round the bumper.
+
+    The union is taken over PRIOR_BEARINGS contact points, each half-disc's radius grown by the arc
+    between two of them: a point of the half-disc of a contact between two samples is beyond the
+    tangent of one of them (all but a sliver at the rim, which bump_shape covers) and within the prior
+    plus that arc of it."""
     x, y, heading = pose
-    prior = config.prior_size_m
-    bearings = _pressed_bearings(detail, config)
+    bearings = _pressed_bearings(detail, config, PRIOR_BEARINGS)
+    reach = config.prior_size_m + radius_m * abs(bearings[1] - bearings[0])
+    if config.prior_centred:
+        rho = radius_m + config.prior_size_m / 2.0
+        dense = _pressed_bearings(detail, config, 4 * PRIOR_BEARINGS)
+        centres = LineString(
+            [(x + rho * math.cos(heading + b), y + rho * math.sin(heading + b)) for b in dense]
+        )
+        rear = radius_m * min(math.cos(b) for b in bearings)
+        region = centres.buffer(config.prior_size_m / 2.0, 32).intersection(
+            _ahead_of(pose, rear, radius_m + 2.0 * reach)
+        )
+        disc = Point(x, y).buffer(radius_m, 64)
+        return unary_union([region.difference(disc), bump_shape(pose, detail, radius_m, config)])
     halves = [
         _half_disc(
-            (x + radius_m * math.cos(heading + b), y + radius_m * math.sin(heading + b)), heading + b, prior
+            (x + radius_m * math.cos(heading + b), y + radius_m * math.sin(heading + b)), heading + b, reach
         )
         for b in bearings
     ]
     rear = radius_m * min(math.cos(b) for b in bearings)
-    region = unary_union(halves).intersection(_ahead_of(pose, rear, radius_m + 2.0 * prior))
+    region = unary_union(halves).intersection(_ahead_of(pose, rear, radius_m + 2.0 * reach))
     return unary_union([region, bump_shape(pose, detail, radius_m, config)])
 
 
@@ -224,7 +249,9 @@ def prior_sighting_shape(warning: EarlyWarning, config: ReplanConfig) -> Polygon
     """Where a convex obstacle of extent up to ``prior_size_m`` seen in the last sightings' cones may
     lie: each cone widened by the half-disc of that radius facing along the sensor's axis (the far side,
     as the sensor looks: a cone only says a part of it is there), as one convex hull, kept ahead of the
-    rearmost cone point, and with sighting_shape (the cones as seen) in it."""
+    rearmost cone point, with the robot's disc where it saw them cut out of the widened part, and with
+    sighting_shape (the cones as seen) in it. A cone is convex, so the union of the half-discs over its
+    points is the hull of those at its corners (a Minkowski sum)."""
     detection = warning.last
     seen = sighting_shape(warning, config.depth_m, config.sighting_widen_m)
     if detection is None or seen is None:
@@ -234,13 +261,19 @@ def prior_sighting_shape(warning: EarlyWarning, config: ReplanConfig) -> Polygon
     rear = math.inf
     for s in detection.sightings:
         axis = math.atan2(s.far[1] - s.near[1], s.far[0] - s.near[0])
+        if config.prior_centred:
+            half = config.prior_size_m / 2.0
+            moved = [(px + half * math.cos(axis), py + half * math.sin(axis)) for px, py in s.cone]
+            halves.append(Polygon(moved).buffer(half, 32))
         for px, py in s.cone:
-            halves.append(_half_disc((px, py), axis, config.prior_size_m))
+            if not config.prior_centred:
+                halves.append(_half_disc((px, py), axis, config.prior_size_m))
             dx, dy = px - detection.pose[0], py - detection.pose[1]
             rear = min(rear, dx * math.cos(heading) + dy * math.sin(heading))
     hull = unary_union(halves).convex_hull
     region = hull.intersection(_ahead_of(detection.pose, rear, 4.0 * config.prior_size_m + 1.0))
-    return unary_union([region, seen])  # type: ignore[no-any-return]
+    disc = Point(detection.pose[0], detection.pose[1]).buffer(warning.radius_m, 64)
+    return unary_union([region.difference(disc), seen])  # type: ignore[no-any-return]
 
 
 def sighting_shape(warning: EarlyWarning, depth_m: float, widen_m: float = 0.0) -> Polygon | None:
@@ -333,7 +366,7 @@ class Replanner:
         freed = None
         margin = self._margin_now()
         seen = shape
-        shape, kind = self._prior_or_seen(reason, stop_pose, now, seen, margin)  # type: ignore[arg-type]
+        shape, kind, refused = self._prior_or_seen(reason, stop_pose, now, seen, margin)  # type: ignore[arg-type]
         absorbed: list[int] = []
         credit = math.inf  # the least margin the shapes merged into the new one were seen with
         if shape is not None:
@@ -368,17 +401,34 @@ class Replanner:
         for attempt in ("prior", "seen") if kind == "prior" else ("seen",):
             if attempt == "seen" and kind == "prior":  # the prior closed every way: the shape as seen
                 self.added, self.credits_m, self.planned_shapes = before
-                added, absorbed = self._add_seen(seen, stop_pose, start_pose)  # type: ignore[arg-type]
+                added, absorbed = self._add_seen(seen, stop_pose, start_pose)
                 kind = "seen"
             mission = self.known_mission(start)
+            if attempt == "prior":
+                longer = self._prior_costs_more(mission, before, seen, stop_pose, start_pose, start)
+                if longer is not None:
+                    refused = longer
+                    continue
             try:
                 leg = self._plan(mission)
                 break
             except CreateVcError as error:
                 failure = " ".join(str(error).split())
+                refused = failure if kind == "prior" else refused
         cpu_s = time.perf_counter() - t0
         self._event(
-            now, reason, stop_pose, start_pose, distance, added, leg, cpu_s, failure, len(absorbed), kind
+            now,
+            reason,
+            stop_pose,
+            start_pose,
+            distance,
+            added,
+            leg,
+            cpu_s,
+            failure,
+            len(absorbed),
+            kind,
+            refused,
         )
         if leg is None:
             return StopReason(
@@ -433,14 +483,15 @@ class Replanner:
 
     def _prior_or_seen(
         self, reason: StopReason, pose: tuple[float, float, float], now: float, seen: Any, margin_m: float
-    ) -> tuple[Any, str]:
-        """The shape to back off and plan with, and which it is: the size prior's, when a straight
+    ) -> tuple[Any, str, str | None]:
+        """The shape to back off and plan with, which it is, and why the prior's was not taken (None if
+        it was, or there is none): the size prior's, when a straight
         back-off from ``pose`` on the map with it (merged as recover merges it) reaches a start with the
         room the new leg needs (the monitor's margin plus start_clearance_m on the planned map, as
         _clear_rear asks), else the shape as seen."""
         prior = self._prior_shape(reason, pose, now, seen)
         if prior is None:
-            return seen, "seen"
+            return seen, "seen", None
         from create_vc.planner.workspace import Workspace
 
         cfg = self.config
@@ -452,7 +503,9 @@ class Replanner:
         distance = self._clear_rear(pose, self._with(freed, skip=absorbed), margin_m, planned, least)
         x, y = pose[0] - distance * math.cos(pose[2]), pose[1] - distance * math.sin(pose[2])
         room = Workspace.from_mission(planned).clearance_at(x, y) >= margin_m + cfg.start_clearance_m
-        return (prior, "prior") if room else (seen, "seen")
+        if not room:
+            return seen, "seen", f"a straight back-off ({distance:.2f} m) leaves no start room beside it"
+        return prior, "prior", None
 
     def _merge(self, shape: Any, pose: tuple[float, float, float]) -> tuple[Any, list[int], float]:
         """``shape`` merged with the shapes added before that it touches or comes within merge_gap_m
@@ -500,8 +553,51 @@ class Replanner:
             return shape, [], math.inf
         return hull, absorbed, min(self.credits_m[i] for i in absorbed)
 
+    def _prior_costs_more(
+        self,
+        mission: Mission,
+        before: tuple[list[list[XY]], list[float], list[list[XY]]],
+        seen: Any,
+        stop_pose: Sequence[float],
+        start_pose: Sequence[float],
+        start: Pose,
+    ) -> str | None:
+        """Why not to plan on the prior's shape (``mission``): its plan is over ``prior_allowance_s``
+        longer than the plan on the shape as seen (which the state added before, ``before``, plus
+        ``seen`` gives), or None. The shapes added are left as they were (the prior's)."""
+        allowance = self.config.prior_allowance_s
+        if not math.isfinite(allowance) or seen is None:
+            return None
+        prior_s = self._plan_time_s(mission)
+        if prior_s is None:
+            return None  # planning on it fails: recover then plans on the shape as seen
+        state = (self.added, self.credits_m, self.planned_shapes)
+        self.added, self.credits_m, self.planned_shapes = (list(v) for v in before)  # type: ignore[assignment]
+        self._add_seen(seen, stop_pose, start_pose)
+        seen_s = self._plan_time_s(self.known_mission(start))
+        self.added, self.credits_m, self.planned_shapes = state
+        if seen_s is None or prior_s <= seen_s + allowance:
+            return None
+        return (
+            f"its plan ({prior_s:.1f} s) takes over {allowance:.0f} s longer than on the shape as seen"
+            f" ({seen_s:.1f} s)"
+        )
+
+    def _plan_time_s(self, mission: Mission) -> float | None:
+        """The travel time of the plan _plan would make on ``mission`` (None: it makes none)."""
+        from create_vc.planner import plan_mission
+
+        cost = str(self.plan.raw.get("cost", "exact"))
+        try:
+            plan = plan_mission(
+                mission, cost=cost if cost in ("exact", "paper") else "exact", safety=self.safety()
+            )
+        except CreateVcError:
+            return None
+        return float(plan.trajectory.travel_time_s)
+
     def _add_seen(
-        self, seen: Any, stop_pose: tuple[float, float, float], start_pose: tuple[float, float, float]
+        self, seen: Any, stop_pose: Sequence[float], start_pose: Sequence[float]
     ) -> tuple[list[list[XY]], list[int]]:
         """Add the shape as seen (the fallback from the prior's), merged and with the robot's discs at
         the stop and at the new start cut out as recover does: (the pieces added, the indices merged)."""
@@ -509,7 +605,7 @@ class Replanner:
             return [], []
         cfg = self.config
         radius = self.mission.robot.radius_m
-        shape, absorbed, credit = self._merge(seen, stop_pose)
+        shape, absorbed, credit = self._merge(seen, stop_pose)  # type: ignore[arg-type]
         freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
         freed = freed.difference(Point(start_pose[0], start_pose[1]).buffer(radius + cfg.free_margin_m, 64))
         return self._add(freed, min(self._margin_now(), credit), absorbed), absorbed
@@ -693,6 +789,7 @@ class Replanner:
         failure: str | None,
         merged: int = 0,
         kind: str = "seen",
+        refused: str | None = None,
     ) -> None:
         seen: dict[str, Any] = {"stop": reason.code, "detail": reason.detail}
         w = self.warning
@@ -712,6 +809,8 @@ class Replanner:
             "start": list(start_pose),
             "plan_cpu": plan_cpu_s,
         }
+        if refused is not None:
+            fields["prior_refused"] = refused  # why the size prior's shape was not kept
         if leg is not None:
             fields["plan_time"] = leg.ref.travel_time_s
             fields["length"] = leg.ref.length_m

@@ -453,8 +453,16 @@ def test_a_box_seen_again_is_merged_into_one_shape_and_not_met_a_third_time(tmp_
     from shapely.geometry import Polygon, box
 
     path = room1_cut(tmp_path)
+    # Merging the shapes as seen: the size prior is off (with it the box is met once:
+    # test_replan_prior.py).
     runs = {
-        gap: drive(path, "create2", replan=True, boxes=(ROOM1_BOX,), config=ReplanConfig(merge_gap_m=gap))
+        gap: drive(
+            path,
+            "create2",
+            replan=True,
+            boxes=(ROOM1_BOX,),
+            config=ReplanConfig(merge_gap_m=gap, prior_size_m=0.0),
+        )
         for gap in (0.0, ReplanConfig().merge_gap_m)
     }
     counts = {}
