@@ -12,7 +12,23 @@ re-plans are left, ``Replanner.recover``:
    one added before replaces it by the convex hull of both (the boxes are convex: ``Replanner._merge``),
    so a detour does not meet the rest of a box seen at one corner a second and third time. The robot's
    own disc, where it stood and where it backs off to, is cut out (it was there, so it is free), and the
-   shape is clipped to the room;
+   shape is clipped to the room. With the size prior (``prior_size_m``, on by default for bumps) the
+   shape is first where a convex thing of up to that extent (a bag, a box, a chair's base left on the
+   floor) touching the bumper there may lie on the far side (prior_bump_shape; ``prior_sightings``
+   does the same for cones, prior_sighting_shape, off by default): a Create 1 has only its bumper
+   ahead, and the sector as felt covers a corner of a box, so the detour met the rest of it again.
+   It is used only if the straight back-off leaves the new start room beside it and the planner finds
+   a way on it; otherwise the shape as felt is backed off from and planned on, as without the prior
+   (``Replanner._prior_or_seen``, the planning loop in ``recover``). Safety is the same either way:
+   each leg is certified on the map it is planned on, and the back-off only goes where the rear is
+   known clear. Measured (tools/bench_replan.py --rooms 6 --breakdown, Create 1, 30 runs; the prior
+   off → on): goal 86.7 % → 93.3 %, re-plans per run 2.03 → 1.27 (max 5 → 3), contacts 53 → 37,
+   time over the informed plan max 3.13 → 2.51 but median 1.54 → 1.63: a thing of 0.5 m could lie
+   along the bumper, so after a head-on bump the shape is about 1.2 m wide and closes passages the
+   box leaves open (paper_experiment, 1 box: 1.26 → 2.04). Tried and worse: keeping the prior only
+   while its plan is at most 10 s longer than the plan on the shape as felt (goal 90.0 %, median
+   1.68, re-plans 1.57); the prior only from a second stop near a shape (90.0 %, 1.59, 1.90); the
+   thing centred on the contact's normal (fewer re-plans saved, 24 runs);
 3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel: at least
    ``back_off_m`` after a bump (the body touched the obstacle) or ``sighting_back_off_m`` after a stop
    for a sighting (the robot stands short of it), further (up to ``back_off_max_m``) while the new start
@@ -32,8 +48,9 @@ re-plans are left, ``Replanner.recover``:
 The new leg is certified like any plan (plan_mission certifies or raises): the braking rule holds
 against the known obstacles and the added shapes. No way to the goal left (the planner finds none)
 or ``max_replans`` used: the run stops with exit 1 and one line saying so. A cliff or a wheel drop is
-never re-planned. Every re-plan is a ``replan`` event in the log: where, what was seen, the shape added,
-the back-off, the new plan's time and its path.
+never re-planned. Every re-plan is a ``replan`` event in the log: where, what was seen, the shape added
+and which (``shape``: "prior" or "seen", and ``prior_refused``: why the prior's was not kept), the
+back-off, the new plan's time and its path.
 """
 
 from __future__ import annotations
@@ -44,7 +61,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from shapely.geometry import LineString, MultiPolygon, Point, Polygon
+from shapely.geometry import MultiPolygon, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import polylabel, unary_union
 
@@ -100,14 +117,11 @@ class ReplanConfig:
     #: fitted to tools/bench_replan.py, whose boxes (0.2-0.35 m squares, diagonals up to 0.49 m) lie
     #: within it.
     prior_size_m: float = 0.5
-    #: Whether a light-bump or wall-sensor sighting gets the prior too (prior_sighting_shape).
-    prior_sightings: bool = True
-    #: The thing assumed centred on the contact's normal (a disc of diameter prior_size_m tangent to the
-    #: bumper) rather than anywhere within prior_size_m of the contact (see prior_bump_shape).
-    prior_centred: bool = False
-    #: The prior's shape is kept only if the plan on it takes at most this much longer than the plan on
-    #: the shape as seen (inf: always kept when a way is found).
-    prior_allowance_s: float = 10.0
+    #: Whether a light-bump or wall-sensor sighting gets the prior too (prior_sighting_shape). Off: on
+    #: tools/bench_replan.py it made the first Create 2 runs much slower (city_blocks, 1 box: 1.21 → 3.39 ×
+    #: the informed plan; cluster_i, 1 box: 1.40 → 2.21): a cone 0.3 m ahead, widened by the prior to
+    #: every side, closes passages a box of that extent seldom does.
+    prior_sightings: bool = False
     back_off_timeout_s: float = 10.0
     both_span_deg: tuple[float, float] = (-30.0, 30.0)
     side_span_deg: tuple[float, float] = (10.0, 80.0)
@@ -222,18 +236,6 @@ def prior_bump_shape(
     x, y, heading = pose
     bearings = _pressed_bearings(detail, config, PRIOR_BEARINGS)
     reach = config.prior_size_m + radius_m * abs(bearings[1] - bearings[0])
-    if config.prior_centred:
-        rho = radius_m + config.prior_size_m / 2.0
-        dense = _pressed_bearings(detail, config, 4 * PRIOR_BEARINGS)
-        centres = LineString(
-            [(x + rho * math.cos(heading + b), y + rho * math.sin(heading + b)) for b in dense]
-        )
-        rear = radius_m * min(math.cos(b) for b in bearings)
-        region = centres.buffer(config.prior_size_m / 2.0, 32).intersection(
-            _ahead_of(pose, rear, radius_m + 2.0 * reach)
-        )
-        disc = Point(x, y).buffer(radius_m, 64)
-        return unary_union([region.difference(disc), bump_shape(pose, detail, radius_m, config)])
     halves = [
         _half_disc(
             (x + radius_m * math.cos(heading + b), y + radius_m * math.sin(heading + b)), heading + b, reach
@@ -261,13 +263,8 @@ def prior_sighting_shape(warning: EarlyWarning, config: ReplanConfig) -> Polygon
     rear = math.inf
     for s in detection.sightings:
         axis = math.atan2(s.far[1] - s.near[1], s.far[0] - s.near[0])
-        if config.prior_centred:
-            half = config.prior_size_m / 2.0
-            moved = [(px + half * math.cos(axis), py + half * math.sin(axis)) for px, py in s.cone]
-            halves.append(Polygon(moved).buffer(half, 32))
         for px, py in s.cone:
-            if not config.prior_centred:
-                halves.append(_half_disc((px, py), axis, config.prior_size_m))
+            halves.append(_half_disc((px, py), axis, config.prior_size_m))
             dx, dy = px - detection.pose[0], py - detection.pose[1]
             rear = min(rear, dx * math.cos(heading) + dy * math.sin(heading))
     hull = unary_union(halves).convex_hull
@@ -404,11 +401,6 @@ class Replanner:
                 added, absorbed = self._add_seen(seen, stop_pose, start_pose)
                 kind = "seen"
             mission = self.known_mission(start)
-            if attempt == "prior":
-                longer = self._prior_costs_more(mission, before, seen, stop_pose, start_pose, start)
-                if longer is not None:
-                    refused = longer
-                    continue
             try:
                 leg = self._plan(mission)
                 break
@@ -552,49 +544,6 @@ class Replanner:
         if any(extra.intersects(disc) for disc in keep_clear):
             return shape, [], math.inf
         return hull, absorbed, min(self.credits_m[i] for i in absorbed)
-
-    def _prior_costs_more(
-        self,
-        mission: Mission,
-        before: tuple[list[list[XY]], list[float], list[list[XY]]],
-        seen: Any,
-        stop_pose: Sequence[float],
-        start_pose: Sequence[float],
-        start: Pose,
-    ) -> str | None:
-        """Why not to plan on the prior's shape (``mission``): its plan is over ``prior_allowance_s``
-        longer than the plan on the shape as seen (which the state added before, ``before``, plus
-        ``seen`` gives), or None. The shapes added are left as they were (the prior's)."""
-        allowance = self.config.prior_allowance_s
-        if not math.isfinite(allowance) or seen is None:
-            return None
-        prior_s = self._plan_time_s(mission)
-        if prior_s is None:
-            return None  # planning on it fails: recover then plans on the shape as seen
-        state = (self.added, self.credits_m, self.planned_shapes)
-        self.added, self.credits_m, self.planned_shapes = (list(v) for v in before)  # type: ignore[assignment]
-        self._add_seen(seen, stop_pose, start_pose)
-        seen_s = self._plan_time_s(self.known_mission(start))
-        self.added, self.credits_m, self.planned_shapes = state
-        if seen_s is None or prior_s <= seen_s + allowance:
-            return None
-        return (
-            f"its plan ({prior_s:.1f} s) takes over {allowance:.0f} s longer than on the shape as seen"
-            f" ({seen_s:.1f} s)"
-        )
-
-    def _plan_time_s(self, mission: Mission) -> float | None:
-        """The travel time of the plan _plan would make on ``mission`` (None: it makes none)."""
-        from create_vc.planner import plan_mission
-
-        cost = str(self.plan.raw.get("cost", "exact"))
-        try:
-            plan = plan_mission(
-                mission, cost=cost if cost in ("exact", "paper") else "exact", safety=self.safety()
-            )
-        except CreateVcError:
-            return None
-        return float(plan.trajectory.travel_time_s)
 
     def _add_seen(
         self, seen: Any, stop_pose: Sequence[float], start_pose: Sequence[float]

@@ -271,3 +271,32 @@ def test_where_the_prior_closes_the_only_way_the_shape_as_felt_is_planned_on(tmp
     parts = getattr(free, "geoms", [free])
     start_side = [p for p in parts if p.contains(Point(0.4, width / 2))]
     assert start_side and not start_side[0].contains(Point(2.6, width / 2))
+
+
+def test_prior_shapes_merge_with_shapes_added_before_where_their_hull_keeps_off_the_robot(
+    tmp_path: Path,
+) -> None:
+    from dataclasses import replace
+
+    from create_vc.executive.replan import Replanner
+    from create_vc.plan_file import plan_file_of
+    from create_vc.planner import plan_mission
+
+    world = {"boundary": [[0, 0], [4.0, 0], [4.0, 2.4], [0, 2.4]]}
+    mission = load_mission(_mission_file(tmp_path, "open", world, (0.4, 1.2, 0.0), (3.6, 1.2)))
+    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "open"), mission=mission))
+    earlier = box(1.9, 1.0, 2.1, 1.4)  # a shape 3 cm beyond where the prior of a bump below reaches
+    replanner._add(earlier, 0.04)
+    frontal = (1.9 - 0.03 - 0.5 - R - 0.01, 1.2, 0.0)  # head on, the prior's far edge 3-4 cm short of it
+    prior = prior_bump_shape(frontal, DETAILS[0], R, replanner.config)
+    assert 0.0 < prior.distance(earlier) <= replanner.config.merge_gap_m
+    hull, absorbed, credit = replanner._merge(prior, frontal)
+    assert absorbed == [0] and credit == pytest.approx(0.04)
+    assert hull.buffer(1e-9).contains(prior) and hull.buffer(1e-9).contains(earlier)
+    assert hull.intersection(Point(frontal[0], frontal[1]).buffer(R - 0.03, 64)).is_empty
+    # A side bump's prior wraps round the bumper: its hull would reach into the robot, so it is kept apart.
+    side = (frontal[0] + 0.03, frontal[1] - 0.1, 0.3)
+    side_prior = prior_bump_shape(side, DETAILS[1], R, replanner.config)
+    assert side_prior.distance(earlier) <= replanner.config.merge_gap_m
+    assert side_prior.convex_hull.intersection(Point(side[0], side[1]).buffer(R - 0.03, 64)).area > 1e-3
+    assert replanner._merge(side_prior, side) == (side_prior, [], math.inf)
