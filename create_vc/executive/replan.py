@@ -22,13 +22,14 @@ re-plans are left, ``Replanner.recover``:
    (``Replanner._prior_or_seen``, the planning loop in ``recover``). Safety is the same either way:
    each leg is certified on the map it is planned on, and the back-off only goes where the rear is
    known clear. Measured (tools/bench_replan.py --rooms 6 --breakdown, Create 1, 30 runs; the prior
-   off → on): goal 86.7 % → 93.3 %, re-plans per run 2.03 → 1.27 (max 5 → 3), contacts 53 → 37,
-   time over the informed plan max 3.13 → 2.51 but median 1.54 → 1.63: a thing of 0.5 m could lie
-   along the bumper, so after a head-on bump the shape is about 1.2 m wide and closes passages the
-   box leaves open (paper_experiment, 1 box: 1.26 → 2.04). Tried and worse: keeping the prior only
-   while its plan is at most 10 s longer than the plan on the shape as felt (goal 90.0 %, median
-   1.68, re-plans 1.57); the prior only from a second stop near a shape (90.0 %, 1.59, 1.90); the
-   thing centred on the contact's normal (fewer re-plans saved, 24 runs);
+   off → on): goal 86.7 % → 93.3 %, re-plans per run 2.03 → 1.30 (max 5 → 3), contacts 53 → 38
+   (fastest 0.50 → 0.41 m/s), time over the informed plan max 3.13 → 2.58 but median 1.54 → 1.63: a
+   thing of 0.5 m could lie along the bumper, so after a head-on bump the shape is about 1.2 m wide
+   and closes passages the box leaves open (paper_experiment, 1 box: 1.26 → 2.04). Create 2 runs are
+   unchanged (its light bumps stop it before contact). Tried and worse (with the sighting prior on):
+   keeping the prior only while its plan is at most 10 s longer than the plan on the shape as felt
+   (goal 90.0 %, median 1.68, re-plans 1.57); the prior only for a stop near a shape added before
+   (90.0 %, 1.59, 1.90); the thing centred on the contact's normal (fewer re-plans saved, 24 runs);
 3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel: at least
    ``back_off_m`` after a bump (the body touched the obstacle) or ``sighting_back_off_m`` after a stop
    for a sighting (the robot stands short of it), further (up to ``back_off_max_m``) while the new start
@@ -103,13 +104,6 @@ class ReplanConfig:
     min_back_speed_mps: float = 0.02  # the creep floor, so the back-off finishes (cf. governor creep)
     rear_clearance_m: float = 0.02
     depth_m: float = 0.2  # how far beyond what was seen the obstacle is assumed to reach
-    #: A new shape this close to (or touching) one added before is merged with it into their convex hull
-    #: (see Replanner._merge); 0 turns merging off. Far below the robot's diameter (0.34 m), so no gap
-    #: a robot could pass is closed.
-    merge_gap_m: float = 0.05
-    #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
-    #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
-    sighting_widen_m: float = 0.0
     #: The size prior: the greatest extent (the largest distance between two of its points) assumed of
     #: an unmapped obstacle, a convex thing left on the floor (see prior_bump_shape); 0 turns it off.
     #: Half a metre: what issue 18 names (a bag, a box, a chair's base) is about that across or less,
@@ -122,6 +116,13 @@ class ReplanConfig:
     #: the informed plan; cluster_i, 1 box: 1.40 → 2.21): a cone 0.3 m ahead, widened by the prior to
     #: every side, closes passages a box of that extent seldom does.
     prior_sightings: bool = False
+    #: A new shape this close to (or touching) one added before is merged with it into their convex hull
+    #: (see Replanner._merge); 0 turns merging off. Far below the robot's diameter (0.34 m), so no gap
+    #: a robot could pass is closed.
+    merge_gap_m: float = 0.05
+    #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
+    #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
+    sighting_widen_m: float = 0.0
     back_off_timeout_s: float = 10.0
     both_span_deg: tuple[float, float] = (-30.0, 30.0)
     side_span_deg: tuple[float, float] = (10.0, 80.0)

@@ -72,7 +72,7 @@ poses = st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), st.floats(-math.pi
 def test_the_bump_prior_holds_the_sector_as_felt_reaches_no_further_than_the_prior_and_spares_the_disc(
     pose: tuple[float, float, float], detail: str, size: float
 ) -> None:
-    config = ReplanConfig(prior_size_m=size, prior_centred=False)
+    config = ReplanConfig(prior_size_m=size)
     prior = prior_bump_shape(pose, detail, R, config)
     felt = bump_shape(pose, detail, R, config)
     assert felt.difference(prior).area < 1e-9  # contains the shape as felt
@@ -109,7 +109,7 @@ def test_a_square_of_the_prior_s_extent_pressing_the_bumper_lies_in_the_bump_pri
     """Any square of diagonal up to the prior, touching the rim in the pressed part from outside (by a
     corner, or by a side lying on the tangent there), lies in the prior's shape where it is ahead of the
     rearmost pressed point."""
-    config = ReplanConfig(prior_centred=False)
+    config = ReplanConfig()
     lo, hi = pressed_span_deg(detail, config)
     x, y, h = pose
     b = h + math.radians(lo + (hi - lo) * where)
@@ -300,3 +300,39 @@ def test_prior_shapes_merge_with_shapes_added_before_where_their_hull_keeps_off_
     assert side_prior.distance(earlier) <= replanner.config.merge_gap_m
     assert side_prior.convex_hull.intersection(Point(side[0], side[1]).buffer(R - 0.03, 64)).area > 1e-3
     assert replanner._merge(side_prior, side) == (side_prior, [], math.inf)
+
+
+def test_the_prior_is_backed_off_from_only_where_the_back_off_leaves_the_new_start_room(
+    tmp_path: Path,
+) -> None:
+    from dataclasses import replace
+
+    from create_vc.executive.monitor import StopReason
+    from create_vc.executive.replan import Replanner
+    from create_vc.plan_file import plan_file_of
+    from create_vc.planner import plan_mission
+
+    world = {"boundary": [[0, 0], [4.0, 0], [4.0, 2.4], [0, 2.4]]}
+    mission = load_mission(_mission_file(tmp_path, "open", world, (0.4, 1.2, 0.0), (3.6, 1.2)))
+    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "open"), mission=mission))
+    pose, bump = (2.0, 1.2, 0.0), StopReason("bump", DETAILS[0])
+    felt = bump_shape(pose, DETAILS[0], R, replanner.config)
+    shape, kind, refused = replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04)
+    assert kind == "prior" and refused is None and shape.area > 3.0 * felt.area
+    # A box 5 cm behind the robot's rim: backing off stops 2 cm short of it (rear_clearance_m), where the
+    # new start has not the margin plus start_clearance_m (9 cm) of room: the shape as felt.
+    behind = [(1.6, 1.0), (1.78, 1.0), (1.78, 1.4), (1.6, 1.4)]
+    boxed = load_mission(
+        _mission_file(
+            tmp_path,
+            "boxed",
+            {**world, "obstacles": [[list(p) for p in behind]]},
+            (0.4, 1.2, 0.0),
+            (3.6, 1.2),
+        )
+    )
+    replanner.mission = boxed
+    shape, kind, refused = replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04)
+    assert kind == "seen" and shape is felt and "no start room" in str(refused)
+    replanner.config = ReplanConfig(prior_size_m=0.0)  # the prior off: always the shape as felt
+    assert replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04) == (felt, "seen", None)
