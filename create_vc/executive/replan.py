@@ -29,7 +29,8 @@ re-plans are left, ``Replanner.recover``:
    unchanged (its light bumps stop it before contact). Tried and worse (with the sighting prior on):
    keeping the prior only while its plan is at most 10 s longer than the plan on the shape as felt
    (goal 90.0 %, median 1.68, re-plans 1.57); the prior only for a stop near a shape added before
-   (90.0 %, 1.59, 1.90); the thing centred on the contact's normal (fewer re-plans saved, 24 runs);
+   (90.0 %, 1.59, 1.90); the thing centred on the contact's normal (fewer re-plans saved, 24 runs).
+   A smaller prior is no cure for the median: 0.35 m gave 93.3 %, median 1.71, re-plans 1.53;
 3. backs straight off at ``back_off_speed_mps`` within the mission's accel and decel: at least
    ``back_off_m`` after a bump (the body touched the obstacle) or ``sighting_back_off_m`` after a stop
    for a sighting (the robot stands short of it), further (up to ``back_off_max_m``) while the new start
