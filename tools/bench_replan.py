@@ -275,8 +275,9 @@ def sequential_oracle(
     one at a time, as the issue's design does (a robot cannot map a box before its sensors reach it).
 
     Leg by leg: the robot drives the leg's plan until the first box not yet known comes within the
-    simulator's sensor reach (sensing_span, as in ``oracle``); it stops there or later, up to that box's
-    first contact (``stops`` points, evenly spaced), backs off b in ``back_offs`` for free, learns that
+    simulator's sensor reach (sensing_span, as in ``oracle``); it stops there or later, up to the first
+    contact with any box not yet known (``stops`` points, evenly spaced; as ``oracle`` bounds its stops
+    by the first contact with any box), backs off b in ``back_offs`` for free, learns that
     box (and any other its sensors reach at the same point) *exactly*, and re-plans at rest from the
     backed pose with the path's heading on the known map plus the boxes learned, under the Replanner's
     own planner call and safety model, with the margin m carried on from all the distance driven; of the
@@ -305,7 +306,10 @@ def sequential_oracle(
             return Oracle(
                 elapsed + ref.travel_time_s, last_stop, backs, *(first or (ref.length_m, ref.length_m))
             )
-        (s_sense, s_contact), _ = min(met, key=lambda item: item[0][0])
+        s_sense = min(span[0] for span, _ in met)
+        # Not the first-sensed box's own contact: the robot must stop at the first contact with any box
+        # (one sensed later may stand nearer the route), and a box never touched "contacts" at the end.
+        s_contact = min(span[1] for span, _ in met)
         if first is None:
             first = (s_sense, s_contact)
         learned = [b for span, b in met if span[0] <= s_sense + 1e-9]

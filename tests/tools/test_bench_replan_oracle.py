@@ -128,3 +128,18 @@ def test_the_sequential_estimate_stops_again_for_a_box_it_did_not_know_and_no_so
     assert first.back_off_m == pytest.approx(0.1)  # one stop
     assert both.back_off_m == pytest.approx(0.2)  # two: the detour round BOX meets the second box
     assert math.isfinite(both.time_s) and both.time_s > first.time_s + 1.0
+
+
+def test_the_sequential_estimate_stops_by_the_first_contact_with_any_box_not_the_first_seen() -> None:
+    # A wall-like box beside the route, 8 cm off the robot's rim, is sensed first (a side light bump at
+    # s = 0.33 m) but never touched; BOX across the route is touched first. The stops must come before
+    # that contact, not run on to the goal (where the side box's "contact" lies) through BOX.
+    mission = _mission("create2")
+    plan = _plan(mission)
+    side = (1.2, 1.0 + mission.robot.radius_m + 0.08, 3.2, 1.45)
+    bound = sequential_oracle(mission, plan, [side, BOX], stops=2, back_offs=(0.1,))
+    assert bound.sense_s_m < 1.0  # the side box was sensed first
+    assert bound.contact_s_m == pytest.approx(BOX[0] - mission.robot.radius_m - 0.5, abs=0.011)
+    # A robot that learns the boxes on the way is no faster than the plan that knew both from the start.
+    informed = _plan(_mission("create2", (box_polygon(side), box_polygon(BOX))))
+    assert bound.time_s >= informed.samples[-1][0] - 1e-6
