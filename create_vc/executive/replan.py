@@ -103,6 +103,8 @@ MERGE_RIM_DEPTH_M = 0.03
 SIGHTING_MAX_AGE_S = 1.0
 #: The back-off's search step along the line straight back (m).
 REAR_STEP_M = 0.01
+#: The progress (m, odometry) that restarts the back-off's stall timeout (ReplanConfig.back_off_timeout_s).
+BACK_OFF_PROGRESS_M = 0.005
 
 
 @dataclass(frozen=True)
@@ -137,7 +139,7 @@ class ReplanConfig:
     #: How far a sighting's shape is widened to each side of the sensor's axis (0: off, the cones only).
     #: Off by default: tools/bench_replan.py measured it on a subset only (see issue 18's report).
     sighting_widen_m: float = 0.0
-    back_off_timeout_s: float = 10.0
+    back_off_timeout_s: float = 10.0  # backing off without BACK_OFF_PROGRESS_M of progress this long: stalled
     both_span_deg: tuple[float, float] = (-30.0, 30.0)
     side_span_deg: tuple[float, float] = (10.0, 80.0)
     settle_s: float = 0.5  # after a bump's stop, for the wheels to spin down (motors at ≥ 1 m/s²)
@@ -695,6 +697,7 @@ class Replanner:
         began = float(create.clock.now())
         last = began
         travelled = 0.0
+        progress_m, progressed_at = 0.0, began  # the stall watchdog's last BACK_OFF_PROGRESS_M step
         planned_m = distance_m
         needs_release = release_within_m is not None
         released = False  # a checksummed frame has shown the bumper released
@@ -721,6 +724,8 @@ class Replanner:
             remaining = distance_m - travelled
             dt = max(frame.time_s - last, 1e-3)
             last = frame.time_s
+            if travelled >= progress_m + BACK_OFF_PROGRESS_M:
+                progress_m, progressed_at = travelled, frame.time_s
             if remaining <= 0.003:
                 if released:
                     break
@@ -744,7 +749,8 @@ class Replanner:
                 # Creep on to the release (the floor speed: no decel is needed from it, cf. the floor).
                 distance_m = min(travelled + 0.005, release_within_m)
                 remaining = distance_m - travelled
-            if frame.time_s - began > cfg.back_off_timeout_s:
+            # No progress, not the whole back-off's time: a creep on to the release may take longer.
+            if frame.time_s - progressed_at > cfg.back_off_timeout_s:
                 create.stop()
                 return StopReason(
                     "stalled", f"backing off made no progress for {cfg.back_off_timeout_s:.0f} s"

@@ -59,14 +59,15 @@ def _back_off(
     model: str = "create1",
     box_x0: float = BOX_X0,
     pressed_at_m: float | None = None,
+    travel_m: float = TRAVEL_M,
 ) -> tuple[Any, Any, Any, list[tuple[float, float]], Replanner]:
     """Back off from POSE (against the box at ``box_x0``): (outcome, the truth at its end, simulator,
     commands sent as (time, speed) after (start, 0), replanner). With ``pressed_at_m``, once the robot
     has backed that far, a second box is put 1 cm ahead of its rim (something coming at it), within
-    the bumper's travel: the bumper is pressed again."""
+    the bumper's travel: the bumper is pressed again. ``travel_m``: the bumper switch's travel."""
     import create_vc.sim.physics as physics
 
-    monkeypatch.setattr(physics, "CONTACT_TOLERANCE_M", TRAVEL_M)
+    monkeypatch.setattr(physics, "CONTACT_TOLERANCE_M", travel_m)
     mission = _mission(tmp_path)
     plan = replace(plan_file_of(plan_mission(mission), "open"), mission=mission)
     box = f"{box_x0},1.0,{box_x0 + 0.3},1.4"
@@ -158,5 +159,17 @@ def test_a_bump_after_the_bumper_has_released_stops_the_back_off(
     assert outcome is not None and outcome.code == "bump" and "while backing off" in outcome.detail
     assert truth.bump_left or truth.bump_right
     assert 0.05 <= POSE[0] - truth.x_m < 0.06  # stopped within a few frames, well short of the 0.15 m
+    assert sim.physics.target_left == sim.physics.target_right == 0.0
+    _assert_within_accel(sent)
+
+
+def test_a_long_creep_to_the_release_is_not_taken_for_a_stall(tmp_path, monkeypatch) -> None:
+    # A bumper that never releases (its travel beyond the 0.4 m the rear is clear): the creep at the
+    # floor speed takes longer than back_off_timeout_s, but it makes progress all the while, so the run
+    # ends for the bumper still pressed where the rear stops being clear, not for a stall.
+    outcome, truth, sim, sent, replanner = _back_off(tmp_path, monkeypatch, 0.01, 0.4, travel_m=0.6)
+    assert outcome is not None and outcome.code == "bump" and "still pressed" in outcome.detail
+    assert sent[-1][0] - sent[0][0] > replanner.config.back_off_timeout_s  # longer than the timeout
+    assert 0.395 <= POSE[0] - truth.x_m <= 0.405
     assert sim.physics.target_left == sim.physics.target_right == 0.0
     _assert_within_accel(sent)
