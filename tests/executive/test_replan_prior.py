@@ -216,36 +216,35 @@ def _mission_file(
     return path
 
 
-@pytest.mark.slow
 def test_a_box_met_at_its_corner_costs_one_replan_with_the_prior_and_more_without(tmp_path: Path) -> None:
     world = {"boundary": [[0, 0], [3.6, 0], [3.6, 3.6], [0, 3.6]], "obstacles": ROOM3_OBSTACLES}
     path = _mission_file(tmp_path, "room3-cut", world, (0.522, 2.581, 79.0), (1.75, 2.97))
     truth = box(*ROOM3_BOX)
-    runs = {
-        size: drive(path, "create1", replan=True, boxes=(ROOM3_BOX,), config=ReplanConfig(prior_size_m=size))
-        for size in (0.0, ReplanConfig().prior_size_m)
-    }
-    counts = {}
-    for size, run in runs.items():
-        assert run.result.exit_code == 0 and run.goal_error() < 0.05, run.result.message()
-        assert run.worst_known_braking_violation() <= 0.01
-        events = [e for e in run.events if e.get("event") == "replan"]
-        assert events and all(e["shape"] == ("prior" if size > 0 else "seen") for e in events)
-        assert all(unary_union([Polygon(o) for o in e["obstacles"]]).intersects(truth) for e in events)
-        counts[size] = len(events)
-    # With the prior, the one shape covers the whole box (as odometry placed it, within 1 cm): the
-    # detour does not meet it again. The shape as felt covers a corner of it only.
-    prior_events = [e for e in runs[ReplanConfig().prior_size_m].events if e.get("event") == "replan"]
-    shape = unary_union([Polygon(o) for o in prior_events[0]["obstacles"]])
+    size = ReplanConfig().prior_size_m
+    # With the prior: one re-plan, and the goal.
+    run = drive(path, "create1", replan=True, boxes=(ROOM3_BOX,), config=ReplanConfig(prior_size_m=size))
+    assert run.result.exit_code == 0 and run.goal_error() < 0.05, run.result.message()
+    assert run.worst_known_braking_violation() <= 0.01
+    events = [e for e in run.events if e.get("event") == "replan"]
+    assert len(events) == 1 and events[0]["shape"] == "prior"
+    # The one shape covers the whole box (as odometry placed it, within 1 cm): the detour does not meet
+    # it again.
+    shape = unary_union([Polygon(o) for o in events[0]["obstacles"]])
     assert truth.difference(shape.buffer(0.01)).area < 0.01 * truth.area
-    seen_events = [e for e in runs[0.0].events if e.get("event") == "replan"]
-    assert (
-        truth.difference(unary_union([Polygon(o) for o in seen_events[0]["obstacles"]])).area
-        > 0.3 * truth.area
+    # Without it, one re-plan allowed (the rest of the run, 2-3 more, is not needed to make the point):
+    # the shape as felt covers a corner of the box only, and the detour meets the same box again.
+    without = drive(
+        path, "create1", replan=True, boxes=(ROOM3_BOX,), config=ReplanConfig(prior_size_m=0.0, max_replans=1)
     )
-    # Over 4 starts within 1 cm and 1 degree of this one: 1 re-plan with the prior, 3 or 4 without.
-    assert counts[ReplanConfig().prior_size_m] == 1 and counts[0.0] >= 2
-    assert runs[ReplanConfig().prior_size_m].result.travel_time_s < runs[0.0].result.travel_time_s
+    events = [e for e in without.events if e.get("event") == "replan"]
+    assert len(events) == 1 and events[0]["shape"] == "seen"
+    felt = unary_union([Polygon(o) for o in events[0]["obstacles"]])
+    assert felt.intersects(truth) and truth.difference(felt).area > 0.3 * truth.area
+    assert without.result.exit_code == 1 and "no re-plan left" in without.result.reason
+    end = without.sim.truth
+    assert truth.distance(Point(end.x_m, end.y_m)) < R + 0.05  # stopped again at the same box
+    # (Over 4 starts within 1 cm and 1 degree of this one, run to the goal: 1 re-plan with the prior,
+    # 3 or 4 without.)
 
 
 def test_where_the_prior_closes_the_only_way_the_shape_as_felt_is_planned_on(tmp_path: Path) -> None:
