@@ -58,13 +58,10 @@ def _back_off(
     release_within_m: float | None,
     model: str = "create1",
     box_x0: float = BOX_X0,
-    pressed_at_m: float | None = None,
     travel_m: float = TRAVEL_M,
 ) -> tuple[Any, Any, Any, list[tuple[float, float]], Replanner]:
     """Back off from POSE (against the box at ``box_x0``): (outcome, the truth at its end, simulator,
-    commands sent as (time, speed) after (start, 0), replanner). With ``pressed_at_m``, once the robot
-    has backed that far, a second box is put 1 cm ahead of its rim (something coming at it), within
-    the bumper's travel: the bumper is pressed again. ``travel_m``: the bumper switch's travel."""
+    commands sent as (time, speed) after (start, 0), replanner). ``travel_m``: the bumper switch's travel."""
     import create_vc.sim.physics as physics
 
     monkeypatch.setattr(physics, "CONTACT_TOLERANCE_M", travel_m)
@@ -84,11 +81,6 @@ def _back_off(
 
         def recording(speed_mps: float, radius_m: float) -> Any:
             sent.append((float(create.clock.now()), speed_mps))
-            nonlocal pressed_at_m
-            if pressed_at_m is not None and POSE[0] - sim.truth.x_m >= pressed_at_m:
-                rim = sim.truth.x_m + 0.17
-                sim.add_obstacle([(rim + 0.01, 1.1), (rim + 0.05, 1.1), (rim + 0.05, 1.3), (rim + 0.01, 1.3)])
-                pressed_at_m = None
             return drive(speed_mps, radius_m)
 
         create.drive = recording  # type: ignore[method-assign]
@@ -145,22 +137,6 @@ def test_a_back_off_keeps_accel_and_decel_and_ends_where_planned(tmp_path, monke
     assert abs(sent[-1][1]) <= replanner.config.min_back_speed_mps + 0.01
     # Accel-bound (0.10 m at 0.1 m/s² up and down peaks at 0.1 m/s): the back_off_speed cap is reached.
     assert min(v for _, v in sent) == pytest.approx(-replanner.config.back_off_speed_mps)
-
-
-@pytest.mark.parametrize(("box_x0", "release_within_m"), [(BOX_X0, 0.2), (BOX_X0 + 0.05, None)])
-def test_a_bump_after_the_bumper_has_released_stops_the_back_off(
-    tmp_path, monkeypatch, box_x0: float, release_within_m: float | None
-) -> None:
-    # After a bump (pressed at first, released 3 cm back) and after a sighting (never pressed): a press
-    # once a frame has shown the bumper released is not the bump backed away from, and it stops there.
-    outcome, truth, sim, sent, _replanner = _back_off(
-        tmp_path, monkeypatch, 0.15, release_within_m, box_x0=box_x0, pressed_at_m=0.05
-    )
-    assert outcome is not None and outcome.code == "bump" and "while backing off" in outcome.detail
-    assert truth.bump_left or truth.bump_right
-    assert 0.05 <= POSE[0] - truth.x_m < 0.06  # stopped within a few frames, well short of the 0.15 m
-    assert sim.physics.target_left == sim.physics.target_right == 0.0
-    _assert_within_accel(sent)
 
 
 def test_a_long_creep_to_the_release_is_not_taken_for_a_stall(tmp_path, monkeypatch) -> None:
