@@ -107,8 +107,8 @@ def test_the_sequential_estimate_with_one_box_is_the_oracle_over_the_same_stop_p
     mission = _mission("create2")
     plan = _plan(mission)
     informed_mission = _mission("create2", (box_polygon(BOX),))
-    bound = oracle(mission, plan, informed_mission, [BOX])
-    one_by_one = sequential_oracle(mission, plan, [BOX], stops=4)
+    bound = oracle(mission, plan, informed_mission, [BOX], stops=2)  # 2 stop points: 8 plans each
+    one_by_one = sequential_oracle(mission, plan, [BOX], stops=2)
     assert one_by_one.time_s == pytest.approx(bound.time_s, abs=1e-9)
     assert one_by_one.stop_s_m == pytest.approx(bound.stop_s_m)
 
