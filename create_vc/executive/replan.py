@@ -312,6 +312,18 @@ def sighting_shape(warning: EarlyWarning, depth_m: float, widen_m: float = 0.0) 
     return Polygon(points).convex_hull if len(points) >= 3 else None  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class Retreat:
+    """A straight back-off from a stop with a new shape on the map (Replanner._retreat)."""
+
+    freed: Any  # the shape merged with those it touches, the robot's disc at the stop cut out; None: none
+    absorbed: list[int]  # the indices in Replanner.added merged into it
+    credit_m: float  # the least margin those were seen with (inf if none)
+    room_m: float  # how far back the rear is known clear on the map as seen (Replanner._rear_room)
+    distance_m: float  # how far to back off (Replanner._clear_rear)
+    planned: Mission  # the map the new leg is planned on, with the shape eroded
+
+
 @dataclass
 class Replanner:
     """Re-plans a run after stops for unmapped obstacles (see the module docstring)."""
@@ -373,29 +385,13 @@ class Replanner:
             create.odometry.reset(Pose2D(at_stop[0], at_stop[1], create.pose[2]))
         stop_pose = tuple(float(v) for v in create.pose)
         now = float(create.clock.now())
-        shape = self._shape(reason, stop_pose, now)  # type: ignore[arg-type]
+        seen = self._shape(reason, stop_pose, now)  # type: ignore[arg-type]
         # Back off on the map with the new shape, but with the robot's own disc cut out of it.
-        radius = self.mission.robot.radius_m
-        freed = None
         margin = self._margin_now()
-        seen = shape
-        shape, kind, refused = self._prior_or_seen(reason, stop_pose, now, seen, margin)  # type: ignore[arg-type]
-        absorbed: list[int] = []
-        credit = math.inf  # the least margin the shapes merged into the new one were seen with
-        if shape is not None:
-            shape, absorbed, credit = self._merge(shape, stop_pose)  # type: ignore[arg-type]
-            freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
-        trial = self._with(freed, skip=absorbed)
-        room = self._rear_room(stop_pose, trial)  # type: ignore[arg-type]
-        distance = self._clear_rear(
-            stop_pose,  # type: ignore[arg-type]
-            trial,
-            margin,
-            self._with(freed, planned=True, credit_m=min(margin, credit), skip=absorbed),
-            cfg.back_off_m if reason.code == "bump" else cfg.sighting_back_off_m,
-            room,
-        )
-        released_by = room if reason.code == "bump" else None  # after a bump: until the bumper releases
+        least = cfg.back_off_m if reason.code == "bump" else cfg.sighting_back_off_m
+        kind, refused, retreat = self._prior_or_seen(reason, stop_pose, now, seen, margin, least)  # type: ignore[arg-type]
+        distance, absorbed = retreat.distance_m, retreat.absorbed
+        released_by = retreat.room_m if reason.code == "bump" else None  # after a bump: to the release
         fault = self._back_off(create, stop_pose, distance, expected_mode, released_by)  # type: ignore[arg-type]
         if fault is not None:
             return fault
@@ -403,12 +399,8 @@ class Replanner:
         if why is not None:
             return StopReason("interrupted", why)
         start_pose = tuple(float(v) for v in create.pose)
-        if freed is not None:
-            freed = freed.difference(
-                Point(start_pose[0], start_pose[1]).buffer(radius + cfg.free_margin_m, 64)
-            )
         before = (list(self.added), list(self.credits_m), list(self.planned_shapes))
-        added = self._add(freed, min(self._margin_now(), credit), absorbed)  # the margin now, unmerged
+        added = self._add_from(retreat.freed, start_pose, retreat.credit_m, absorbed)
         self.count += 1
         t0 = time.perf_counter()
         start = Pose(start_pose[0], start_pose[1], start_heading_rad(start_pose[2]))
@@ -493,30 +485,45 @@ class Replanner:
         return unary_union([region, seen])
 
     def _prior_or_seen(
-        self, reason: StopReason, pose: tuple[float, float, float], now: float, seen: Any, margin_m: float
-    ) -> tuple[Any, str, str | None]:
-        """The shape to back off and plan with, which it is, and why the prior's was not taken (None if
-        it was, or there is none): the size prior's, when a straight
-        back-off from ``pose`` on the map with it (merged as recover merges it) reaches a start with the
-        room the new leg needs (the monitor's margin plus start_clearance_m on the planned map, as
-        _clear_rear asks), else the shape as seen."""
+        self,
+        reason: StopReason,
+        pose: tuple[float, float, float],
+        now: float,
+        seen: Any,
+        margin_m: float,
+        least_m: float,
+    ) -> tuple[str, str | None, Retreat]:
+        """Which shape to back off and plan with ("prior" or "seen"), why the prior's was not taken
+        (None if it was, or there is none), and the back-off with it (_retreat): the size prior's, when
+        a straight back-off from ``pose`` on the map with it reaches a start with the room the new leg
+        needs (the monitor's margin plus start_clearance_m on the planned map, as _clear_rear asks),
+        else the shape as seen."""
         prior = self._prior_shape(reason, pose, now, seen)
         if prior is None:
-            return seen, "seen", None
+            return "seen", None, self._retreat(seen, pose, margin_m, least_m)
         from create_vc.planner.workspace import Workspace
 
-        cfg = self.config
-        shape, absorbed, credit = self._merge(prior, pose)
-        disc = Point(pose[0], pose[1]).buffer(self.mission.robot.radius_m + cfg.stop_free_m, 64)
-        freed = shape.difference(disc)
-        planned = self._with(freed, planned=True, credit_m=min(margin_m, credit), skip=absorbed)
-        least = cfg.back_off_m if reason.code == "bump" else cfg.sighting_back_off_m
-        distance = self._clear_rear(pose, self._with(freed, skip=absorbed), margin_m, planned, least)
+        retreat = self._retreat(prior, pose, margin_m, least_m)
+        distance = retreat.distance_m
         x, y = pose[0] - distance * math.cos(pose[2]), pose[1] - distance * math.sin(pose[2])
-        room = Workspace.from_mission(planned).clearance_at(x, y) >= margin_m + cfg.start_clearance_m
-        if not room:
-            return seen, "seen", f"a straight back-off ({distance:.2f} m) leaves no start room beside it"
-        return prior, "prior", None
+        clearance = Workspace.from_mission(retreat.planned).clearance_at(x, y)
+        if clearance < margin_m + self.config.start_clearance_m:
+            why = f"a straight back-off ({distance:.2f} m) leaves no start room beside it"
+            return "seen", why, self._retreat(seen, pose, margin_m, least_m)
+        return "prior", None, retreat
+
+    def _retreat(
+        self, shape: Any, pose: tuple[float, float, float], margin_m: float, least_m: float
+    ) -> Retreat:
+        """The straight back-off from ``pose`` with ``shape`` added to the map: the shape merged
+        (_merge) with the robot's disc at the stop cut out, the rear's known-clear room on the map as
+        seen (_rear_room), the distance (_clear_rear, at least ``least_m``) and the planned map."""
+        freed, absorbed, credit = self._freed(shape, pose)
+        as_seen = self._with(freed, skip=absorbed)
+        planned = self._with(freed, planned=True, credit_m=min(margin_m, credit), skip=absorbed)
+        room = self._rear_room(pose, as_seen)
+        distance = self._clear_rear(pose, as_seen, margin_m, planned, least_m, room)
+        return Retreat(freed, absorbed, credit, room, distance, planned)
 
     def _merge(self, shape: Any, pose: tuple[float, float, float]) -> tuple[Any, list[int], float]:
         """``shape`` merged with the shapes added before that it touches or comes within merge_gap_m
@@ -564,6 +571,29 @@ class Replanner:
             return shape, [], math.inf
         return hull, absorbed, min(self.credits_m[i] for i in absorbed)
 
+    def _freed(self, shape: Any, pose: Sequence[float]) -> tuple[Any, list[int], float]:
+        """``shape`` merged (_merge) with the robot's disc where it stopped (``pose``, grown by
+        stop_free_m) cut out: (that, the indices in ``added`` merged into it, the least margin those were
+        seen with, inf if none); (None, [], inf) for no shape."""
+        if shape is None:
+            return None, [], math.inf
+        merged, absorbed, credit = self._merge(shape, pose)  # type: ignore[arg-type]
+        disc = Point(pose[0], pose[1]).buffer(self.mission.robot.radius_m + self.config.stop_free_m, 64)
+        return merged.difference(disc), absorbed, credit
+
+    def _add_from(
+        self, freed: Any, start_pose: Sequence[float], credit_m: float, absorbed: Sequence[int]
+    ) -> list[list[XY]]:
+        """Add ``freed`` (from _freed) with the robot's disc at the new start (grown by free_margin_m) cut
+        out, in place of the shapes it absorbed, eroded by the margin now or the least margin those were
+        seen with (``credit_m``): the pieces added."""
+        if freed is not None:
+            disc = Point(start_pose[0], start_pose[1]).buffer(
+                self.mission.robot.radius_m + self.config.free_margin_m, 64
+            )
+            freed = freed.difference(disc)
+        return self._add(freed, min(self._margin_now(), credit_m), absorbed)  # the margin now, unmerged
+
     def _add_seen(
         self, seen: Any, stop_pose: Sequence[float], start_pose: Sequence[float]
     ) -> tuple[list[list[XY]], list[int]]:
@@ -571,12 +601,8 @@ class Replanner:
         the stop and at the new start cut out as recover does: (the pieces added, the indices merged)."""
         if seen is None:
             return [], []
-        cfg = self.config
-        radius = self.mission.robot.radius_m
-        shape, absorbed, credit = self._merge(seen, stop_pose)  # type: ignore[arg-type]
-        freed = shape.difference(Point(stop_pose[0], stop_pose[1]).buffer(radius + cfg.stop_free_m, 64))
-        freed = freed.difference(Point(start_pose[0], start_pose[1]).buffer(radius + cfg.free_margin_m, 64))
-        return self._add(freed, min(self._margin_now(), credit), absorbed), absorbed
+        freed, absorbed, credit = self._freed(seen, stop_pose)
+        return self._add_from(freed, start_pose, credit, absorbed), absorbed
 
     def _with(
         self, shape: Any, planned: bool = False, credit_m: float = 0.0, skip: Sequence[int] = ()

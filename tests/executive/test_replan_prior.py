@@ -316,8 +316,11 @@ def test_the_prior_is_backed_off_from_only_where_the_back_off_leaves_the_new_sta
     replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "open"), mission=mission))
     pose, bump = (2.0, 1.2, 0.0), StopReason("bump", DETAILS[0])
     felt = bump_shape(pose, DETAILS[0], R, replanner.config)
-    shape, kind, refused = replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04)
-    assert kind == "prior" and refused is None and shape.area > 3.0 * felt.area
+    least = replanner.config.back_off_m
+    kind, refused, retreat = replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04, least)
+    assert kind == "prior" and refused is None and retreat.freed.area > 3.0 * felt.area
+    # The back-off planned with it: to where the start has the margin plus start_clearance_m of room.
+    assert least <= retreat.distance_m <= retreat.room_m
     # A box 5 cm behind the robot's rim: backing off stops 2 cm short of it (rear_clearance_m), where the
     # new start has not the margin plus start_clearance_m (9 cm) of room: the shape as felt.
     behind = [(1.6, 1.0), (1.78, 1.0), (1.78, 1.4), (1.6, 1.4)]
@@ -331,7 +334,10 @@ def test_the_prior_is_backed_off_from_only_where_the_back_off_leaves_the_new_sta
         )
     )
     replanner.mission = boxed
-    shape, kind, refused = replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04)
-    assert kind == "seen" and shape is felt and "no start room" in str(refused)
+    kind, refused, retreat = replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04, least)
+    assert kind == "seen" and "no start room" in str(refused)
+    # The back-off is then the felt shape's (the robot's disc, grown 1 cm, cut out of it).
+    assert retreat.freed.within(felt.buffer(1e-9)) and retreat.freed.area > 0.9 * felt.area
     replanner.config = ReplanConfig(prior_size_m=0.0)  # the prior off: always the shape as felt
-    assert replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04) == (felt, "seen", None)
+    kind, refused, retreat = replanner._prior_or_seen(bump, pose, 0.0, felt, 0.04, least)
+    assert (kind, refused) == ("seen", None) and retreat.freed.within(felt.buffer(1e-9))
