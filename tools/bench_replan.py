@@ -289,7 +289,11 @@ def sequential_oracle(
     sight (a real run maps less, or more, than the box), and the greedy choice and the sampled stop
     points can miss a better sequence. Against ``oracle`` it adds what knowing every box at the first
     stop hides: one stop, restart and start turn per box the route meets, and the route to the
-    next box planned without knowing it."""
+    next box planned without knowing it.
+
+    Its Oracle's fields, unlike ``oracle``'s: stop_s_m is the last stop's progress along its own leg,
+    back_off_m the sum of the back-offs, sense_s_m and contact_s_m the first leg's; a stop with no
+    plan from any of its points gives (inf, that leg's s_sense, 0, the first leg's span)."""
     ref = ReferencePath.from_plan(plan)
     radius = mission.robot.radius_m
     known: list[Box] = []
@@ -340,6 +344,7 @@ def sequential_oracle(
         last_stop = s
         known += learned
         ref = leg.ref
+    # Not reached: each leg learns at least one box, so the leg after the last box returns above.
     return Oracle(elapsed + ref.travel_time_s, last_stop, backs, *(first or (0.0, 0.0)))
 
 
