@@ -725,6 +725,7 @@ class Replanner:
         progress_m, progressed_at = 0.0, began  # the stall watchdog's last BACK_OFF_PROGRESS_M step
         planned_m = distance_m
         released = release_within_m is None
+        creeping = False  # past the planned distance, on to the bumper's release
         while distance_m > 0.003 or not released:
             frame: SensorFrame = create.read_frame()
             why = self._interrupted() if self._interrupted is not None else None
@@ -775,9 +776,11 @@ class Replanner:
                     return StopReason(
                         "bump", f"the bumper was still pressed after backing off {travelled:.2f} m"
                     )
-                # Creep on to the release (the floor speed: no decel is needed from it, cf. the floor).
+                # Creep on to the release at the floor speed, 5 mm at a time (the stop at the release is
+                # then from the floor, as at the end of any back-off; the decel target for 5 mm was faster).
                 distance_m = min(travelled + 0.005, release_within_m)
                 remaining = distance_m - travelled
+                creeping = True
             # No progress, not the whole back-off's time: a creep on to the release may take longer.
             if frame.time_s - progressed_at > cfg.back_off_timeout_s:
                 create.stop()
@@ -785,7 +788,7 @@ class Replanner:
                     "stalled", f"backing off made no progress for {cfg.back_off_timeout_s:.0f} s"
                 )
             target = min(cfg.back_off_speed_mps, math.sqrt(2.0 * limits.decel_mps2 * remaining))
-            target = max(target, cfg.min_back_speed_mps)
+            target = cfg.min_back_speed_mps if creeping else max(target, cfg.min_back_speed_mps)
             # Down as well as up within the limits: the target from the measured remaining distance can
             # fall faster than decel (the pose lags the command), and taking it as is broke the rule.
             speed = rate_limited(speed, target, dt, limits)

@@ -113,6 +113,10 @@ def test_a_bump_back_off_goes_on_until_the_bumper_has_released(tmp_path, monkeyp
     )
     _assert_within_accel(sent)
     assert replanner.backed_m == pytest.approx(POSE[0] - truth.x_m, abs=0.005)
+    # The creep past the planned 1 cm is at the floor speed (the last 1 cm of it: 0.5 s, 33 frames), so
+    # the stop at the release is from the floor, as at the end of any back-off.
+    floor = replanner.config.min_back_speed_mps
+    assert all(abs(v) == pytest.approx(floor) for t, v in sent if t >= sent[-1][0] - 0.5)
 
 
 def test_a_bumper_still_pressed_where_the_rear_stops_being_clear_ends_the_run(tmp_path, monkeypatch) -> None:
