@@ -739,10 +739,10 @@ class Replanner:
                 released = released or (7 in frame.values and not frame.values[7] & 0x03)
                 values = dict(frame.values)
                 # The bumper is still pressed at first (backing off). Ignored for the whole back-off, not
-                # only until a frame shows it released: un-masked after that, a release that chattered
-                # ended a run that reached the goal on tools/bench_replan.py (room-1, Create 1, 3 boxes:
-                # a sighting stop braked into the box at the right of the bumper, and the body turned
-                # off the box's corner while backing; the simulator's trace: one contact, 0.3 s).
+                # only until a frame shows it released: un-masked after that, it was seen pressed again
+                # while backing, and a run that reached the goal ended there (tools/bench_replan.py,
+                # room-1, Create 1, 3 boxes: a sighting stop braked into the box at the right of the
+                # bumper, and the body turned off the box's corner while backing).
                 values[7] = values.get(7, 0) & ~0x03
                 fault = frame_fault(replace(frame, values=values), expected_mode)
                 if fault is not None:
