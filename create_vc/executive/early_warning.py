@@ -6,11 +6,12 @@ against the map the plan was made on (plus the obstacles re-planning added): if 
 the sensor's cone within its assumed reach (widened by the odometry margin), the known map explains it
 (a wall the path passes close to) and nothing happens. Otherwise the detection is *unmapped*:
 
-1. The commanded speed is cut at once to ``warn_speed_mps`` (0.1 m/s) and held there until the robot
-   has driven ``hold_m`` past the last unmapped detection; from there the governor accelerates again
-   at the mission's accel. The cut is faster than the mission's decel: like a stop for a fault (DESIGN,
-   safety rules), it is a reaction to an obstacle the certificate did not know about, and slowing down
-   only ever adds braking margin against the known obstacles.
+1. The commanded speed is cut at once to ``warn_speed_mps`` (0.1 m/s), or on a Create 2 for a
+   sighting beside the path to the higher ``off_path_cap_mps`` (0.40 m/s, derived below), and held
+   there until the robot has driven ``hold_m`` past the last unmapped detection; from there the
+   governor accelerates again at the mission's accel. The cut is faster than the mission's decel:
+   like a stop for a fault (DESIGN, safety rules), it is a reaction to an obstacle the certificate did
+   not know about, and slowing down only ever adds braking margin against the known obstacles.
 2. The likely position is marked: for each sensor that fired, the stretch of its axis from the rim
    out to the assumed range (``bit_range_m`` if its bit is set, else ``detect_range_m``), logged as an
    ``early_warning`` event and kept for re-planning (``last``).
@@ -28,15 +29,47 @@ paper's missions); the firmware stops a wheel far harder, at its motors' limit (
 wheel_accel_mps2, 1.0 m/s², which the simulator's motors also use). From speed v, a detection at
 distance d from the rim leaves
     v_c² = v² − 2·a_fw·(d − v·t)
-at contact, with t = 45 ms (a frame to see it, the command in flight, the wheels' response). The light
-bumps' signals warn at ``warn_signal`` (the simulator's surfaces reach it at about 0.15 m: sim/proximity.py);
-at the firmware's top speed, 0.5 m/s, the wheels are down to 0.1 m/s after (0.5² − 0.1²)/(2·1.0) +
-0.5·0.045 = 0.14 m, so a detection at 0.15 m means any contact is at 0.1 m/s or less, a speed at which a
-robot vacuum's bumper is meant to meet furniture. The ranges are assumptions about the surfaces: libcreate's
-maintainers found the signal gives no metric distance across materials (AutonomyLab/libcreate #3), so
-on a real robot the warning threshold must be checked against the darkest obstacle expected. With only
-the bits (a stream at 19200 baud carries no light bumps at all: see driver/create.py), a Create 2 warns
-at the bit range, 0.10 m, enough for contact at ≤ 0.1 m/s from up to 0.41 m/s.
+at contact, with t = ``reaction_s`` = 45 ms (a frame to see it, the command in flight, the wheels'
+response). The light bumps' signals warn at ``warn_signal`` (the simulator's surfaces reach it at about
+0.15 m: sim/proximity.py); at the firmware's top speed, 0.5 m/s, the wheels are down to 0.1 m/s after
+(0.5² − 0.1²)/(2·1.0) + 0.5·0.045 = 0.14 m, so a detection at 0.15 m means any contact is at 0.1 m/s or
+less, a speed at which a robot vacuum's bumper is meant to meet furniture. The ranges are assumptions
+about the surfaces: libcreate's maintainers found the signal gives no metric distance across materials
+(AutonomyLab/libcreate #3), so on a real robot the warning threshold must be checked against the darkest
+obstacle expected. With only the bits (a stream at 19200 baud carries no light bumps at all: see
+driver/create.py), a Create 2 warns at the bit range, 0.10 m, enough for contact at ≤ 0.1 m/s from up to
+0.41 m/s.
+
+Beside the path: a higher cap (issue 18). The same argument bounds a sighting that is *not* on the way:
+the obstacle is in the light bumps' view beside the corridor; to touch it the robot must come nearer,
+and before it does, a front light bump's bit fires with its likely point in the corridor (the bit range
+from the rim, 0.10 m) and stops the robot. So the robot may pass it at any v with
+v_c(v, d = ``bit_range_m``) ≤ ``warn_speed_mps``: solving v² + 2·a_fw·t·v − (v_c² + 2·a_fw·d) = 0,
+
+    v_off = −a_fw·t + √((a_fw·t)² + v_c² + 2·a_fw·d)   (0.4155 m/s for 1.0 m/s², 45 ms, 0.10 m, 0.1 m/s),
+
+less half of robot_spec's ``speed_step_mps``: Create 2 rounds each wheel to 28.5 mm/s steps and the
+executive's dither keeps the mean within half a step of the command (dither.py), so the cap commanded
+is v_off − 0.014 = 0.401 m/s (``off_path_cap_mps``). It holds ``hold_m`` past the last such sighting,
+and gives way to ``warn_speed_mps`` (held as before) whenever the argument does not cover the frame:
+
+- the sighting might be on the way: a bit whose likely point, or a signal (no bit) whose far end, lies
+  in the corridor (the crawl to the bit's stop stays at 0.1 m/s); a detection outside the 'track' phase;
+- no bit can stop it: the bits are not in the frame (packet 45 missing), or the model is Create 1,
+  whose only sensor looks right (a box straight ahead is found by the bumper), so Create 1 keeps
+  0.1 m/s for every detection;
+- the robot's view does not cover where it goes next: a point of the path within ``hold_m`` plus the
+  firmware's stop from the cap lies outside the light bumps' fan (the outermost cone's edge, ±75°)
+  seen from the robot, as on a tight turn toward the side;
+- the pose may be too wrong for the corridor test: the front light bumps' likely points (±38°) sit
+  (r + 0.05)·sin 38° from the heading line, 5.6 cm inside the corridor's edge; once the localization
+  margin (the controller's m(s), which also counts the odometry's drift) reaches that slack, an
+  obstacle met at the corridor's edge might be judged off the way, and the cap stays 0.1 m/s.
+
+The bit range as the distance left to contact is the approximation the on-path stop already rests on:
+it is exact for a face met head-on; a box's corner met near ±45° on the rim crosses the front cones
+closer (the cones' edges are 5° to 7° apart), which is why the benchmark (tools/bench_replan.py) checks
+the true contact speeds, not only this bound.
 
 Create 1's wall sensor looks right only: it slows the robot for a box passing on its right, but a box
 straight ahead is found by the bumper.
@@ -58,6 +91,7 @@ from create_vc.executive.monitor import StopReason
 from create_vc.mission import Mission
 from firmware_protocol import Model
 from firmware_protocol.proximity import ProximitySensor, proximity_packets, proximity_sensors
+from firmware_protocol.robot_spec import robot_spec
 
 Point = tuple[float, float]
 
@@ -82,6 +116,39 @@ class WarningConfig:
     #: runs it stopped again for boxes the bit lets the robot pass (1.80 re-plans a run against 1.53;
     #: the median time 1.58 × the informed plan against 1.46), which cost more than the crawl saved.
     stop_on_signal: bool = False
+    #: From a detection to the wheels' response: a frame to see it, the command in flight, the motors
+    #: (the contact-speed bound's t; module docstring).
+    reaction_s: float = 0.045
+    #: Cap a Create 2 sighting beside the path at off_path_cap_mps instead of warn_speed_mps (issue 18).
+    off_path_cap: bool = True
+
+
+def contact_speed_mps(speed_mps: float, distance_m: float, accel_mps2: float, reaction_s: float) -> float:
+    """The speed left at contact when the firmware stops the wheels at ``accel_mps2`` for an obstacle
+    detected ``distance_m`` ahead at ``speed_mps``, after ``reaction_s``: √(v² − 2·a·(d − v·t)), 0 if
+    the robot stops first (module docstring)."""
+    left = speed_mps * speed_mps - 2.0 * accel_mps2 * (distance_m - speed_mps * reaction_s)
+    return math.sqrt(left) if left > 0.0 else 0.0
+
+
+def off_path_bound_mps(model: Model | str, config: WarningConfig) -> float:
+    """v_off: the speed from which a stop begun at a bit's detection at ``bit_range_m`` leaves contact at
+    ``warn_speed_mps`` (the positive root of v² + 2·a·t·v − (v_c² + 2·a·d) = 0, a = robot_spec's
+    wheel_accel_mps2, t = ``reaction_s``)."""
+    a, t = robot_spec(model).wheel_accel_mps2, config.reaction_s
+    v_c, d = config.warn_speed_mps, config.bit_range_m
+    return -a * t + math.sqrt((a * t) ** 2 + v_c * v_c + 2.0 * a * d)
+
+
+def off_path_cap_mps(model: Model | str, config: WarningConfig) -> float:
+    """The cap for a sighting beside the path: v_off less half a speed step (Create 2's wheels are
+    rounded to steps; the dither keeps the mean within half a step of the command), never below
+    ``warn_speed_mps``. Create 1 (no sensor ahead, so no bit can stop it) and ``off_path_cap`` False:
+    ``warn_speed_mps``."""
+    if Model(model) is Model.CREATE1 or not config.off_path_cap:
+        return config.warn_speed_mps
+    step = robot_spec(model).speed_step_mps
+    return max(config.warn_speed_mps, off_path_bound_mps(model, config) - step / 2.0)
 
 
 @dataclass(frozen=True)
@@ -169,7 +236,8 @@ class EarlyWarning:
     last: Detection | None = None
     detections: int = 0
     travelled_m: float = 0.0  # the loop's distance driven at the last step (for the next leg's margin)
-    _hold_until_m: float = -math.inf
+    _hold_until_m: float = -math.inf  # the cap holds to here (off_path_cap_mps past _slow_until_m)
+    _slow_until_m: float = -math.inf  # warn_speed_mps holds to here
     _was_warning: bool = False
 
     @classmethod
@@ -259,6 +327,8 @@ class EarlyWarning:
                 self.detections += 1
                 self._log(detection)
             self._hold_until_m = state.travelled_m + cfg.hold_m
+            if on_path or not self._beside(found, values, pose, result, ctx):
+                self._slow_until_m = self._hold_until_m
             self._was_warning = True
             if on_path:
                 stopped = replace(state, speed_mps=0.0, sent_mps=0.0, turn_mps=0.0)
@@ -270,13 +340,62 @@ class EarlyWarning:
         if state.travelled_m > self._hold_until_m or state.phase != "track":
             return result
         command = result.command
-        cap = cfg.warn_speed_mps
+        slow = state.travelled_m <= self._slow_until_m
+        cap = cfg.warn_speed_mps if slow else off_path_cap_mps(self.model, cfg)
         if command.kind != "drive" or command.speed_mps <= cap:
             return result
         capped = replace(state, speed_mps=min(state.speed_mps, cap), sent_mps=min(state.sent_mps, cap))
         record = {**result.record, "v_cmd": min(float(result.record.get("v_cmd", cap)), cap), "v_sent": cap}
         record["warning"] = [s.sensor for s in found] or ["hold"]
         return StepResult(capped, replace(command, speed_mps=cap), record, result.events, result.fault)
+
+    def _beside(
+        self,
+        found: Sequence[Sighting],
+        values: Mapping[int, int],
+        pose: tuple[float, float, float],
+        result: StepResult,
+        ctx: Any,
+    ) -> bool:
+        """True if the off-path argument (module docstring) covers this frame's sightings, so the
+        higher cap may hold: Create 2 tracking, its bits streamed, the localization margin within the
+        front light bumps' slack, no sighting that might be on the way, and the path within ``hold_m``
+        plus the stop from the cap inside the light bumps' fan."""
+        cfg = self.config
+        cap = off_path_cap_mps(self.model, cfg)
+        state = result.state
+        if cap <= cfg.warn_speed_mps or state.phase != "track":
+            return False
+        if any(s.bit_packet not in values for s in self.sensors):
+            return False
+        margin = float(result.record.get("localization_margin", 0.0))
+        if margin >= self._pose_slack_m:
+            return False
+        corridor = self.radius_m + cfg.path_margin_m
+        for s in found:
+            point = s.likely if s.bit else s.far
+            if _near_path(point, ctx.ref, state.s_m, cfg.lookahead_m, corridor):
+                return False
+        accel = robot_spec(self.model).wheel_accel_mps2
+        ahead = cfg.hold_m + cap * cap / (2.0 * accel) + cap * cfg.reaction_s
+        return _path_in_view(ctx.ref, state.s_m, ahead, pose, self.radius_m, self._fan_rad)
+
+    @property
+    def _fan_rad(self) -> float:
+        """Half the light bumps' fan: the outermost cone's edge from the heading (75° for the layout)."""
+        return max(abs(s.look_bearing_rad) + s.half_width_rad for s in self.sensors)
+
+    @property
+    def _pose_slack_m(self) -> float:
+        """How far inside the corridor's edge the front light bumps' bit likely points sit (the sensors
+        within ±45° of the heading; 5.6 cm for a 0.17 m radius): the pose error the on-path stop for an
+        obstacle at the corridor's edge tolerates."""
+        front = [s for s in self.sensors if abs(s.look_bearing_rad) <= math.pi / 4.0]
+        if not front:
+            return 0.0
+        reach = self.radius_m + self.config.bit_range_m / 2.0
+        offset = max(abs(reach * math.sin(s.look_bearing_rad)) for s in front)
+        return self.radius_m + self.config.path_margin_m - offset
 
     def _log(self, detection: Detection) -> None:
         if self.log is None:
@@ -307,3 +426,22 @@ def _near_path(point: Point, ref: Any, s_m: float, lookahead_m: float, within_m:
     n = max(2, int(math.ceil((end - s_m) / 0.05)) + 1)
     path = LineString([ref.at(s_m + (end - s_m) * i / (n - 1))[:2] for i in range(n)])
     return bool(path.distance(Point_(point)) < within_m)
+
+
+def _path_in_view(
+    ref: Any, s_m: float, ahead_m: float, pose: tuple[float, float, float], radius_m: float, fan_rad: float
+) -> bool:
+    """True if every point of the path from ``s_m`` to ``s_m + ahead_m`` farther than ``radius_m`` from
+    the robot lies within ``fan_rad`` of its heading (the light bumps' view), seen from ``pose``."""
+    x, y, heading = pose
+    end = min(s_m + ahead_m, ref.length_m)
+    n = max(2, int(math.ceil((end - s_m) / 0.02)) + 1)
+    for i in range(n):
+        px, py = ref.at(s_m + (end - s_m) * i / (n - 1))[:2]
+        dx, dy = px - x, py - y
+        if math.hypot(dx, dy) <= radius_m:
+            continue
+        off = math.atan2(dy, dx) - heading
+        if abs(math.atan2(math.sin(off), math.cos(off))) > fan_rad:
+            return False
+    return True

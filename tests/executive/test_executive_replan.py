@@ -20,7 +20,7 @@ import yaml
 from create_vc.braking import braking_distance
 from create_vc.driver import Create
 from create_vc.executive import ReferencePath, execute
-from create_vc.executive.early_warning import EarlyWarning, KnownMap, WarningConfig
+from create_vc.executive.early_warning import EarlyWarning, KnownMap, WarningConfig, off_path_bound_mps
 from create_vc.executive.executive import RunResult, start_pose
 from create_vc.executive.replan import ReplanConfig, Replanner, bump_shape
 from create_vc.executive.telemetry import RunLog
@@ -91,6 +91,7 @@ def drive(
     boxes=(BOX,),
     interrupt_backing=False,
     config: ReplanConfig | None = None,
+    warning: WarningConfig | None = None,
 ) -> Run:
     mission = load_mission(path)
     plan = replace(plan_file_of(plan_mission(mission), str(path)), mission=mission)
@@ -113,7 +114,7 @@ def drive(
         return "stopped by signal SIGTERM" if interrupt_backing and backing else None
 
     with Log(None) as log:
-        watch = EarlyWarning.for_mission(mission, model, log=log)
+        watch = EarlyWarning.for_mission(mission, model, log=log, config=warning)
         replanner = Replanner(mission, plan, watch, config or ReplanConfig(), log) if replan else None
         result = execute(
             create,
@@ -183,7 +184,8 @@ def test_a_box_beside_the_route_only_slows_the_robot(tmp_path: Path) -> None:
     assert warnings and not any(e["on_path"] for e in warnings)
     trace = run.sim.trace  # type: ignore[attr-defined]
     beside = [r.speed_mps for r in trace if side[0] + 0.1 <= r.x_m <= side[2] - 0.1]
-    assert beside and max(beside) <= 0.1 + robot_spec("create2").speed_step_mps  # the cap, one step
+    # Beside the path a Create 2 is capped below v_off (early_warning.py; tests/executive/test_offpath_cap.py)
+    assert beside and max(beside) <= off_path_bound_mps("create2", WarningConfig())
 
 
 def test_known_walls_are_explained_and_a_bump_shape_covers_the_pressed_side(tmp_path: Path) -> None:
@@ -316,7 +318,8 @@ def test_with_stop_on_signal_a_diagonal_signal_alone_slows_but_its_bit_stops(tmp
     # front right (packet 50, bit 4) looks 38° off the heading: the far end of its signal's reach lies
     # (0.17 + 0.16)·sin 38° = 0.20 m off the path, outside the corridor (0.17 + 0.02 m): not on the way.
     diagonal = {45: 0, 46: 0, 47: 0, 48: 0, 49: 0, 50: 300, 51: 0}
-    slowed = _warning_step(tmp_path, diagonal, WarningConfig(stop_on_signal=True))
+    # (the 0.1 m/s cap of before: off-path sightings now have a higher one, test_offpath_cap.py)
+    slowed = _warning_step(tmp_path, diagonal, WarningConfig(stop_on_signal=True, off_path_cap=False))
     assert slowed.fault is None and slowed.command.speed_mps == pytest.approx(0.1)
     # Its bit (reach 0.10 m): the likely point, (0.17 + 0.05)·sin 38° = 0.14 m off the path, is in it.
     stopped = _warning_step(tmp_path, {**diagonal, 45: 1 << 4})
@@ -453,8 +456,18 @@ def test_a_box_seen_again_is_merged_into_one_shape_and_not_met_a_third_time(tmp_
     from shapely.geometry import Polygon, box
 
     path = room1_cut(tmp_path)
+    # With the 0.1 m/s cap for every sighting, as when this start was chosen (with the higher off-path
+    # cap the unmerged run meets the box twice here too).
+    low = WarningConfig(off_path_cap=False)
     runs = {
-        gap: drive(path, "create2", replan=True, boxes=(ROOM1_BOX,), config=ReplanConfig(merge_gap_m=gap))
+        gap: drive(
+            path,
+            "create2",
+            replan=True,
+            boxes=(ROOM1_BOX,),
+            warning=low,
+            config=ReplanConfig(merge_gap_m=gap),
+        )
         for gap in (0.0, ReplanConfig().merge_gap_m)
     }
     counts = {}
