@@ -61,10 +61,13 @@ and gives way to ``warn_speed_mps`` (held as before) whenever the argument does 
 - the robot's view does not cover where it goes next: a point of the path within ``hold_m`` plus the
   firmware's stop from the cap lies outside the light bumps' fan (the outermost cone's edge, ±75°)
   seen from the robot, as on a tight turn toward the side;
-- the pose may be too wrong for the corridor test: the front light bumps' likely points (±38°) sit
-  (r + 0.05)·sin 38° from the heading line, 5.6 cm inside the corridor's edge; once the localization
-  margin (the controller's m(s), which also counts the odometry's drift) reaches that slack, an
-  obstacle met at the corridor's edge might be judged off the way, and the cap stays 0.1 m/s.
+- the pose may drift too fast for the corridor test: the test is relative (the sighting's point and
+  the robot carry the same odometry error, and the controller steers the estimated pose along the
+  path, so the true robot sweeps the corridor shifted by that error: a constant error cancels), but
+  the error may change over the distance ahead. The front light bumps' likely points (±38°) sit
+  (r + 0.05)·sin 38° from the heading line, 5.5 cm inside the corridor's edge; if the safety model's
+  localization margin m(s) grows by that much over ``hold_m`` plus the stop, the cap stays 0.1 m/s
+  (it grows 1 cm/m in the shipped missions: 2.5 mm over those 0.25 m).
 
 The bit range as the distance left to contact is the approximation the on-path stop already rests on:
 it is exact for a face met head-on; a box's corner met near ±45° on the rim crosses the front cones
@@ -368,16 +371,15 @@ class EarlyWarning:
             return False
         if any(s.bit_packet not in values for s in self.sensors):
             return False
-        margin = float(result.record.get("localization_margin", 0.0))
-        if margin >= self._pose_slack_m:
+        accel = robot_spec(self.model).wheel_accel_mps2
+        ahead = cfg.hold_m + cap * cap / (2.0 * accel) + cap * cfg.reaction_s
+        if _margin_growth_m(ctx, state.s_m, ahead) >= self._pose_slack_m:
             return False
         corridor = self.radius_m + cfg.path_margin_m
         for s in found:
             point = s.likely if s.bit else s.far
             if _near_path(point, ctx.ref, state.s_m, cfg.lookahead_m, corridor):
                 return False
-        accel = robot_spec(self.model).wheel_accel_mps2
-        ahead = cfg.hold_m + cap * cap / (2.0 * accel) + cap * cfg.reaction_s
         return _path_in_view(ctx.ref, state.s_m, ahead, pose, self.radius_m, self._fan_rad)
 
     @property
@@ -388,7 +390,7 @@ class EarlyWarning:
     @property
     def _pose_slack_m(self) -> float:
         """How far inside the corridor's edge the front light bumps' bit likely points sit (the sensors
-        within ±45° of the heading; 5.6 cm for a 0.17 m radius): the pose error the on-path stop for an
+        within ±45° of the heading; 5.5 cm for a 0.17 m radius): the pose error the on-path stop for an
         obstacle at the corridor's edge tolerates."""
         front = [s for s in self.sensors if abs(s.look_bearing_rad) <= math.pi / 4.0]
         if not front:
@@ -426,6 +428,16 @@ def _near_path(point: Point, ref: Any, s_m: float, lookahead_m: float, within_m:
     n = max(2, int(math.ceil((end - s_m) / 0.05)) + 1)
     path = LineString([ref.at(s_m + (end - s_m) * i / (n - 1))[:2] for i in range(n)])
     return bool(path.distance(Point_(point)) < within_m)
+
+
+def _margin_growth_m(ctx: Any, s_m: float, ahead_m: float) -> float:
+    """How much the localization margin m(s) the loop's safety model allows grows over the next
+    ``ahead_m`` (0 if the context carries no model, as in unit tests of one step)."""
+    model = getattr(getattr(ctx, "limits", None), "model", None)
+    if model is None:
+        return 0.0
+    margins = model.localization_margin([s_m, s_m + ahead_m])
+    return float(margins[1] - margins[0])
 
 
 def _path_in_view(

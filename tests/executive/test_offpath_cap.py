@@ -28,6 +28,7 @@ from create_vc.executive.early_warning import (
 from create_vc.mission import load_mission
 from create_vc.plan_file import plan_file_of
 from create_vc.planner import plan_mission
+from create_vc.safety import SafetyModel
 from firmware_protocol.robot_spec import robot_spec
 from tests.executive.test_executive_replan import corridor, drive
 
@@ -94,13 +95,15 @@ class Stepper:
         self.warning = EarlyWarning.for_mission(mission, model)
         self.s = 1.0
 
-    def step(self, values: dict[int, int], phase: str = "track", margin_m: float = 0.03) -> StepResult:
+    def step(
+        self, values: dict[int, int], phase: str = "track", safety: SafetyModel | None = None
+    ) -> StepResult:
         self.s += 0.01
         x, y, heading, _ = self.ref.at(self.s)
         state = LoopState(phase=phase, s_m=self.s, speed_mps=0.5, sent_mps=0.5, travelled_m=self.s)
-        record = {"t": self.s, "v_cmd": 0.5, "localization_margin": margin_m}
-        result = StepResult(state, Command("drive", 0.5), record)
-        return self.warning.apply(values, (x, y, heading), result, SimpleNamespace(ref=self.ref))
+        result = StepResult(state, Command("drive", 0.5), {"t": self.s, "v_cmd": 0.5})
+        ctx = SimpleNamespace(ref=self.ref, limits=SimpleNamespace(model=safety or SafetyModel(0.3)))
+        return self.warning.apply(values, (x, y, heading), result, ctx)
 
 
 NONE = {45: 0, 46: 0, 47: 0, 48: 0, 49: 0, 50: 0, 51: 0}
@@ -119,12 +122,19 @@ def test_a_sighting_beside_the_path_caps_higher_and_one_that_may_be_ahead_at_0_1
     assert beside.fault is None and beside.command.speed_mps == pytest.approx(independent_cap(), abs=2e-3)
     ahead = Stepper(tmp_path).step(AHEAD)
     assert ahead.fault is None and ahead.command.speed_mps == pytest.approx(0.1)
-    # The bits not streamed (only the signals): no bit can stop the robot; and a pose too uncertain for
-    # the corridor test (the front bumps' likely points sit 0.19 − 0.22·sin 38° = 5.5 cm inside it).
+    # The bits not streamed (only the signals): no bit can stop the robot.
     signals_only = {k: v for k, v in BESIDE.items() if k != 45}
     assert Stepper(tmp_path).step(signals_only).command.speed_mps == pytest.approx(0.1)
-    assert Stepper(tmp_path).step(BESIDE, margin_m=0.06).command.speed_mps == pytest.approx(0.1)
-    assert Stepper(tmp_path).step(BESIDE, margin_m=0.05).command.speed_mps > 0.3
+    # A localization margin that grows faster than the corridor test tolerates: the front bumps' likely
+    # points sit 0.19 − 0.22·sin 38° = 5.5 cm inside the corridor's edge, the distance ahead is hold_m
+    # plus the stop from the cap (0.15 + 0.40²/2 + 0.40·0.045 = 0.25 m): 0.20 m/m grows 5 cm, 0.25 m/m 6 cm.
+    # A large but constant margin does not matter: the sighting and the robot share the error.
+    def with_growth(per_m: float) -> float:
+        safety = SafetyModel(0.3, margin_base_m=0.2, margin_per_m=per_m)
+        return Stepper(tmp_path).step(BESIDE, safety=safety).command.speed_mps
+
+    assert with_growth(0.25) == pytest.approx(0.1)
+    assert with_growth(0.20) == pytest.approx(independent_cap(), abs=2e-3)
 
 
 def test_the_caps_hold_hold_m_and_a_slow_hold_outlasts_a_later_fast_one(tmp_path: Path) -> None:
