@@ -70,9 +70,9 @@ and gives way to ``warn_speed_mps`` (held as before) whenever the argument does 
   (it grows 1 cm/m in the shipped missions: 2.5 mm over those 0.25 m).
 
 The bit range as the distance left to contact is the approximation the on-path stop already rests on:
-it is exact for a face met head-on; a box's corner met near ±45° on the rim crosses the front cones
-closer (the cones' edges are 5° to 7° apart), which is why the benchmark (tools/bench_replan.py) checks
-the true contact speeds, not only this bound.
+it is exact for a face met head-on, but a lone point met near ±45° on the rim is first inside a bit's
+cone about 6 cm before contact (the cones' edges are 5° to 7° apart), so the benchmark
+(tools/bench_replan.py) and tests/executive/test_offpath_cap.py check the true contact speeds too.
 
 Create 1's wall sensor looks right only: it slows the robot for a box passing on its right, but a box
 straight ahead is found by the bumper.
