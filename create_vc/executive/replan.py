@@ -22,8 +22,9 @@ re-plans are left, ``Replanner.recover``:
    (``Replanner._prior_or_seen``, the planning loop in ``recover``). Safety is the same either way:
    each leg is certified on the map it is planned on, and the back-off only goes where the rear is
    known clear. Measured (tools/bench_replan.py --rooms 6 --breakdown, Create 1, 30 runs; the prior
-   off → on): goal 86.7 % → 93.3 %, re-plans per run 2.03 → 1.30 (max 5 → 3), contacts 53 → 38
-   (fastest 0.50 → 0.41 m/s), time over the informed plan max 3.13 → 2.58 but median 1.54 → 1.63: a
+   off → on, before the shorter back-off of step 3): goal 86.7 % → 93.3 %, re-plans per run 2.03 →
+   1.30 (max 5 → 3), contacts 53 → 38 (fastest 0.50 → 0.41 m/s), time over the informed plan max
+   3.13 → 2.58 but median 1.54 → 1.63 (1.62 and 2.56 with step 3's, results/bench_replan.txt): a
    thing of 0.5 m could lie along the bumper, so after a head-on bump the shape is about 1.2 m wide
    and closes passages the box leaves open (paper_experiment, 1 box: 1.26 → 2.04). Create 2 runs are
    unchanged (its light bumps stop it before contact). Tried and worse (with the sighting prior on):
