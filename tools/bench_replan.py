@@ -244,13 +244,33 @@ def oracle(
     if span is None:
         return Oracle(ref.travel_time_s, ref.length_m, 0.0, ref.length_m, ref.length_m)
     s_sense, s_contact = span
-    planner = Replanner(informed_mission, plan)
-    best = Oracle(math.inf, s_sense, 0.0, s_sense, s_contact)
+    best = best_stop(ref, Replanner(informed_mission, plan), s_sense, s_contact, stops, ORACLE_BACK_OFFS_M)
+    if best is None:
+        return Oracle(math.inf, s_sense, 0.0, s_sense, s_contact)
+    total, s, back, _ = best
+    return Oracle(total, s, back, s_sense, s_contact)
+
+
+def best_stop(
+    ref: ReferencePath,
+    planner: Replanner,
+    s_sense: float,
+    s_contact: float,
+    stops: int,
+    back_offs: tuple[float, ...],
+    driven_m: float = 0.0,
+) -> tuple[float, float, float, Any] | None:
+    """The oracles' choice of where to stop on ``ref`` and how far to back off: of ``stops`` points
+    evenly from s_sense to s_contact and each back-off b, the one whose plan at rest from the pose backed
+    b straight off the path's pose there (with that heading, by ``planner``'s own planner call, its
+    margin carried on from ``driven_m`` + s + b) ends soonest: (ref's time to s + that plan's time, s, b,
+    the leg), or None if no stop point plans."""
+    best: tuple[float, float, float, Any] | None = None
     for k in range(stops):
         s = s_sense + (s_contact - s_sense) * k / max(stops - 1, 1)
         x, y, heading, _ = ref.at(s)
-        for back in ORACLE_BACK_OFFS_M:
-            planner.backed_m = s + back  # the margin m(s + b) carried on (Replanner.safety)
+        for back in back_offs:
+            planner.backed_m = driven_m + s + back  # the margin m carried on (Replanner.safety)
             start = Pose(
                 x - back * math.cos(heading), y - back * math.sin(heading), start_heading_rad(heading)
             )
@@ -259,8 +279,8 @@ def oracle(
             except CreateVcError:
                 continue
             total = ref.plan_time_at(s) + leg.ref.travel_time_s
-            if total < best.time_s:
-                best = Oracle(total, s, back, s_sense, s_contact)
+            if best is None or total < best[0]:
+                best = (total, s, back, leg)
     return best
 
 
@@ -319,22 +339,7 @@ def sequential_oracle(
         learned = [b for span, b in met if span[0] <= s_sense + 1e-9]
         world = World(mission.world.boundary, (*mission.world.obstacles, *map(box_polygon, known + learned)))
         planner = Replanner(replace(mission, world=world), plan)
-        best: tuple[float, float, float, Any] | None = None
-        for k in range(stops):
-            s = s_sense + (s_contact - s_sense) * k / max(stops - 1, 1)
-            x, y, heading, _ = ref.at(s)
-            for back in back_offs:
-                planner.backed_m = driven + s + back  # the margin m carried on (Replanner.safety)
-                start = Pose(
-                    x - back * math.cos(heading), y - back * math.sin(heading), start_heading_rad(heading)
-                )
-                try:
-                    leg = planner._plan(planner.known_mission(start))
-                except CreateVcError:
-                    continue
-                total = ref.plan_time_at(s) + leg.ref.travel_time_s
-                if best is None or total < best[0]:
-                    best = (total, s, back, leg)
+        best = best_stop(ref, planner, s_sense, s_contact, stops, back_offs, driven)
         if best is None:
             return Oracle(math.inf, s_sense, 0.0, *first)
         _, s, back, leg = best
