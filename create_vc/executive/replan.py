@@ -322,7 +322,7 @@ class Retreat:
     credit_m: float  # the least margin those were seen with (inf if none)
     room_m: float  # how far back the rear is known clear on the map as seen (Replanner._rear_room)
     distance_m: float  # how far to back off (Replanner._clear_rear)
-    planned: Mission  # the map the new leg is planned on, with the shape eroded
+    start_room: bool  # the start there has the room the new leg needs (Replanner._start_distance)
 
 
 @dataclass
@@ -502,14 +502,9 @@ class Replanner:
         prior = self._prior_shape(reason, pose, now, seen)
         if prior is None:
             return "seen", None, self._retreat(seen, pose, margin_m, least_m)
-        from create_vc.planner.workspace import Workspace
-
         retreat = self._retreat(prior, pose, margin_m, least_m)
-        distance = retreat.distance_m
-        x, y = pose[0] - distance * math.cos(pose[2]), pose[1] - distance * math.sin(pose[2])
-        clearance = Workspace.from_mission(retreat.planned).clearance_at(x, y)
-        if clearance < margin_m + self.config.start_clearance_m:
-            why = f"a straight back-off ({distance:.2f} m) leaves no start room beside it"
+        if not retreat.start_room:
+            why = f"a straight back-off ({retreat.distance_m:.2f} m) leaves no start room beside it"
             return "seen", why, self._retreat(seen, pose, margin_m, least_m)
         return "prior", None, retreat
 
@@ -518,13 +513,14 @@ class Replanner:
     ) -> Retreat:
         """The straight back-off from ``pose`` with ``shape`` added to the map: the shape merged
         (_merge) with the robot's disc at the stop cut out, the rear's known-clear room on the map as
-        seen (_rear_room), the distance (_clear_rear, at least ``least_m``) and the planned map."""
+        seen (_rear_room), the distance (at least ``least_m``) and whether the start there has room
+        (_start_distance)."""
         freed, absorbed, credit = self._freed(shape, pose)
         as_seen = self._with(freed, skip=absorbed)
         planned = self._with(freed, planned=True, credit_m=min(margin_m, credit), skip=absorbed)
         room = self._rear_room(pose, as_seen)
-        distance = self._clear_rear(pose, as_seen, margin_m, planned, least_m, room)
-        return Retreat(freed, absorbed, credit, room, distance, planned)
+        distance, start_room = self._start_distance(pose, margin_m, planned, least_m, room)
+        return Retreat(freed, absorbed, credit, room, distance, start_room)
 
     def _merge(self, shape: Any, pose: tuple[float, float, float]) -> tuple[Any, list[int], float]:
         """``shape`` merged with the shapes added before that it touches or comes within merge_gap_m
@@ -687,18 +683,33 @@ class Replanner:
         exceeds the monitor's margin by ``start_clearance_m``, so the new leg can start; never beyond
         where the rear stops being known clear on ``mission``'s map (the shapes as seen, not eroded):
         ``room_m``, _rear_room's answer, computed here if not given."""
+        room = self._rear_room(pose, mission) if room_m is None else room_m
+        return self._start_distance(pose, margin_m, planned, least_m, room)[0]
+
+    def _start_distance(
+        self,
+        pose: tuple[float, float, float],
+        margin_m: float,
+        planned: Mission,
+        least_m: float,
+        room_m: float,
+    ) -> tuple[float, bool]:
+        """_clear_rear's distance within the rear's known-clear ``room_m``, and whether the start there
+        has the room the new leg needs (clearance on ``planned`` at least the margin plus
+        start_clearance_m): the first such step at or past ``least_m``, else ``room_m`` and whether it
+        has that room."""
         from create_vc.planner.workspace import Workspace
 
-        room = self._rear_room(pose, mission) if room_m is None else room_m
         start_clearance_at = Workspace.from_mission(planned).clearance_at
         x, y, heading = pose
-        cfg = self.config
-        for i in range(1, int(round(room / REAR_STEP_M)) + 1):
+        wanted = margin_m + self.config.start_clearance_m
+        for i in range(1, int(round(room_m / REAR_STEP_M)) + 1):
             d = REAR_STEP_M * i
             px, py = x - d * math.cos(heading), y - d * math.sin(heading)
-            if d >= least_m - 1e-9 and start_clearance_at(px, py) >= margin_m + cfg.start_clearance_m:
-                return d
-        return room
+            if d >= least_m - 1e-9 and start_clearance_at(px, py) >= wanted:
+                return d, True
+        px, py = x - room_m * math.cos(heading), y - room_m * math.sin(heading)
+        return room_m, start_clearance_at(px, py) >= wanted
 
     def _back_off(
         self,
@@ -762,21 +773,7 @@ class Replanner:
                     break
                 assert release_within_m is not None
                 if travelled >= release_within_m - 0.003:
-                    create.stop()
-                    self.backed_m += max(travelled, 0.0)
-                    self._write(
-                        "event",
-                        t=float(create.clock.now()),
-                        event="back_off",
-                        distance=travelled,
-                        planned=planned_m,
-                        released=False,
-                    )
-                    if confirm_stop(create) is None:
-                        return StopReason("unconfirmed", "the stop after backing off was not confirmed")
-                    return StopReason(
-                        "bump", f"the bumper was still pressed after backing off {travelled:.2f} m"
-                    )
+                    break  # still pressed where the rear stops being clear
                 # Creep on to the release at the floor speed, 5 mm at a time (the stop at the release is
                 # then from the floor, as at the end of any back-off; the decel target for 5 mm was faster).
                 distance_m = min(travelled + 0.005, release_within_m)
@@ -796,11 +793,19 @@ class Replanner:
             create.drive(-speed, math.inf)
         create.stop()
         self.backed_m += max(travelled, 0.0)
+        pressed = {} if released else {"released": False}
         self._write(
-            "event", t=float(create.clock.now()), event="back_off", distance=travelled, planned=planned_m
+            "event",
+            t=float(create.clock.now()),
+            event="back_off",
+            distance=travelled,
+            planned=planned_m,
+            **pressed,
         )
         if confirm_stop(create) is None:
             return StopReason("unconfirmed", "the stop after backing off was not confirmed")
+        if not released:
+            return StopReason("bump", f"the bumper was still pressed after backing off {travelled:.2f} m")
         return None
 
     def _plan(self, mission: Mission) -> Leg:
