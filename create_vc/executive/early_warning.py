@@ -313,8 +313,12 @@ class EarlyWarning:
         found = self.sightings(values, pose, drift)
         now = float(result.record.get("t", 0.0))
         if found:
-            on_path = state.phase == "track" and any(
-                _near_path(
+            tracking = state.phase == "track"
+            # Whether each sighting's point (a bit's likely point, a signal's far end) lies in the corridor
+            # ahead: the stop asks it of the bits (and signals with stop_on_signal), the cap of them all.
+            in_corridor = [
+                tracking
+                and _near_path(
                     s.likely if s.bit else s.far,
                     ctx.ref,
                     state.s_m,
@@ -322,7 +326,9 @@ class EarlyWarning:
                     self.radius_m + cfg.path_margin_m,
                 )
                 for s in found
-                if s.bit or self._stops_on_signal
+            ]
+            on_path = any(
+                near for s, near in zip(found, in_corridor, strict=True) if s.bit or self._stops_on_signal
             )
             detection = Detection(now, pose, found, on_path)
             self.last = detection
@@ -330,7 +336,7 @@ class EarlyWarning:
                 self.detections += 1
                 self._log(detection)
             self._hold_until_m = state.travelled_m + cfg.hold_m
-            if on_path or not self._beside(found, values, pose, result, ctx):
+            if on_path or not self._beside(in_corridor, values, pose, result, ctx):
                 self._slow_until_m = self._hold_until_m
             self._was_warning = True
             if on_path:
@@ -354,7 +360,7 @@ class EarlyWarning:
 
     def _beside(
         self,
-        found: Sequence[Sighting],
+        in_corridor: Sequence[bool],
         values: Mapping[int, int],
         pose: tuple[float, float, float],
         result: StepResult,
@@ -363,7 +369,8 @@ class EarlyWarning:
         """True if the off-path argument (module docstring) covers this frame's sightings, so the
         higher cap may hold: Create 2 tracking, its bits streamed, the localization margin within the
         front light bumps' slack, no sighting that might be on the way, and the path within ``hold_m``
-        plus the stop from the cap inside the light bumps' fan."""
+        plus the stop from the cap inside the light bumps' fan. ``in_corridor``: for each sighting, whether
+        its point lies in the corridor ahead (apply)."""
         cfg = self.config
         cap = off_path_cap_mps(self.model, cfg)
         state = result.state
@@ -375,11 +382,8 @@ class EarlyWarning:
         ahead = cfg.hold_m + cap * cap / (2.0 * accel) + cap * cfg.reaction_s
         if _margin_growth_m(ctx, state.s_m, ahead) >= self._pose_slack_m:
             return False
-        corridor = self.radius_m + cfg.path_margin_m
-        for s in found:
-            point = s.likely if s.bit else s.far
-            if _near_path(point, ctx.ref, state.s_m, cfg.lookahead_m, corridor):
-                return False
+        if any(in_corridor):
+            return False
         return _path_in_view(ctx.ref, state.s_m, ahead, pose, self.radius_m, self._fan_rad)
 
     @property
