@@ -603,29 +603,21 @@ def main(argv: list[str] | None = None) -> int:
             f"{max(o.brake_m for o in rows) * 1000:+.1f} mm"
         )
     if args.oracle:
-        print()
-        print("oracle (stop-and-re-plan lower bound, see oracle()) over the informed plan, all runs:")
-        for model in args.models.split(","):
-            bounds = [o.oracle.time_s / o.informed_plan_s for o in outcomes if o.model == model and o.oracle]
-            finite = [b for b in bounds if math.isfinite(b)]
-            if finite:
-                print(
-                    f"{model}  median {statistics.median(finite):.2f}  min {min(finite):.2f}  "
-                    f"max {max(finite):.2f}  ({len(finite)} of {len(bounds)} runs planned from a stop)"
-                )
+        _print_bounds(
+            outcomes,
+            args.models,
+            "oracle",
+            "oracle (stop-and-re-plan lower bound, see oracle()) over the informed plan, all runs:",
+            "runs planned from a stop",
+        )
     if args.sequential:
-        print()
-        print("sequential oracle (one box learned per stop, see sequential_oracle()) over the informed plan:")
-        for model in args.models.split(","):
-            bounds = [
-                o.sequential.time_s / o.informed_plan_s for o in outcomes if o.model == model and o.sequential
-            ]
-            finite = [b for b in bounds if math.isfinite(b)]
-            if finite:
-                print(
-                    f"{model}  median {statistics.median(finite):.2f}  min {min(finite):.2f}  "
-                    f"max {max(finite):.2f}  ({len(finite)} of {len(bounds)} runs reach the goal)"
-                )
+        _print_bounds(
+            outcomes,
+            args.models,
+            "sequential",
+            "sequential oracle (one box learned per stop, see sequential_oracle()) over the informed plan:",
+            "runs reach the goal",
+        )
     if parts:
         print()
         print("time beyond the informed plan, median share of its time over the runs that reached the goal:")
@@ -638,6 +630,25 @@ def main(argv: list[str] | None = None) -> int:
                 }
                 print(f"{model}  " + "  ".join(f"{n[:-2]} {v:.2f}" for n, v in shares.items()))
     return 0
+
+
+def _print_bounds(outcomes: list[Outcome], models: str, field: str, title: str, finite_label: str) -> None:
+    """Per model, the median, least and largest of an Outcome's bound (``field``: oracle or sequential)
+    over the informed plan, over the runs whose bound is finite."""
+    print()
+    print(title)
+    for model in models.split(","):
+        bounds = [
+            getattr(o, field).time_s / o.informed_plan_s
+            for o in outcomes
+            if o.model == model and getattr(o, field)
+        ]
+        finite = [b for b in bounds if math.isfinite(b)]
+        if finite:
+            print(
+                f"{model}  median {statistics.median(finite):.2f}  min {min(finite):.2f}  "
+                f"max {max(finite):.2f}  ({len(finite)} of {len(bounds)} {finite_label})"
+            )
 
 
 def _oracle_text(o: Outcome) -> str:
