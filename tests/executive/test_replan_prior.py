@@ -22,6 +22,7 @@ from create_vc.executive.replan import (
     HALF_DISC_SEGMENTS,
     PRIOR_BEARINGS,
     ReplanConfig,
+    Replanner,
     bump_shape,
     prior_bump_shape,
     prior_sighting_shape,
@@ -272,18 +273,26 @@ def test_where_the_prior_closes_the_only_way_the_shape_as_felt_is_planned_on(tmp
     assert start_side and not start_side[0].contains(Point(2.6, width / 2))
 
 
-def test_prior_shapes_merge_with_shapes_added_before_where_their_hull_keeps_off_the_robot(
-    tmp_path: Path,
-) -> None:
+#: An empty 4 m x 2.4 m room (the Replanner tests' world).
+OPEN_ROOM = {"boundary": [[0, 0], [4.0, 0], [4.0, 2.4], [0, 2.4]]}
+
+
+def _open_room_replanner(tmp_path: Path) -> Replanner:
+    """A Replanner for a straight mission across OPEN_ROOM."""
     from dataclasses import replace
 
-    from create_vc.executive.replan import Replanner
     from create_vc.plan_file import plan_file_of
     from create_vc.planner import plan_mission
 
-    world = {"boundary": [[0, 0], [4.0, 0], [4.0, 2.4], [0, 2.4]]}
-    mission = load_mission(_mission_file(tmp_path, "open", world, (0.4, 1.2, 0.0), (3.6, 1.2)))
+    mission = load_mission(_mission_file(tmp_path, "open", OPEN_ROOM, (0.4, 1.2, 0.0), (3.6, 1.2)))
     replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "open"), mission=mission))
+    return replanner
+
+
+def test_prior_shapes_merge_with_shapes_added_before_where_their_hull_keeps_off_the_robot(
+    tmp_path: Path,
+) -> None:
+    replanner = _open_room_replanner(tmp_path)
     earlier = box(1.9, 1.0, 2.1, 1.4)  # a shape 3 cm beyond where the prior of a bump below reaches
     replanner._add(earlier, 0.04)
     frontal = (1.9 - 0.03 - 0.5 - R - 0.01, 1.2, 0.0)  # head on, the prior's far edge 3-4 cm short of it
@@ -304,16 +313,9 @@ def test_prior_shapes_merge_with_shapes_added_before_where_their_hull_keeps_off_
 def test_the_prior_is_backed_off_from_only_where_the_back_off_leaves_the_new_start_room(
     tmp_path: Path,
 ) -> None:
-    from dataclasses import replace
-
     from create_vc.executive.monitor import StopReason
-    from create_vc.executive.replan import Replanner
-    from create_vc.plan_file import plan_file_of
-    from create_vc.planner import plan_mission
 
-    world = {"boundary": [[0, 0], [4.0, 0], [4.0, 2.4], [0, 2.4]]}
-    mission = load_mission(_mission_file(tmp_path, "open", world, (0.4, 1.2, 0.0), (3.6, 1.2)))
-    replanner = Replanner(mission, replace(plan_file_of(plan_mission(mission), "open"), mission=mission))
+    replanner = _open_room_replanner(tmp_path)
     pose, bump = (2.0, 1.2, 0.0), StopReason("bump", DETAILS[0])
     felt = bump_shape(pose, DETAILS[0], R, replanner.config)
     least = replanner.config.back_off_m
@@ -328,7 +330,7 @@ def test_the_prior_is_backed_off_from_only_where_the_back_off_leaves_the_new_sta
         _mission_file(
             tmp_path,
             "boxed",
-            {**world, "obstacles": [[list(p) for p in behind]]},
+            {**OPEN_ROOM, "obstacles": [[list(p) for p in behind]]},
             (0.4, 1.2, 0.0),
             (3.6, 1.2),
         )
